@@ -1,0 +1,205 @@
+"""From the paper's nondimensional parameters to hardware a machine designer would accept.
+
+`design(period, sigma, ...)` returns a `Hardware` whose derived sigma, lambda/T0 and
+tau_f/T0 equal the requested values (to rounding), built by these rules:
+
+1. Every mesh is a spur mesh with a 20-tooth pinion (no undercut at 20 degrees pressure
+   angle needs 17 or more) and the same whole gear ratio z_gear / z_pinion = r, with
+   2 <= r <= 8 (the usual range of a single spur stage).
+2. Each mesh's module is the smallest ISO 54 module whose Lewis bending stress
+   F / (b m Y) stays below 200 MPa (through-hardened steel) with face width b = 10 m and
+   Y = 0.322 (20 teeth, 20 degrees full depth), under the tangential force that mesh
+   carries when the storey accelerates at `design_acceleration` relative to the ground:
+   M_R a at the rack, and at most M_R a / (r_1 ... r_j) at the mesh after stage j (its
+   share of the rotational mass is smaller still, so this is conservative).
+3. Pinions and intermediate gearwheels are solid steel disks as thick as their face width;
+   their inertia is included in sigma (eq 20 with pinions).
+4. The last gearwheel is the flywheel: a solid steel disk of radius r times its pinion's,
+   whose thickness is solved so that sigma is exact. Of the admissible ratios r, the one
+   giving the flywheel closest to a thickness of 1/10 of its diameter is chosen.
+5. A flexible frame gets kf = M_R / lambda^2 and cf = tau_f kf (eqs 39-42).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from inerter.errors import InputError, check_nonnegative, check_positive
+from inerter.hardware import (
+    MATERIALS,
+    Chain,
+    ClutchKind,
+    Frame,
+    FrameKind,
+    GeneratorMode,
+    Hardware,
+    Sense,
+    Stage,
+    Storey,
+)
+
+__all__ = ["ISO_MODULES", "design"]
+
+STANDARD_GRAVITY = 9.80665  # m/s^2
+
+# ISO 54 modules [m], series 1 (then series 2 above 50 mm).
+ISO_MODULES = tuple(
+    m / 1000.0
+    for m in (1, 1.25, 1.5, 2, 2.5, 3, 4, 5, 6, 8, 10, 12, 16, 20, 25, 32, 40, 50, 60, 70, 80, 90, 100)
+)
+PINION_TEETH = 20
+FACE_WIDTH_PER_MODULE = 10.0
+LEWIS_FORM_FACTOR = 0.322  # Y for 20 teeth, 20 deg full depth
+ALLOWABLE_BENDING_STRESS = 200e6  # Pa
+RATIO_RANGE = (2, 8)
+TARGET_THICKNESS_PER_DIAMETER = 0.1
+STEEL = MATERIALS["steel"]
+
+
+def _module_for(force: float) -> float:
+    """Smallest ISO module whose Lewis stress under `force` [N] is allowable."""
+    needed = math.sqrt(force / (FACE_WIDTH_PER_MODULE * ALLOWABLE_BENDING_STRESS * LEWIS_FORM_FACTOR))
+    for module in ISO_MODULES:
+        if module >= needed:
+            return module
+    raise InputError(
+        f"design: the rack force {force:.3g} N needs a module of {needed * 1000:.0f} mm, above the "
+        f"largest of {ISO_MODULES[-1] * 1000:.0f} mm; split the storey mass over several devices "
+        "(smaller --mass) or lower --design-acceleration"
+    )
+
+
+def _chain(rotational_mass: float, stages: int, gear_teeth: int, design_acceleration: float) -> Chain | None:
+    """The chain for one whole gear ratio, or None when its flywheel cannot be made."""
+    ratio = gear_teeth / PINION_TEETH
+    modules = [_module_for(rotational_mass * design_acceleration / ratio**j) for j in range(stages)]
+    widths = [FACE_WIDTH_PER_MODULE * m for m in modules]
+    pinion_radii = [m * PINION_TEETH / 2.0 for m in modules]
+    gear_radii = [modules[j + 1] * gear_teeth / 2.0 for j in range(stages - 1)]
+    gear_radii.append(ratio * pinion_radii[-1])
+    stage_list = []
+    for j in range(stages):
+        pinion_mass = STEEL * math.pi * pinion_radii[j] ** 2 * widths[j]
+        common = dict(
+            pinion_radius=pinion_radii[j],
+            gear_radius=gear_radii[j],
+            module=modules[j],
+            face_width=widths[j],
+            pressure_angle_deg=20.0,
+            pinion_mass=pinion_mass,
+        )
+        if j + 1 < stages:
+            stage_list.append(Stage(**common, flywheel_mass=STEEL * math.pi * gear_radii[j] ** 2 * widths[j + 1]))
+        else:
+            stage_list.append(Stage(**common, flywheel_thickness=1.0, density=STEEL))  # resized below
+    trial = Chain(tuple(stage_list))
+    speeds = trial.shaft_speed_ratios
+    inertias = np.array([s.shaft_total_inertia for s in stage_list])
+    rest = float(np.sum(inertias[:-1] * speeds[:-1] ** 2)) + stage_list[-1].pinion_inertia * speeds[-1] ** 2
+    flywheel_radius = gear_radii[-1]
+    # M_R = rest + (1/2) rho pi R^4 t theta_n'^2  (eq 20) solved for the thickness t.
+    thickness = (rotational_mass - rest) / (0.5 * STEEL * math.pi * flywheel_radius**4 * speeds[-1] ** 2)
+    if thickness <= 0.0:
+        return None
+    last = stage_list[-1]
+    stage_list[-1] = Stage(
+        pinion_radius=last.pinion_radius,
+        gear_radius=last.gear_radius,
+        module=last.module,
+        face_width=last.face_width,
+        pressure_angle_deg=last.pressure_angle_deg,
+        pinion_mass=last.pinion_mass,
+        flywheel_thickness=thickness,
+        density=STEEL,
+    )
+    return Chain(tuple(stage_list))
+
+
+def design(
+    period: float,
+    sigma: float,
+    *,
+    mass: float = 1.0e5,
+    zeta: float = 0.0,
+    stages: int = 2,
+    lambda_ratio: float | None = None,
+    tau_ratio: float | None = None,
+    pair: bool = False,
+    design_acceleration: float = 0.5 * STANDARD_GRAVITY,
+    name: str | None = None,
+) -> Hardware:
+    """Hardware realising the paper's parameters.
+
+    Args:
+        period: T0, natural period of the storey [s].
+        sigma: sigma = M_R / m [-] of the chain (of each chain for a pair); 0 for no chain.
+        mass: storey mass m [kg].
+        zeta: storey damping ratio [-].
+        stages: number of pinion/gearwheel stages per chain (1 to 4).
+        lambda_ratio: lambda / T0 [-] of a flexible frame (eq 41); None for a rigid frame.
+        tau_ratio: tau_f / T0 [-] of a flexible frame (eq 42); 0 when not given.
+        pair: two one-way chains of opposite senses (eqs 26-27) instead of one chain.
+        design_acceleration: relative acceleration that sizes the meshes [m/s^2].
+        name: name written in the hardware file.
+
+    Raises:
+        InputError: a parameter is out of range, or no admissible hardware exists.
+    """
+    period = check_positive("period", period)
+    sigma = check_nonnegative("sigma", sigma)
+    mass = check_positive("mass", mass)
+    zeta = check_nonnegative("zeta", zeta)
+    design_acceleration = check_positive("design_acceleration", design_acceleration)
+    if isinstance(stages, bool) or not isinstance(stages, int) or not 1 <= stages <= 4:
+        raise InputError(f"stages = {stages!r}: allowed 1, 2, 3 or 4")
+    if tau_ratio is not None and lambda_ratio is None:
+        raise InputError(f"tau_ratio = {tau_ratio:g}: needs lambda_ratio (a flexible frame)")
+    if lambda_ratio is not None:
+        lambda_ratio = check_positive("lambda_ratio", lambda_ratio)
+        if sigma == 0.0:
+            raise InputError("lambda_ratio: needs sigma > 0 (lambda = sqrt(M_R / kf))")
+    tau_ratio = check_nonnegative("tau_ratio", 0.0 if tau_ratio is None else tau_ratio)
+
+    storey = Storey(mass, mass * (2.0 * math.pi / period) ** 2, zeta)
+    if name is None:
+        name = f"T{period:g}-sigma{sigma:g}" + ("-pair" if pair else "")
+        if lambda_ratio is not None:
+            name += f"-lambda{lambda_ratio:g}"
+        name = name.replace(".", "p")
+
+    chains: tuple[Chain, ...] = ()
+    if sigma > 0.0:
+        rotational_mass = sigma * mass
+        best = None
+        for gear_teeth in range(RATIO_RANGE[0] * PINION_TEETH, RATIO_RANGE[1] * PINION_TEETH + 1):
+            chain = _chain(rotational_mass, stages, gear_teeth, design_acceleration)
+            if chain is None:
+                continue
+            flywheel = chain.stages[-1]
+            misfit = abs(math.log(flywheel.flywheel_thickness / (2.0 * flywheel.gear_radius) / TARGET_THICKNESS_PER_DIAMETER))
+            if best is None or misfit < best[0]:
+                best = (misfit, chain)
+        if best is None:
+            raise InputError(
+                f"stages = {stages}: the gearwheels alone exceed sigma = {sigma:g}; use fewer stages"
+            )
+        chain = best[1]
+        if pair:
+            chains = (
+                Chain(chain.stages, "front", ClutchKind.ONE_WAY, Sense.POSITIVE, GeneratorMode.NONE),
+                Chain(chain.stages, "back", ClutchKind.ONE_WAY, Sense.NEGATIVE, GeneratorMode.NONE),
+            )
+        else:
+            chains = (Chain(chain.stages, "chain"),)
+    elif pair:
+        raise InputError("pair: needs sigma > 0")
+
+    frame = Frame()
+    hardware = Hardware(storey, frame, chains, name)
+    if lambda_ratio is not None:
+        kf = hardware.rotational_mass / (lambda_ratio * period) ** 2  # eq 39
+        frame = Frame(FrameKind.FLEXIBLE, kf, tau_ratio * period * kf)
+        hardware = Hardware(storey, frame, chains, name)
+    return hardware

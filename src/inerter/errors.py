@@ -1,0 +1,44 @@
+"""Errors raised on bad input and on numerical trouble."""
+
+from __future__ import annotations
+
+import math
+
+__all__ = ["InputError", "NumericalError", "check_positive", "check_finite", "check_nonnegative"]
+
+
+class InputError(ValueError):
+    """Bad user input: the message names the field, the value and what is allowed.
+
+    The CLI prints the message on one line and exits with status 2.
+    """
+
+
+class NumericalError(RuntimeError):
+    """A computation could not be trusted; the message says what to change."""
+
+
+def check_finite(field: str, value: object) -> float:
+    """Returns `value` as a float, or raises InputError naming `field`."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise InputError(f"{field} = {value!r}: expected a number")
+    value = float(value)
+    if not math.isfinite(value):
+        raise InputError(f"{field} = {value!r}: expected a finite number")
+    return value
+
+
+def check_positive(field: str, value: object) -> float:
+    """Returns `value` as a float if it is finite and > 0, else raises InputError."""
+    value = check_finite(field, value)
+    if value <= 0.0:
+        raise InputError(f"{field} = {value:g}: must be > 0")
+    return value
+
+
+def check_nonnegative(field: str, value: object) -> float:
+    """Returns `value` as a float if it is finite and >= 0, else raises InputError."""
+    value = check_finite(field, value)
+    if value < 0.0:
+        raise InputError(f"{field} = {value:g}: must be >= 0")
+    return value

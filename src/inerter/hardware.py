@@ -1,0 +1,661 @@
+"""The hardware description: storey, support frame, flywheel chains; read from TOML.
+
+Everything here is in SI units (m, kg, s, N, rad) except the pressure angle, which the
+file and the objects give in degrees as gear designers do (`pressure_angle_deg`).
+
+The derived quantities of the paper (Makris & Kampas 2016) are properties computed from
+the hardware, never typed in: the rotational mass M_R (eq 20, generalised to include the
+pinion and shaft inertias), sigma = M_R / m, lambda = sqrt(M_R / kf) (eq 39),
+tau_f = cf / kf, N = kf / k and T0.
+
+A hardware file looks like this (the `[[chain]]` table repeats for a ratcheted pair)::
+
+    name = "sdof-inerter"
+    [storey]
+    mass = 1.0e5             # kg
+    period = 1.0             # s   (or stiffness = ... N/m, not both)
+    damping_ratio = 0.02     # -
+    [frame]
+    kind = "flexible"        # or "rigid" (then no other keys but mass)
+    stiffness = 1.0e9        # N/m
+    damping = 1.0e6          # N s/m
+    mass = 0.0               # kg
+    [[chain]]
+    name = "front"
+    clutch = "none"          # or "one-way", then sense = "positive" | "negative"
+    generator = "none"       # or "always" | "idle"
+    [[chain.stage]]
+    pinion_radius = 0.32     # m, pitch radius
+    gear_radius = 0.8        # m, pitch radius of the gearwheel (last stage: flywheel radius)
+    flywheel_mass = 2525.0   # kg (or flywheel_thickness [m] with material or density)
+    pinion_mass = 0.0        # kg, optional
+    shaft_inertia = 0.0      # kg m^2, optional
+    module = 0.032           # m, of the mesh that drives this stage's pinion
+    face_width = 0.32        # m, of that mesh
+    pressure_angle_deg = 20.0
+    generator_damping = 0.0  # N m s/rad on this shaft, optional
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import enum
+import math
+import pathlib
+import tomllib
+from typing import Any
+
+import numpy as np
+
+from inerter.errors import InputError, check_finite, check_nonnegative, check_positive
+
+__all__ = [
+    "MATERIALS",
+    "Chain",
+    "ClutchKind",
+    "Configuration",
+    "Frame",
+    "FrameKind",
+    "GeneratorMode",
+    "Hardware",
+    "Sense",
+    "Stage",
+    "Storey",
+    "load_hardware",
+    "parse_hardware",
+    "to_toml",
+]
+
+# Densities [kg/m^3] of the flywheel materials a hardware file may name.
+MATERIALS: dict[str, float] = {
+    "steel": 7850.0,
+    "cast-iron": 7200.0,
+    "aluminium": 2700.0,
+}
+
+# Fewest teeth accepted on a pinion or gear. Below ~12 teeth an involute pinion is badly
+# undercut at any standard pressure angle; `inerter design` keeps to 20 or more.
+MIN_TEETH = 12
+
+# A pitch radius r and module mn give z = 2 r / mn teeth; z must be whole to this tolerance.
+_TEETH_TOLERANCE = 1e-6
+
+
+class FrameKind(enum.Enum):
+    """How the flywheel chains are supported."""
+
+    RIGID = "rigid"
+    FLEXIBLE = "flexible"
+
+
+class ClutchKind(enum.Enum):
+    """The coupling between the rack-driven pinion and the first gearwheel of a chain."""
+
+    NONE = "none"
+    ONE_WAY = "one-way"
+
+
+class Sense(enum.Enum):
+    """The sense of the storey's relative velocity u' in which a one-way chain resists."""
+
+    POSITIVE = "positive"
+    NEGATIVE = "negative"
+
+
+class GeneratorMode(enum.Enum):
+    """When the generators on a chain's shafts brake it."""
+
+    NONE = "none"
+    ALWAYS = "always"
+    IDLE = "idle"
+
+
+class Configuration(enum.Enum):
+    """What the paper's reduced models see in a set of chains."""
+
+    BARE = "bare"  # no chain: the plain oscillator
+    SINGLE = "single"  # chains without clutches: one inerter, eq 15 / eqs 38-43
+    PAIR = "pair"  # two one-way chains of opposite senses: eqs 26-27 / eqs 52-53
+    OTHER = "other"  # anything else (e.g. a lone one-way chain): no reduced model
+
+
+@dataclasses.dataclass(frozen=True)
+class Storey:
+    """The single-degree-of-freedom structure.
+
+    Attributes:
+        mass: m [kg].
+        stiffness: k [N/m].
+        damping_ratio: zeta [-], so that c = 2 zeta w0 m.
+    """
+
+    mass: float
+    stiffness: float
+    damping_ratio: float = 0.0
+
+    def __post_init__(self) -> None:
+        check_positive("storey.mass", self.mass)
+        check_positive("storey.stiffness", self.stiffness)
+        check_nonnegative("storey.damping_ratio", self.damping_ratio)
+
+    @property
+    def omega0(self) -> float:
+        """w0 = sqrt(k/m) [rad/s]."""
+        return math.sqrt(self.stiffness / self.mass)
+
+    @property
+    def period(self) -> float:
+        """T0 = 2 pi / w0 [s]."""
+        return 2.0 * math.pi / self.omega0
+
+    @property
+    def damping(self) -> float:
+        """c = 2 zeta w0 m [N s/m]."""
+        return 2.0 * self.damping_ratio * self.omega0 * self.mass
+
+
+@dataclasses.dataclass(frozen=True)
+class Frame:
+    """The support of the flywheel axles (chevron frame or abutment).
+
+    Attributes:
+        kind: rigid or flexible.
+        stiffness: kf [N/m]; `math.inf` for a rigid frame.
+        damping: cf [N s/m]; 0 for a rigid frame.
+        mass: translational mass of the frame itself [kg] (the reduced models neglect it).
+    """
+
+    kind: FrameKind = FrameKind.RIGID
+    stiffness: float = math.inf
+    damping: float = 0.0
+    mass: float = 0.0
+
+    def __post_init__(self) -> None:
+        check_nonnegative("frame.mass", self.mass)
+        if self.kind is FrameKind.RIGID:
+            if self.stiffness != math.inf or self.damping != 0.0:
+                raise InputError(
+                    f"frame.kind = 'rigid' with stiffness = {self.stiffness:g}, "
+                    f"damping = {self.damping:g}: a rigid frame takes no stiffness or damping; "
+                    "use kind = 'flexible'"
+                )
+        else:
+            check_positive("frame.stiffness", self.stiffness)
+            check_nonnegative("frame.damping", self.damping)
+
+
+@dataclasses.dataclass(frozen=True)
+class Stage:
+    """One stage of a chain: a pinion and the gearwheel (or flywheel) on the same shaft.
+
+    The pinion of stage 1 meshes with the rack; the pinion of stage j+1 meshes with the
+    gearwheel of stage j. The gearwheel of the last stage meshes with nothing: it is the
+    flywheel. `module`, `face_width` and `pressure_angle_deg` belong to the mesh that drives
+    this stage's pinion.
+
+    Attributes:
+        pinion_radius: rho_j, pitch radius of the pinion [m].
+        gear_radius: R_j, pitch radius of the gearwheel, or the flywheel's radius [m].
+        module: module of the pinion's mesh [m] (pitch radius = module * teeth / 2).
+        face_width: face width of the pinion's mesh [m].
+        pressure_angle_deg: pressure angle of the pinion's mesh [deg].
+        flywheel_mass: mass of the gearwheel/flywheel disk [kg], or None when it is given
+            by `flywheel_thickness` and `density`.
+        flywheel_thickness: thickness of a uniform flywheel disk [m], or None.
+        density: density of that disk [kg/m^3], or None.
+        pinion_mass: mass of the pinion as a uniform disk [kg] (0: neglected, as the paper).
+        shaft_inertia: polar moment of inertia of the shaft itself [kg m^2].
+        generator_damping: braking torque per shaft speed of the generator on this shaft
+            [N m s/rad] (0: no generator).
+    """
+
+    pinion_radius: float
+    gear_radius: float
+    module: float
+    face_width: float
+    pressure_angle_deg: float = 20.0
+    flywheel_mass: float | None = None
+    flywheel_thickness: float | None = None
+    density: float | None = None
+    pinion_mass: float = 0.0
+    shaft_inertia: float = 0.0
+    generator_damping: float = 0.0
+
+    def __post_init__(self) -> None:
+        self._validate("stage")
+
+    def _validate(self, where: str) -> None:
+        check_positive(f"{where}.pinion_radius", self.pinion_radius)
+        check_positive(f"{where}.gear_radius", self.gear_radius)
+        if self.gear_radius <= self.pinion_radius:
+            raise InputError(
+                f"{where}.gear_radius = {self.gear_radius:g} m: must be larger than "
+                f"its pinion_radius = {self.pinion_radius:g} m"
+            )
+        check_positive(f"{where}.module", self.module)
+        check_positive(f"{where}.face_width", self.face_width)
+        angle = check_finite(f"{where}.pressure_angle_deg", self.pressure_angle_deg)
+        if not 10.0 <= angle <= 35.0:
+            raise InputError(f"{where}.pressure_angle_deg = {angle:g}: allowed 10 to 35 degrees")
+        by_mass = self.flywheel_mass is not None
+        by_geometry = self.flywheel_thickness is not None or self.density is not None
+        if by_mass == by_geometry:
+            raise InputError(
+                f"{where}: give either flywheel_mass, or flywheel_thickness with material "
+                "or density (not both, not neither)"
+            )
+        if by_mass:
+            check_positive(f"{where}.flywheel_mass", self.flywheel_mass)
+        else:
+            if self.flywheel_thickness is None or self.density is None:
+                raise InputError(
+                    f"{where}: flywheel_thickness needs material or density, and the reverse"
+                )
+            check_positive(f"{where}.flywheel_thickness", self.flywheel_thickness)
+            check_positive(f"{where}.density", self.density)
+        check_nonnegative(f"{where}.pinion_mass", self.pinion_mass)
+        check_nonnegative(f"{where}.shaft_inertia", self.shaft_inertia)
+        check_nonnegative(f"{where}.generator_damping", self.generator_damping)
+
+    @property
+    def wheel_mass(self) -> float:
+        """Mass of the gearwheel/flywheel disk [kg]."""
+        if self.flywheel_mass is not None:
+            return float(self.flywheel_mass)
+        return float(self.density * math.pi * self.gear_radius**2 * self.flywheel_thickness)
+
+    @property
+    def wheel_inertia(self) -> float:
+        """I_j = mW_j R_j^2 / 2 [kg m^2], a uniform disk (eq 20)."""
+        return 0.5 * self.wheel_mass * self.gear_radius**2
+
+    @property
+    def pinion_inertia(self) -> float:
+        """Pinion as a uniform disk of its pitch radius [kg m^2]."""
+        return 0.5 * self.pinion_mass * self.pinion_radius**2
+
+    @property
+    def shaft_total_inertia(self) -> float:
+        """Everything turning with shaft j: wheel + pinion + shaft [kg m^2]."""
+        return self.wheel_inertia + self.pinion_inertia + self.shaft_inertia
+
+    @property
+    def pinion_teeth(self) -> float:
+        """z = 2 rho / module (whole for valid hardware)."""
+        return 2.0 * self.pinion_radius / self.module
+
+
+@dataclasses.dataclass(frozen=True)
+class Chain:
+    """A rack-driven chain of stages, with its clutch and generator mode."""
+
+    stages: tuple[Stage, ...]
+    name: str = "chain"
+    clutch: ClutchKind = ClutchKind.NONE
+    sense: Sense | None = None
+    generator: GeneratorMode = GeneratorMode.NONE
+
+    def __post_init__(self) -> None:
+        self._validate(f"chain '{self.name}'")
+
+    def _validate(self, where: str) -> None:
+        if not self.stages:
+            raise InputError(f"{where}.stage: a chain needs at least one stage")
+        if self.clutch is ClutchKind.ONE_WAY and self.sense is None:
+            raise InputError(f"{where}.sense: a one-way clutch needs sense = 'positive' or 'negative'")
+        if self.clutch is ClutchKind.NONE and self.sense is not None:
+            raise InputError(f"{where}.sense = '{self.sense.value}': only a one-way clutch has a sense")
+        for j, stage in enumerate(self.stages):
+            stage._validate(f"{where}.stage[{j}]")
+            _check_teeth(f"{where}.stage[{j}].pinion_radius", stage.pinion_radius, stage.module)
+            if j + 1 < len(self.stages):
+                _check_teeth(
+                    f"{where}.stage[{j}].gear_radius",
+                    stage.gear_radius,
+                    self.stages[j + 1].module,
+                    note=f" (it meshes with stage[{j + 1}]'s pinion)",
+                )
+
+    @property
+    def shaft_speed_ratios(self) -> np.ndarray:
+        """theta_j' / u' for each shaft, (n_stages,) [rad/m]: eqs 1, 10, 17."""
+        ratios = np.empty(len(self.stages))
+        ratio = 1.0 / self.stages[0].pinion_radius  # eq 1
+        for j, stage in enumerate(self.stages):
+            ratios[j] = ratio
+            if j + 1 < len(self.stages):
+                ratio *= stage.gear_radius / self.stages[j + 1].pinion_radius  # eq 10
+        return ratios
+
+    @property
+    def rotational_mass(self) -> float:
+        """M_R [kg]: kinetic energy of the chain = M_R u'^2 / 2 (eq 20, with pinions)."""
+        inertias = np.array([s.shaft_total_inertia for s in self.stages])
+        return float(np.sum(inertias * self.shaft_speed_ratios**2))
+
+    @property
+    def generator_damping_equivalent(self) -> float:
+        """Translational damping of the chain's generators seen at the rack [N s/m]."""
+        damping = np.array([s.generator_damping for s in self.stages])
+        return float(np.sum(damping * self.shaft_speed_ratios**2))
+
+
+def _check_teeth(field: str, radius: float, module: float, note: str = "") -> None:
+    teeth = 2.0 * radius / module
+    if abs(teeth - round(teeth)) > _TEETH_TOLERANCE * max(1.0, teeth):
+        raise InputError(
+            f"{field} = {radius:g} m: gives {teeth:.4g} teeth at module {module:g} m{note}; "
+            "allowed: a pitch radius of module * z / 2 for whole z"
+        )
+    if round(teeth) < MIN_TEETH:
+        raise InputError(
+            f"{field} = {radius:g} m: gives {round(teeth)} teeth at module {module:g} m{note}; "
+            f"allowed: at least {MIN_TEETH} teeth"
+        )
+
+
+@dataclasses.dataclass(frozen=True)
+class Hardware:
+    """A storey protected by flywheel chains on a support frame.
+
+    Derived quantities (sigma, M_R, lambda_, tau_f, N, T0) are properties: there is one
+    source of truth, this description.
+    """
+
+    storey: Storey
+    frame: Frame = Frame()
+    chains: tuple[Chain, ...] = ()
+    name: str = "hardware"
+
+    @property
+    def configuration(self) -> Configuration:
+        """Which of the paper's reduced models describe these chains."""
+        if not self.chains:
+            return Configuration.BARE
+        if all(c.clutch is ClutchKind.NONE for c in self.chains):
+            return Configuration.SINGLE
+        if (
+            len(self.chains) == 2
+            and all(c.clutch is ClutchKind.ONE_WAY for c in self.chains)
+            and self.chains[0].sense is not self.chains[1].sense
+        ):
+            return Configuration.PAIR
+        return Configuration.OTHER
+
+    @property
+    def rotational_mass(self) -> float:
+        """M_R [kg] of what resists the motion at a time (eq 20).
+
+        Chains without clutches act together (their M_R add up); in a ratcheted pair one
+        chain is engaged at a time, and both must have the same M_R for eqs 26-27 to apply.
+        """
+        configuration = self.configuration
+        if configuration is Configuration.BARE:
+            return 0.0
+        if configuration is Configuration.SINGLE:
+            return sum(c.rotational_mass for c in self.chains)
+        if configuration is Configuration.PAIR:
+            front, back = (c.rotational_mass for c in self.chains)
+            if abs(front - back) > 1e-9 * max(front, back):
+                raise InputError(
+                    f"chains '{self.chains[0].name}' and '{self.chains[1].name}': rotational "
+                    f"masses {front:.6g} kg and {back:.6g} kg differ; the paper's pair "
+                    "(eqs 26-27) needs equal chains"
+                )
+            return front
+        raise InputError(
+            "chains: " + ", ".join(f"'{c.name}' ({c.clutch.value})" for c in self.chains)
+            + ": no reduced model of the paper fits; allowed: chains without clutch, or two "
+            "one-way chains of opposite senses"
+        )
+
+    @property
+    def sigma(self) -> float:
+        """sigma = M_R / m [-] (eq 20)."""
+        return self.rotational_mass / self.storey.mass
+
+    @property
+    def T0(self) -> float:  # noqa: N802 (the paper's name)
+        """Natural period of the storey without the inerter [s]."""
+        return self.storey.period
+
+    @property
+    def lambda_(self) -> float:
+        """lambda = sqrt(M_R / kf) [s], the retardation time (eq 39); 0 on a rigid frame."""
+        if self.frame.kind is FrameKind.RIGID:
+            return 0.0
+        return math.sqrt(self.rotational_mass / self.frame.stiffness)
+
+    @property
+    def tau_f(self) -> float:
+        """tau_f = cf / kf [s], the relaxation time; 0 on a rigid frame."""
+        if self.frame.kind is FrameKind.RIGID:
+            return 0.0
+        return self.frame.damping / self.frame.stiffness
+
+    @property
+    def N(self) -> float:  # noqa: N802 (the paper's name)
+        """N = kf / k [-] (eq 41); inf on a rigid frame."""
+        return self.frame.stiffness / self.storey.stiffness
+
+    def summary(self) -> dict[str, float | str]:
+        """The derived quantities, by name, in SI units."""
+        out: dict[str, float | str] = {
+            "name": self.name,
+            "configuration": self.configuration.value,
+            "m [kg]": self.storey.mass,
+            "k [N/m]": self.storey.stiffness,
+            "T0 [s]": self.T0,
+            "zeta [-]": self.storey.damping_ratio,
+            "frame": self.frame.kind.value,
+        }
+        if self.configuration is not Configuration.OTHER:
+            out["M_R [kg]"] = self.rotational_mass
+            out["sigma [-]"] = self.sigma
+            if self.frame.kind is FrameKind.FLEXIBLE:
+                out["kf [N/m]"] = self.frame.stiffness
+                out["cf [N s/m]"] = self.frame.damping
+                out["N = kf/k [-]"] = self.N
+                out["lambda [s]"] = self.lambda_
+                out["lambda/T0 [-]"] = self.lambda_ / self.T0
+                out["tau_f [s]"] = self.tau_f
+                out["tau_f/T0 [-]"] = self.tau_f / self.T0
+        for chain in self.chains:
+            ratios = chain.shaft_speed_ratios
+            out[f"chain '{chain.name}' M_R [kg]"] = chain.rotational_mass
+            out[f"chain '{chain.name}' last shaft speed / u' [rad/m]"] = float(ratios[-1])
+        return out
+
+
+# ----------------------------------------------------------------------------- TOML
+
+_TOP_KEYS = {"name", "storey", "frame", "chain"}
+_STOREY_KEYS = {"mass", "stiffness", "period", "damping_ratio"}
+_FRAME_KEYS = {"kind", "stiffness", "damping", "mass"}
+_CHAIN_KEYS = {"name", "clutch", "sense", "generator", "stage"}
+_STAGE_KEYS = {f.name for f in dataclasses.fields(Stage)} | {"material"}
+
+
+def load_hardware(path: str | pathlib.Path) -> Hardware:
+    """Reads a hardware TOML file; raises InputError naming the file and the field."""
+    path = pathlib.Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as error:
+        raise InputError(f"{path}: cannot read the hardware file ({error.strerror})") from None
+    return parse_hardware(text, source=str(path), default_name=path.stem)
+
+
+def parse_hardware(text: str, *, source: str = "<string>", default_name: str = "hardware") -> Hardware:
+    """Parses the TOML text of a hardware file (see the module docstring)."""
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as error:
+        raise InputError(f"{source}: not valid TOML ({error})") from None
+    try:
+        return _hardware_from_dict(data, default_name)
+    except InputError as error:
+        raise InputError(f"{source}: {error}") from None
+
+
+def _known(table: Any, where: str, allowed: set[str]) -> dict[str, Any]:
+    if not isinstance(table, dict):
+        raise InputError(f"{where}: expected a table, got {table!r}")
+    unknown = sorted(set(table) - allowed)
+    if unknown:
+        raise InputError(
+            f"{where}: unknown key '{unknown[0]}'; allowed: {', '.join(sorted(allowed))}"
+        )
+    return table
+
+
+def _enum(kind: type[enum.Enum], field: str, value: Any) -> Any:
+    try:
+        return kind(value)
+    except ValueError:
+        allowed = ", ".join(repr(m.value) for m in kind)
+        raise InputError(f"{field} = {value!r}: allowed {allowed}") from None
+
+
+def _name(field: str, value: Any) -> str:
+    if not isinstance(value, str) or not value.strip() or not value.replace("-", "").replace("_", "").isalnum():
+        raise InputError(f"{field} = {value!r}: expected a name of letters, digits, '-' and '_'")
+    return value
+
+
+def _hardware_from_dict(data: dict[str, Any], default_name: str) -> Hardware:
+    _known(data, "top level", _TOP_KEYS)
+    name = _name("name", data.get("name", default_name))
+    if "storey" not in data:
+        raise InputError("[storey]: missing; the storey's mass and stiffness or period are required")
+    storey_t = _known(data["storey"], "[storey]", _STOREY_KEYS)
+    if "mass" not in storey_t:
+        raise InputError("storey.mass: missing (kg)")
+    mass = check_positive("storey.mass", storey_t["mass"])
+    if ("stiffness" in storey_t) == ("period" in storey_t):
+        raise InputError("[storey]: give exactly one of stiffness (N/m) and period (s)")
+    if "period" in storey_t:
+        period = check_positive("storey.period", storey_t["period"])
+        stiffness = mass * (2.0 * math.pi / period) ** 2
+    else:
+        stiffness = check_positive("storey.stiffness", storey_t["stiffness"])
+    storey = Storey(mass, stiffness, check_nonnegative("storey.damping_ratio", storey_t.get("damping_ratio", 0.0)))
+
+    frame_t = _known(data.get("frame", {"kind": "rigid"}), "[frame]", _FRAME_KEYS)
+    kind = _enum(FrameKind, "frame.kind", frame_t.get("kind", "rigid"))
+    frame_mass = check_nonnegative("frame.mass", frame_t.get("mass", 0.0))
+    if kind is FrameKind.RIGID:
+        extra = sorted(set(frame_t) & {"stiffness", "damping"})
+        if extra:
+            raise InputError(f"frame.{extra[0]}: a rigid frame takes no {extra[0]}; use kind = 'flexible'")
+        frame = Frame(kind, mass=frame_mass)
+    else:
+        if "stiffness" not in frame_t:
+            raise InputError("frame.stiffness: missing (N/m) for kind = 'flexible'")
+        frame = Frame(
+            kind,
+            check_positive("frame.stiffness", frame_t["stiffness"]),
+            check_nonnegative("frame.damping", frame_t.get("damping", 0.0)),
+            frame_mass,
+        )
+
+    chains_t = data.get("chain", [])
+    if not isinstance(chains_t, list):
+        raise InputError("chain: expected [[chain]] tables")
+    chains = []
+    for i, chain_t in enumerate(chains_t):
+        where = f"chain[{i}]"
+        _known(chain_t, where, _CHAIN_KEYS)
+        stages = []
+        stages_t = chain_t.get("stage", [])
+        if not isinstance(stages_t, list) or not stages_t:
+            raise InputError(f"{where}.stage: a chain needs at least one [[chain.stage]]")
+        for j, stage_t in enumerate(stages_t):
+            stages.append(_stage_from_dict(stage_t, f"{where}.stage[{j}]"))
+        clutch = _enum(ClutchKind, f"{where}.clutch", chain_t.get("clutch", "none"))
+        sense = _enum(Sense, f"{where}.sense", chain_t["sense"]) if "sense" in chain_t else None
+        chain = _construct(
+            Chain,
+            where,
+            stages=tuple(stages),
+            name=_name(f"{where}.name", chain_t.get("name", f"chain{i}")),
+            clutch=clutch,
+            sense=sense,
+            generator=_enum(GeneratorMode, f"{where}.generator", chain_t.get("generator", "none")),
+        )
+        chains.append(chain)
+    names = [c.name for c in chains]
+    if len(set(names)) != len(names):
+        raise InputError(f"chain.name: names must differ, got {names}")
+    return Hardware(storey, frame, tuple(chains), name)
+
+
+def _stage_from_dict(stage_t: Any, where: str) -> Stage:
+    _known(stage_t, where, _STAGE_KEYS)
+    for key in ("pinion_radius", "gear_radius", "module", "face_width"):
+        if key not in stage_t:
+            raise InputError(f"{where}.{key}: missing")
+    values = {k: v for k, v in stage_t.items() if k != "material"}
+    if "material" in stage_t:
+        if "density" in stage_t:
+            raise InputError(f"{where}: give material or density, not both")
+        material = stage_t["material"]
+        if material not in MATERIALS:
+            raise InputError(
+                f"{where}.material = {material!r}: allowed {', '.join(map(repr, MATERIALS))}"
+            )
+        values["density"] = MATERIALS[material]
+    for key, value in values.items():
+        check_finite(f"{where}.{key}", value)
+    fields = {f.name: f.default for f in dataclasses.fields(Stage) if f.name not in values}
+    fields.update({k: float(v) for k, v in values.items()})
+    return _construct(Stage, where, **fields)
+
+
+def _construct(cls: type, where: str, **fields: Any) -> Any:
+    """Builds a frozen description, validating with the file's field path in messages."""
+    obj = cls.__new__(cls)
+    for key, value in fields.items():
+        object.__setattr__(obj, key, value)
+    obj._validate(where)
+    return obj
+
+
+def _number(value: float) -> str:
+    return repr(float(value))
+
+
+def to_toml(hardware: Hardware, *, header: str = "") -> str:
+    """The hardware as TOML text that `parse_hardware` reads back to an equal object."""
+    lines = [f"# {line}" if line else "#" for line in header.splitlines()]
+    if lines:
+        lines.append("")
+    lines += [f'name = "{hardware.name}"', "", "[storey]"]
+    storey = hardware.storey
+    lines += [
+        f"mass = {_number(storey.mass)}  # kg",
+        f"stiffness = {_number(storey.stiffness)}  # N/m (T0 = {storey.period:.6g} s)",
+        f"damping_ratio = {_number(storey.damping_ratio)}",
+        "",
+        "[frame]",
+        f'kind = "{hardware.frame.kind.value}"',
+    ]
+    if hardware.frame.kind is FrameKind.FLEXIBLE:
+        lines += [
+            f"stiffness = {_number(hardware.frame.stiffness)}  # N/m",
+            f"damping = {_number(hardware.frame.damping)}  # N s/m",
+        ]
+    lines.append(f"mass = {_number(hardware.frame.mass)}  # kg")
+    for chain in hardware.chains:
+        lines += ["", "[[chain]]", f'name = "{chain.name}"', f'clutch = "{chain.clutch.value}"']
+        if chain.sense is not None:
+            lines.append(f'sense = "{chain.sense.value}"')
+        lines.append(f'generator = "{chain.generator.value}"')
+        for stage in chain.stages:
+            lines += ["", "[[chain.stage]]"]
+            for field in dataclasses.fields(Stage):
+                value = getattr(stage, field.name)
+                if value is None:
+                    continue
+                lines.append(f"{field.name} = {_number(value)}")
+    return "\n".join(lines) + "\n"
