@@ -148,21 +148,33 @@ def _windows(motion: GroundMotion, t_end: float) -> list[tuple[float, float, flo
         if 0.0 < mark < t_end:
             marks.add(float(mark))
     marks = sorted(marks)
+    # A record's kinks must each be stepped on; a smooth analytic pulse only must not be
+    # stepped over, the error control of the integrator does the rest.
+    max_step = motion.max_step if isinstance(motion, Record) else (motion.end_time - motion.start_time) / 50.0
     out = []
     for a, b in zip(marks[:-1], marks[1:]):
         inside = b > start and a < end
-        out.append((a, b, motion.max_step if inside else np.inf))
+        out.append((a, b, max_step if inside else np.inf))
     return out
 
 
 def _first_motion_time(motion: GroundMotion) -> float:
-    """Where the response starts; before it the storey is at rest."""
+    """Where the response starts; before it the storey is at rest.
+
+    A record starts at its first non-zero sample. An analytic pulse starts where |ag|
+    first reaches 1e-9 of its peak: before that the response is far below the
+    integrator's tolerance, and the switching rule of the pair must not be decided on
+    numbers that are only noise (a Ricker tail is 1e-36 of its peak at t = 0).
+    """
     if isinstance(motion, Record):
         nonzero = np.flatnonzero(motion.samples)
         if nonzero.size == 0:
             raise InputError(f"record {motion.name}: all samples are zero")
         return max(0.0, (nonzero[0] - 1) * motion.time_step)
-    return max(0.0, motion.start_time)
+    start = max(0.0, motion.start_time)
+    grid = np.linspace(start, max(start, motion.end_time), 20001)
+    significant = np.flatnonzero(np.abs(motion.acceleration(grid)) >= 1e-9 * motion.peak)
+    return float(grid[max(significant[0] - 1, 0)]) if significant.size else start
 
 
 class _System:
@@ -190,8 +202,9 @@ class _System:
         self.switching = model in (ReducedModel.PAIR, ReducedModel.FLEXIBLE_PAIR)
         self.n_states = {ReducedModel.FLEXIBLE: 4, ReducedModel.FLEXIBLE_PAIR: 4, ReducedModel.MAXWELL: 3}.get(model, 2)
 
-    def ag(self, t: float) -> float:
-        return float(self.motion.acceleration(t))
+    def ag(self, t):
+        value = self.motion.acceleration(t)
+        return float(value) if np.ndim(value) == 0 else value
 
     def a0(self, t: float, y: np.ndarray) -> float:
         """Acceleration of the storey without its device: -ag - 2 zeta w0 u' - w0^2 u."""
@@ -204,7 +217,7 @@ class _System:
         if model is ReducedModel.SINGLE:
             return a0 / (1.0 + self.sigma)  # eq 15
         if model is ReducedModel.PAIR:
-            return a0 / (1.0 + self.sigma) if engaged else a0  # eq 26
+            return a0 / (1.0 + self.sigma * engaged)  # eq 26 (engaged: eps, scalar or array)
         if model is ReducedModel.DAMPER:
             return a0 - 2.0 * self.zeta_d * self.w0 * y[1]  # eq 28
         # eq 43 (inerter, F1/m = y[2]) and eq 44 (Maxwell damper, Fd/m = y[2])
@@ -248,7 +261,7 @@ class _System:
         if model is ReducedModel.SINGLE:
             return self.sigma * self.accel(t, y, engaged)  # eq 24
         if model is ReducedModel.PAIR:
-            return self.sigma * self.accel(t, y, engaged) if engaged else 0.0  # eq 25
+            return self.sigma * engaged * self.accel(t, y, engaged)  # eq 25
         if model is ReducedModel.DAMPER:
             return 2.0 * self.zeta_d * self.w0 * y[1]  # eq 28, Fd / m
         return y[2]
@@ -261,18 +274,15 @@ class _System:
             y[3] = self.cf_m * self.a0(t, y)  # F1' = cf u'' with F1 = 0
         return y
 
-    def chain_energy(self, y: np.ndarray) -> float:
-        """Energy held by an engaged chain and its frame, per unit storey mass [J/kg].
-
-        Released (harvested, in the idealisation) when the chain disengages or restarts.
-        On a flexible frame it is known for an undamped frame only (cf = 0: uf = F1/kf);
-        with cf > 0 it is reported as NaN.
-        """
+    def chain_energy(self, t: float, y: np.ndarray) -> float:
+        """Energy held by an engaged chain and its frame, per unit storey mass [J/kg]."""
         if self.model is ReducedModel.PAIR:
             return 0.5 * self.sigma * y[1] ** 2
-        if self.cf_m > 0.0:
-            return math.nan
-        uf, uf_rate = y[2] / self.kf_m, y[3] / self.kf_m
+        # Massless frame: F1 = kf uf + cf uf' (eq 33) and F1 = M_R (u'' - uf'') (eq 35).
+        f, f_rate = y[2], y[3]
+        uf_acc = self.accel(t, y, True) - f / self.sigma
+        uf_rate = (f_rate - self.cf_m * uf_acc) / self.kf_m
+        uf = (f - self.cf_m * uf_rate) / self.kf_m
         return 0.5 * self.sigma * (y[1] - uf_rate) ** 2 + 0.5 * self.kf_m * uf**2
 
 
@@ -289,8 +299,8 @@ def _integrate(system: _System, t_out: np.ndarray, t_first: float):
     t = t_first
     engaged = True
     switches = 0
-    released = 0.0  # energy of chains at their release, per unit mass
-    released_out = np.zeros(n)
+    harvested = 0.0  # energy taken out by the switching chains, per unit mass
+    harvested_out = np.zeros(n)
     directions = [0.0, 0.0]
     if system.switching:
         engaged, directions = _after_event(system, t, y, zero_v=True, zero_a=False)
@@ -311,9 +321,12 @@ def _integrate(system: _System, t_out: np.ndarray, t_first: float):
             mask = (t_out > t) & (t_out <= w_end)
             if filled == 0 and t_out[0] == t:
                 mask[0] = True
+            t_eval = t_out[mask]
+            if not t_eval.size or t_eval[-1] < w_end:
+                t_eval = np.append(t_eval, w_end)  # the state where the window ends
             sol = solve_ivp(
                 lambda tt, yy, e=engaged: system.rhs(tt, yy, e),
-                (t, w_end), y, method="DOP853", t_eval=t_out[mask], rtol=RTOL, atol=atol,
+                (t, w_end), y, method="DOP853", t_eval=t_eval, rtol=RTOL, atol=atol,
                 max_step=max_step, events=events or None,
             )
             if sol.status == -1:
@@ -321,10 +334,12 @@ def _integrate(system: _System, t_out: np.ndarray, t_first: float):
                     f"{system.model.equations}: the integrator failed at t = {sol.t[-1]:.6g} s "
                     f"({sol.message}); check the hardware for extreme ratios (e.g. lambda/T0 < 1e-4)"
                 )
-            k = sol.y.shape[1]
-            states[filled:filled + k] = sol.y.T
+            y_steps = np.asarray(sol.y).reshape(system.n_states, -1)
+            t_steps = np.asarray(sol.t)
+            k = min(int(np.searchsorted(t_out, t_steps[-1], side="right")) - filled, y_steps.shape[1]) if t_steps.size else 0
+            states[filled:filled + k] = y_steps[:, :k].T
             engaged_out[filled:filled + k] = engaged
-            released_out[filled:filled + k] = released
+            harvested_out[filled:filled + k] = harvested
             filled += k
             if sol.status == 1:  # an event: u' or u'' crossed zero
                 which = 0 if sol.t_events[0].size else 1
@@ -345,20 +360,23 @@ def _integrate(system: _System, t_out: np.ndarray, t_first: float):
                 candidate = system.restart(t_event, y_event) if restarts else y_event
                 engaged, directions = _after_event(system, t_event, candidate, zero_v=which == 0, zero_a=which == 1)
                 y = candidate if engaged else _disengaged(system, y_event)
+                # The idealisation's harvest: what a chain holds when it lets go, less what
+                # it must hold when it takes hold again (its flywheels turning with the rack).
                 if was_engaged and (restarts or not engaged):
-                    released += system.chain_energy(y_event)
+                    harvested += system.chain_energy(t_event, y_event)
                     switches += 1
-                elif engaged and not was_engaged:
-                    switches += 1
+                if engaged and (restarts or not was_engaged):
+                    harvested -= system.chain_energy(t_event, y)
+                    switches += 0 if was_engaged else 1
                 t = t_event
             else:
-                y = sol.y[:, -1].copy() if sol.y.size else y
+                y = y_steps[:, -1].copy()
                 t = w_end
                 if not system.switching:
                     directions = [0.0, 0.0]
     if filled != n:
         raise NumericalError(f"{system.model.equations}: filled {filled} of {n} samples; report this as a bug")
-    return states, engaged_out, switches, released_out
+    return states, engaged_out, switches, harvested_out
 
 
 def _disengaged(system: _System, y: np.ndarray) -> np.ndarray:
@@ -428,11 +446,11 @@ def simulate_reduced(
     _check_model(hardware, model, zeta_d)
     t_out = _time_grid(hardware, motion, duration, dt)
     system = _System(hardware, motion, model, zeta_d)
-    states, engaged, switches, released = _integrate(system, t_out, _first_motion_time(motion))
+    states, engaged, switches, harvested = _integrate(system, t_out, _first_motion_time(motion))
     m = system.m
     u, v = states[:, 0], states[:, 1]
-    a = np.array([system.accel(t, y, e) for t, y, e in zip(t_out, states, engaged)])
-    f = np.array([system.frame_force(t, y, e) for t, y, e in zip(t_out, states, engaged)])
+    a = system.accel(t_out, states.T, engaged) * np.ones(len(t_out))
+    f = system.frame_force(t_out, states.T, engaged) * np.ones(len(t_out))
     ag = np.asarray(motion.acceleration(t_out), dtype=float)
     if not np.all(np.isfinite(states)):
         raise NumericalError(f"{model.equations}: the response is not finite; check the hardware and motion")
@@ -440,7 +458,7 @@ def simulate_reduced(
     if model in (ReducedModel.FLEXIBLE, ReducedModel.FLEXIBLE_PAIR):
         extra["F1_rate [N/s]"] = states[:, 3] * m
     if system.switching:
-        extra["released_energy [J]"] = released * m
+        extra["harvested_energy [J]"] = harvested * m
     return Response(
         t=t_out, u=u, v=v, a=a, ag=ag, frame_force=f * m,
         model=model.equations, engine=Engine.REDUCED, hardware=hardware.name, motion=motion.label,

@@ -1,0 +1,319 @@
+"""The paper's figures from the reduced models: Fig. 4, Fig. 6 and Fig. 8, and its findings.
+
+Each `fig*` function computes its data, writes a PNG and a CSV into a folder, and returns
+the data so that `findings` can check the paper's claims on it.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import enum
+import pathlib
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from inerter.design import STANDARD_GRAVITY, design  # noqa: E402
+from inerter.motions import SinePulse  # noqa: E402
+from inerter.reduced import ReducedModel, simulate_reduced  # noqa: E402
+from inerter.response import Response, write_atomically  # noqa: E402
+from inerter.spectra import DesignFamily, PulseSpectrum, pulse_spectrum  # noqa: E402
+
+__all__ = ["Finding", "fig4", "fig6", "fig8", "findings", "format_findings", "write_findings"]
+
+SIGMAS = (0.5, 1.0)
+DAMPER_ZETAS_FIG6 = (0.1, 0.2, 0.3)
+DAMPER_ZETAS_FIG8 = (0.1, 0.3)
+LAMBDA_RATIOS = (0.01, 0.02, 0.04)
+FIG8_ZETA = 0.02
+FIG8_TAU_RATIO = 0.01
+_AXES = ("peak_total_acc/ap", "peak_u/(ap(Tp/2pi)^2)", "peak_frame_force/(m ap)")
+_YLABELS = ("$S_a / a_p$", r"$S_d / (a_p (T_p/2\pi)^2)$", "$F_{max} / (m a_p)$")
+
+
+def _save(fig: plt.Figure, path: pathlib.Path) -> None:
+    with write_atomically(path, "wb") as handle:
+        fig.savefig(handle, format="png", dpi=110)
+    plt.close(fig)
+
+
+# --------------------------------------------------------------------------- Fig. 4
+
+def fig4(out_dir: pathlib.Path, *, sigma: float = 1.0) -> dict[str, Response]:
+    """Fig. 4: T0 = 1 s, one-sine pulse ap = 0.5 g, Tp = 0.5 s; single inerter and pair."""
+    motion = SinePulse(0.5 * STANDARD_GRAVITY, 0.5, 0.0)
+    responses = {
+        "single": simulate_reduced(design(1.0, sigma), motion, duration=4.0, dt=1e-3),
+        "pair": simulate_reduced(design(1.0, sigma, pair=True), motion, duration=4.0, dt=1e-3),
+    }
+    fig, axes = plt.subplots(4, 2, figsize=(10, 9), sharex=True)
+    m = 1.0e5
+    for col, (key, r) in enumerate(responses.items()):
+        rows = (
+            (r.u * 100, "u [cm]"),
+            (r.v, "u' [m/s]"),
+            (r.frame_force / (m * STANDARD_GRAVITY), "$F_1 / (m g)$"),
+            (r.total_acc / STANDARD_GRAVITY, "$\\ddot u + \\ddot u_g$ [g]"),
+        )
+        # Shade where the chain drives the storey: its force -F1 acts along u'.
+        driving = (r.frame_force * r.v) < 0.0
+        for ax, (y, label) in zip(axes[:, col], rows):
+            ax.plot(r.t, y, color="k", lw=1.2)
+            ax.axhline(0.0, color="0.6", lw=0.6)
+            ax.fill_between(r.t, 0, 1, where=driving, transform=ax.get_xaxis_transform(),
+                            color="tab:red", alpha=0.15, lw=0)
+            ax.set_ylabel(label)
+            ax.grid(alpha=0.3)
+        axes[0, col].set_title(
+            f"{'Single inerter (eq 15)' if key == 'single' else 'Ratcheted pair (eqs 26-27)'}, sigma = {sigma:g}"
+        )
+        axes[-1, col].set_xlabel("t [s]")
+    fig.suptitle("Fig. 4: T0 = 1.0 s, one-sine pulse ap = 0.5 g, Tp = 0.5 s "
+                 "(shaded: the flywheels drive the storey)")
+    fig.tight_layout()
+    _save(fig, out_dir / "fig4.png")
+    header = []
+    columns = []
+    for key, r in responses.items():
+        for name, values in r.columns().items():
+            if name == "t" and columns:
+                continue
+            header.append(name if name == "t" else f"{key}_{name}")
+            columns.append(values)
+    with write_atomically(out_dir / "fig4.csv") as handle:
+        handle.write("# Fig. 4 time histories, SI units (m, m/s, m/s^2, N); storey m = 1e5 kg\n")
+        handle.write(",".join(header) + "\n")
+        np.savetxt(handle, np.column_stack(columns), delimiter=",", fmt="%.9g")
+    return responses
+
+
+# ------------------------------------------------------------------ Figs. 6 and 8
+
+def _spectra(families: dict[str, DesignFamily], ratios: np.ndarray, jobs: int, progress: bool) -> dict[str, PulseSpectrum]:
+    return {key: pulse_spectrum(f, ratios, jobs=jobs, progress=progress) for key, f in families.items()}
+
+
+def _plot_spectra(path: pathlib.Path, title: str, panels: dict[str, dict[str, PulseSpectrum]]) -> None:
+    fig, axes = plt.subplots(3, len(panels), figsize=(5.2 * len(panels), 9.5), sharex=True, squeeze=False)
+    for col, (panel_title, spectra) in enumerate(panels.items()):
+        for key, spectrum in spectra.items():
+            data = spectrum.normalized()
+            family = spectrum.family
+            if family.model in (ReducedModel.DAMPER, ReducedModel.MAXWELL):
+                style = dict(ls="--", lw=1.2)
+            elif family.sigma == 0.0:
+                style = dict(ls=":", lw=1.2, color="0.4")
+            else:
+                style = dict(ls="-", lw=1.5)
+            for row, axis in enumerate(_AXES):
+                axes[row, col].plot(data["T0/Tp"], data[axis], label=family.label, **style)
+        axes[0, col].set_title(panel_title)
+        axes[-1, col].set_xlabel("$T_0 / T_p$")
+        for row in range(3):
+            axes[row, col].set_ylabel(_YLABELS[row])
+            axes[row, col].grid(alpha=0.3)
+            axes[row, col].set_ylim(bottom=0.0)
+    axes[0, 0].legend(fontsize=7, loc="upper right")
+    fig.suptitle(title)
+    fig.tight_layout()
+    _save(fig, path)
+
+
+def _write_spectra_csv(path: pathlib.Path, title: str, spectra: dict[str, PulseSpectrum]) -> None:
+    first = next(iter(spectra.values()))
+    header = ["T0/Tp"]
+    columns = [first.period_ratio]
+    for key, spectrum in spectra.items():
+        data = spectrum.normalized()
+        for axis in _AXES:
+            header.append(f"{key}:{axis}")
+            columns.append(data[axis])
+    with write_atomically(path) as handle:
+        handle.write(f"# {title}; symmetric Ricker pulse, ap = {first.ap:.6g} m/s^2, Tp = {first.Tp:g} s, "
+                     f"m = {first.mass:g} kg; values are normalised as their headers say\n")
+        handle.write(",".join(header) + "\n")
+        np.savetxt(handle, np.column_stack(columns), delimiter=",", fmt="%.9g")
+
+
+def fig6(out_dir: pathlib.Path, ratios: np.ndarray, *, jobs: int = 1, progress: bool = False) -> dict[str, PulseSpectrum]:
+    """Fig. 6: rigid frame, symmetric Ricker; left single inerter, right ratcheted pair."""
+    families = {"bare": DesignFamily(0.0, label="bare storey")}
+    for sigma in SIGMAS:
+        families[f"single_sigma{sigma:g}"] = DesignFamily(sigma, label=f"inerter sigma={sigma:g}")
+        families[f"pair_sigma{sigma:g}"] = DesignFamily(sigma, pair=True, label=f"pair sigma={sigma:g}")
+    for zeta_d in DAMPER_ZETAS_FIG6:
+        families[f"damper_zeta{zeta_d:g}"] = DesignFamily(model=ReducedModel.DAMPER, zeta_d=zeta_d,
+                                                          label=f"damper zeta_d={zeta_d:g}")
+    spectra = _spectra(families, ratios, jobs, progress)
+    left = {k: s for k, s in spectra.items() if not k.startswith("pair")}
+    right = {k: s for k, s in spectra.items() if not k.startswith("single")}
+    _plot_spectra(out_dir / "fig6.png", "Fig. 6: rigid frame, symmetric Ricker pulse",
+                  {"Single inerter (eq 15) vs damper (eq 28)": left,
+                   "Ratcheted pair (eqs 26-27) vs damper (eq 28)": right})
+    _write_spectra_csv(out_dir / "fig6.csv", "Fig. 6 spectra (rigid frame)", spectra)
+    return spectra
+
+
+def fig8(out_dir: pathlib.Path, ratios: np.ndarray, *, jobs: int = 1, progress: bool = False,
+         pair: bool = True) -> dict[str, PulseSpectrum]:
+    """Fig. 8: flexible frame (zeta = 0.02, tau_f/T0 = 0.01); left single, right pair."""
+    common = dict(zeta=FIG8_ZETA, tau_ratio=FIG8_TAU_RATIO)
+    families = {"bare": DesignFamily(0.0, zeta=FIG8_ZETA, label="bare storey, zeta=0.02")}
+    for sigma in SIGMAS:
+        for lam in LAMBDA_RATIOS:
+            families[f"single_sigma{sigma:g}_lambda{lam:g}"] = DesignFamily(
+                sigma, lambda_ratio=lam, label=f"sigma={sigma:g}, lambda/T0={lam:g}", **common)
+            if pair:
+                families[f"pair_sigma{sigma:g}_lambda{lam:g}"] = DesignFamily(
+                    sigma, lambda_ratio=lam, pair=True, label=f"pair sigma={sigma:g}, lambda/T0={lam:g}", **common)
+    for zeta_d in DAMPER_ZETAS_FIG8:
+        families[f"maxwell_zeta{zeta_d:g}"] = DesignFamily(
+            model=ReducedModel.MAXWELL, zeta_d=zeta_d, lambda_ratio=0.02, frame_sigma=1.0,
+            label=f"damper zeta_d={zeta_d:g} (frame of sigma=1, lambda/T0=0.02)", **common)
+    spectra = _spectra(families, ratios, jobs, progress)
+    panels = {"Single inerter (eqs 38-43) vs Maxwell damper (eq 44)":
+              {k: s for k, s in spectra.items() if not k.startswith("pair")}}
+    if pair:
+        panels["Ratcheted pair (eqs 52-53) vs Maxwell damper (eq 44)"] = {
+            k: s for k, s in spectra.items() if not k.startswith("single")}
+    _plot_spectra(out_dir / "fig8.png", "Fig. 8: flexible frame, zeta = 0.02, tau_f/T0 = 0.01, symmetric Ricker",
+                  panels)
+    _write_spectra_csv(out_dir / "fig8.csv", "Fig. 8 spectra (flexible frame)", spectra)
+    return spectra
+
+
+# ------------------------------------------------------------------------ findings
+
+class Verdict(enum.Enum):
+    """How far a finding of the paper holds on the computed spectra."""
+
+    YES = "yes"
+    PARTLY = "partly"
+    NO = "NO"
+
+
+@dataclasses.dataclass(frozen=True)
+class Finding:
+    """One claim of the paper, the rule that tests it, and what the reduced models give."""
+
+    claim: str
+    measured: str
+    verdict: Verdict
+
+    @property
+    def holds(self) -> bool:
+        return self.verdict is Verdict.YES
+
+
+def _where(s: PulseSpectrum, lo: float, hi: float) -> np.ndarray:
+    return (s.period_ratio > lo) & (s.period_ratio < hi)
+
+
+def _share(mask: np.ndarray) -> Verdict:
+    """YES if true on the whole band, PARTLY on at least half of it, else NO."""
+    share = float(np.mean(mask))
+    return Verdict.YES if share == 1.0 else (Verdict.PARTLY if share >= 0.5 else Verdict.NO)
+
+
+def _last_below(ratios: np.ndarray, mask: np.ndarray) -> str:
+    """The largest of `ratios` up to which `mask` holds without a break from the first."""
+    if not mask[0]:
+        return "none"
+    stop = len(mask) if mask.all() else int(np.argmin(mask))
+    return f"{ratios[stop - 1]:.2f}"
+
+
+def findings(fig6_spectra: dict[str, PulseSpectrum], fig8_spectra: dict[str, PulseSpectrum] | None = None) -> list[Finding]:
+    """Checks the paper's findings (end of equations.md) on computed spectra.
+
+    Each claim is turned into a rule stated in its row: "suppressed" means lower than the
+    bare storey (same zeta) and, for accelerations, lower than every comparison damper too.
+    """
+    out = []
+    s = fig6_spectra
+    bare = s["bare"]
+    dampers = [v for k, v in s.items() if k.startswith("damper")]
+    for sigma in SIGMAS:
+        inerter = s[f"single_sigma{sigma:g}"]
+        band = _where(bare, 1.5, np.inf)
+        ratio = inerter.peak_u[band] / bare.peak_u[band]
+        out.append(Finding(
+            f"Fig 6: sigma={sigma:g} suppresses Sd for T0/Tp > 1.5",
+            f"Sd/Sd_bare in [{ratio.min():.2f}, {ratio.max():.2f}] for 1.5 < T0/Tp <= {bare.period_ratio.max():g}",
+            _share(ratio < 1.0)))
+        band = _where(bare, 1.5, 3.0)
+        best_other = np.minimum.reduce([bare.peak_total_acc] + [d.peak_total_acc for d in dampers])
+        below = inerter.peak_total_acc[band] < best_other[band]
+        out.append(Finding(
+            f"Fig 6: sigma={sigma:g} suppresses Sa for 1.5 < T0/Tp < 3",
+            f"Sa below the bare storey's and every damper's at {np.mean(below):.0%} of the band "
+            f"(unbroken from 1.5 up to T0/Tp = {_last_below(bare.period_ratio[band], below)})",
+            _share(below)))
+    inerter, damper = s["single_sigma1"].at(2.0), s["damper_zeta0.3"].at(2.0)
+    both = inerter[_AXES[0]] < damper[_AXES[0]] and inerter[_AXES[1]] < damper[_AXES[1]]
+    out.append(Finding(
+        "Fig 6: at T0/Tp = 2, sigma=1 beats zeta_d = 0.3 in Sa and Sd",
+        f"Sa/ap {inerter[_AXES[0]]:.3f} vs {damper[_AXES[0]]:.3f}; "
+        f"Sd {inerter[_AXES[1]]:.3f} vs {damper[_AXES[1]]:.3f}",
+        Verdict.YES if both else Verdict.NO))
+    ratio = inerter[_AXES[2]] / damper[_AXES[2]]
+    out.append(Finding(
+        "Fig 6: ... but its frame force is appreciably higher (> 1.2x)",
+        f"F1/(m ap) {inerter[_AXES[2]]:.3f} vs damper Fd/(m ap) {damper[_AXES[2]]:.3f} ({ratio:.2f}x)",
+        Verdict.YES if ratio > 1.2 else Verdict.NO))
+    for sigma in SIGMAS:
+        single, pair = s[f"single_sigma{sigma:g}"], s[f"pair_sigma{sigma:g}"]
+        lower = pair.peak_u <= single.peak_u
+        out.append(Finding(
+            f"Fig 6 right: the pair (sigma={sigma:g}) lowers Sd for most of the spectrum",
+            f"pair Sd <= single Sd at {np.mean(lower):.0%} of the T0/Tp points",
+            Verdict.YES if np.mean(lower) > 0.5 else Verdict.NO))
+        gain = 1.0 - pair.peak_frame_force / np.maximum(single.peak_frame_force, 1e-300)
+        below, above = _where(single, 0.0, 2.0), _where(single, 2.0, np.inf)
+        clear = gain[below].max() > 0.10 and gain[above].max() < 0.05
+        out.append(Finding(
+            f"Fig 6 right: the pair (sigma={sigma:g}) lowers F1 only up to T0/Tp = 2",
+            f"F1 reduction up to {gain[below].max():.0%} below T0/Tp = 2, at most {gain[above].max():.1%} above "
+            "(rule: > 10 % below, < 5 % above)",
+            Verdict.YES if clear else Verdict.NO))
+    if fig8_spectra is not None:
+        s = fig8_spectra
+        bare = s["bare"]
+        band = _where(bare, 1.5, 3.0)
+        shares = {}
+        for lam in LAMBDA_RATIOS:
+            below = np.concatenate([
+                s[f"single_sigma{sigma:g}_lambda{lam:g}"].peak_total_acc[band] < bare.peak_total_acc[band]
+                for sigma in SIGMAS])
+            shares[lam] = float(np.mean(below))
+            out.append(Finding(
+                f"Fig 8: lambda/T0 = {lam:g} suppresses Sa for 1.5 < T0/Tp < 3",
+                f"Sa < Sa_bare (zeta = 0.02) at {shares[lam]:.0%} of the band, sigma = 0.5 and 1",
+                _share(below)))
+        values = [shares[lam] for lam in LAMBDA_RATIOS]
+        shrinking = values[0] >= values[1] > values[2]
+        out.append(Finding(
+            "Fig 8: that suppression holds only for stiff frames (lambda/T0 <= 0.02)",
+            "share of the band suppressed at lambda/T0 = 0.01, 0.02, 0.04: "
+            + ", ".join(f"{v:.0%}" for v in values),
+            Verdict.YES if shrinking else Verdict.NO))
+    return out
+
+
+def format_findings(rows: list[Finding]) -> str:
+    """The findings as a plain-text table."""
+    width = max(len(r.claim) for r in rows)
+    lines = [f"{'finding of the paper':<{width}}  holds   measured", "-" * (width + 60)]
+    for r in rows:
+        lines.append(f"{r.claim:<{width}}  {r.verdict.value:<6}  {r.measured}")
+    return "\n".join(lines)
+
+
+def write_findings(path: pathlib.Path, rows: list[Finding]) -> None:
+    with write_atomically(path) as handle:
+        handle.write("claim,holds,measured\n")
+        for r in rows:
+            handle.write(f"\"{r.claim}\",{r.verdict.value},\"{r.measured}\"\n")

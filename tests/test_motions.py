@@ -1,0 +1,547 @@
+"""Tests of inerter.motions: pulses, records, readers and the command-line motion spec."""
+
+from __future__ import annotations
+
+import math
+import re
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+from scipy.integrate import quad
+from scipy.optimize import brentq
+
+from inerter.errors import InputError
+from inerter.motions import (
+    ANTISYMMETRIC_RICKER_BETA,
+    G,
+    AntisymmetricRickerPulse,
+    GroundMotion,
+    Record,
+    RickerPulse,
+    SinePulse,
+    load_at2,
+    load_csv,
+    parse_motion,
+)
+
+DATA = Path(__file__).parent / "data"
+PACOIMA = DATA / "RSN77_SFERN_PUL164-hor1.AT2"
+CHINO_HILLS = DATA / "RSN8883_14383980_13849090.AT2"
+
+PULSES = [
+    RickerPulse(ap=0.5 * 9.80665, Tp=0.5, t0=1.5),
+    AntisymmetricRickerPulse(ap=0.3 * 9.80665, Tp=1.0, t0=3.0),
+]
+
+
+def raw_at2_values(path: Path) -> np.ndarray:
+    """The numbers after the 4 header lines of an .AT2 file, parsed independently of the code."""
+    lines = path.read_text().splitlines()
+    return np.array(" ".join(lines[4:]).split(), dtype=float)
+
+
+def raises_one_line(match: str):
+    """pytest.raises(InputError, match=match) whose message must also be a single line."""
+
+    class _Checker:
+        def __enter__(self):
+            self._ctx = pytest.raises(InputError, match=match)
+            self._info = self._ctx.__enter__()
+            return self._info
+
+        def __exit__(self, *exc):
+            result = self._ctx.__exit__(*exc)
+            assert "\n" not in str(self._info.value)
+            assert "\r" not in str(self._info.value)
+            return result
+
+    return _Checker()
+
+
+# --------------------------------------------------------------------------------------------
+# Pulses
+# --------------------------------------------------------------------------------------------
+
+
+def test_standard_gravity_is_9_80665():
+    assert G == 9.80665
+
+
+@pytest.mark.parametrize("pulse", PULSES, ids=lambda p: type(p).__name__)
+def test_ricker_jerk_equals_central_difference_of_acceleration(pulse):
+    t = np.linspace(pulse.start_time, pulse.end_time, 2001)
+    h = 1e-5 * pulse.Tp
+    fd = (pulse.acceleration(t + h) - pulse.acceleration(t - h)) / (2.0 * h)
+    jerk = pulse.jerk(t)
+    scale = np.max(np.abs(jerk))
+    np.testing.assert_allclose(jerk, fd, rtol=1e-6, atol=1e-6 * scale)
+
+
+def test_sine_jerk_equals_central_difference_inside_and_is_zero_outside():
+    pulse = SinePulse(ap=3.0, Tp=0.8, t0=0.4)
+    h = 1e-6
+    t = np.linspace(pulse.start_time + 2 * h, pulse.end_time - 2 * h, 1001)
+    fd = (pulse.acceleration(t + h) - pulse.acceleration(t - h)) / (2.0 * h)
+    np.testing.assert_allclose(pulse.jerk(t), fd, rtol=1e-6, atol=1e-6 * 3.0 * 2 * math.pi / 0.8)
+    outside = np.concatenate(
+        [np.linspace(-1.0, pulse.start_time, 50, endpoint=False), np.linspace(pulse.end_time, 3.0, 50)]
+    )
+    assert np.all(pulse.jerk(outside) == 0.0)
+
+
+def test_acceleration_returns_array_of_the_same_shape_as_t():
+    for motion in [*PULSES, SinePulse(1.0, 1.0), Record("r", 0.1, [0.0, 1.0, 0.0])]:
+        t = np.linspace(0.0, 2.0, 12).reshape(3, 4)
+        assert motion.acceleration(t).shape == (3, 4)
+        assert motion.jerk(t).shape == (3, 4)
+        assert isinstance(motion.acceleration(0.05), np.ndarray)
+        assert motion.acceleration(0.05).shape == () == motion.jerk(0.05).shape
+        assert isinstance(motion.jerk(0.05), np.ndarray)
+        assert motion.acceleration([0.0, 0.1]).shape == (2,)
+
+
+def test_symmetric_ricker_peak_is_ap_at_t0():
+    pulse = RickerPulse(ap=2.0, Tp=0.7, t0=2.0)
+    assert pulse.acceleration(2.0) == pytest.approx(2.0, rel=1e-15)
+    assert pulse.jerk(2.0) == 0.0
+    t = np.linspace(pulse.start_time, pulse.end_time, 100_001)
+    assert np.max(np.abs(pulse.acceleration(t))) == pytest.approx(2.0, rel=1e-12)
+    assert pulse.peak == 2.0
+
+
+def test_symmetric_ricker_first_zero_crossing_after_peak_is_at_Tp_over_sqrt2_pi():
+    ap, tp, t0 = 4.0, 0.5, 1.5
+    pulse = RickerPulse(ap, tp, t0)
+    root = brentq(lambda t: float(pulse.acceleration(t)), t0, t0 + 0.5 * tp, xtol=1e-15)
+    assert root - t0 == pytest.approx(tp / (math.sqrt(2.0) * math.pi), rel=1e-10)
+    between = np.linspace(t0, root, 1000)[:-1]
+    assert np.all(pulse.acceleration(between) > 0.0)
+
+
+@pytest.mark.parametrize("pulse", PULSES, ids=lambda p: type(p).__name__)
+def test_ricker_ground_velocity_and_displacement_vanish_after_the_window(pulse):
+    # both are derivatives of a Gaussian: the integral and double integral of ag are zero
+    start, end = pulse.start_time, pulse.end_time
+    acc = lambda t: float(pulse.acceleration(t))  # noqa: E731
+    velocity, _ = quad(acc, start, end, epsabs=1e-13, epsrel=1e-13, limit=200)
+    displacement, _ = quad(lambda t: (end - t) * acc(t), start, end, epsabs=1e-13, limit=200)
+    assert abs(velocity) < 1e-8 * pulse.ap * pulse.Tp
+    assert abs(displacement) < 1e-8 * pulse.ap * pulse.Tp**2
+
+
+@pytest.mark.parametrize("pulse", PULSES, ids=lambda p: type(p).__name__)
+def test_ricker_tail_outside_window_is_below_1e_9_ap(pulse):
+    tp = pulse.Tp
+    before = np.linspace(pulse.start_time - 10 * tp, pulse.start_time, 2001)
+    after = np.linspace(pulse.end_time, pulse.end_time + 10 * tp, 2001)
+    assert np.max(np.abs(pulse.acceleration(before))) < 1e-9 * pulse.ap
+    assert np.max(np.abs(pulse.acceleration(after))) < 1e-9 * pulse.ap
+
+
+def test_ricker_windows_are_3_Tp_symmetric_and_3_5_Tp_antisymmetric():
+    sym = RickerPulse(1.0, 0.5, 2.0)
+    anti = AntisymmetricRickerPulse(1.0, 0.5, 2.0)
+    assert (sym.start_time, sym.end_time) == pytest.approx((0.5, 3.5))
+    assert (anti.start_time, anti.end_time) == pytest.approx((0.25, 3.75))
+    assert sym.breakpoints.shape == (0,) and anti.breakpoints.shape == (0,)
+
+
+def test_antisymmetric_ricker_beta_is_about_1_3801():
+    assert ANTISYMMETRIC_RICKER_BETA == pytest.approx(1.3801, abs=5e-5)
+    x = np.linspace(0.0, 6.0, 2_000_001)
+    shape_max = np.max(np.abs((x**2 - 3.0) * x * np.exp(-(x**2) / 2.0)))
+    assert ANTISYMMETRIC_RICKER_BETA == pytest.approx(shape_max, rel=1e-10)
+
+
+def test_antisymmetric_ricker_max_abs_acceleration_over_fine_grid_equals_ap():
+    ap, tp, t0 = 2.5, 0.8, 3.0
+    pulse = AntisymmetricRickerPulse(ap, tp, t0)
+    t = np.linspace(pulse.start_time, pulse.end_time, 2_000_001)
+    ag = pulse.acceleration(t)
+    assert np.max(np.abs(ag)) == pytest.approx(ap, rel=1e-6)
+    assert pulse.peak == ap
+    # eq 30: a positive lobe before t0, a negative one after, zero at t0
+    assert t[np.argmax(ag)] < t0 < t[np.argmin(ag)]
+    assert pulse.acceleration(t0) == 0.0
+
+
+def test_antisymmetric_ricker_matches_eq_30_of_the_paper():
+    ap, tp, t0 = 1.7, 0.6, 2.5
+    pulse = AntisymmetricRickerPulse(ap, tp, t0)
+    t = np.linspace(0.0, 5.0, 501)
+    s = t - t0
+    beta = ANTISYMMETRIC_RICKER_BETA
+    eq30 = (
+        (ap / beta)
+        * (4 * np.pi**2 * s**2 / (3 * tp**2) - 3)
+        * (2 * np.pi * s / (np.sqrt(3) * tp))
+        * np.exp(-2 * np.pi**2 * s**2 / (3 * tp**2))
+    )
+    np.testing.assert_allclose(pulse.acceleration(t), eq30, rtol=1e-12, atol=1e-15)
+
+
+def test_symmetric_ricker_matches_eq_29_of_the_paper():
+    ap, tp, t0 = 1.7, 0.6, 2.5
+    s = np.linspace(-2.0, 2.0, 401)
+    eq29 = ap * (1 - 2 * np.pi**2 * s**2 / tp**2) * np.exp(-np.pi**2 * s**2 / tp**2)
+    np.testing.assert_allclose(RickerPulse(ap, tp, t0).acceleration(s + t0), eq29, rtol=1e-12, atol=1e-15)
+
+
+def test_sine_pulse_integral_over_its_window_is_zero_and_it_is_zero_outside():
+    ap, tp, t0 = 3.0, 0.5, 0.25
+    pulse = SinePulse(ap, tp, t0)
+    velocity, _ = quad(lambda t: float(pulse.acceleration(t)), t0, t0 + tp, epsabs=1e-12, limit=200)
+    assert abs(velocity) < 1e-12 * ap * tp
+    outside = np.concatenate([np.linspace(-1.0, t0, 100, endpoint=False), np.linspace(t0 + tp, 5.0, 100)])
+    assert np.all(pulse.acceleration(outside) == 0.0)
+    assert pulse.acceleration(t0 + tp / 4) == pytest.approx(ap, rel=1e-14)
+    assert pulse.acceleration(t0 + 3 * tp / 4) == pytest.approx(-ap, rel=1e-14)
+
+
+def test_sine_pulse_window_breakpoints_and_default_start():
+    pulse = SinePulse(ap=1.0, Tp=0.5)
+    assert pulse.t0 == 0.0
+    assert (pulse.start_time, pulse.end_time) == (0.0, 0.5)
+    np.testing.assert_array_equal(pulse.breakpoints, [0.0, 0.5])
+
+
+def test_pulse_max_step_is_Tp_over_200():
+    for pulse in [*PULSES, SinePulse(1.0, 0.4)]:
+        assert pulse.max_step == pytest.approx(pulse.Tp / 200)
+
+
+def test_pulses_are_ground_motions_frozen_and_comparable():
+    pulse = RickerPulse(1.0, 0.5, 1.5)
+    assert isinstance(pulse, GroundMotion)
+    assert pulse == RickerPulse(1.0, 0.5, 1.5)
+    assert hash(pulse) == hash(RickerPulse(1.0, 0.5, 1.5))
+    with pytest.raises(AttributeError):
+        pulse.ap = 2.0  # type: ignore[misc]
+
+
+def test_pulse_labels_state_kind_and_parameters():
+    assert parse_motion("ricker:ap=0.5g,Tp=0.5,t0=1.5").label == (
+        "symmetric Ricker ap=4.903 m/s^2 Tp=0.5 s t0=1.5 s"
+    )
+    assert parse_motion("ricker-anti:ap=0.3g,Tp=1.0,t0=3").label.startswith("antisymmetric Ricker")
+    assert parse_motion("sine:ap=2,Tp=0.5").label == "sine pulse ap=2 m/s^2 Tp=0.5 s t0=0 s"
+
+
+@pytest.mark.parametrize(
+    "kwargs, field",
+    [
+        (dict(ap=0.0, Tp=1.0, t0=2.0), "ap"),
+        (dict(ap=1.0, Tp=-1.0, t0=2.0), "Tp"),
+        (dict(ap=1.0, Tp=1.0, t0=float("nan")), "t0"),
+        (dict(ap="1", Tp=1.0, t0=2.0), "ap"),
+    ],
+)
+def test_pulse_constructor_rejects_bad_parameters_naming_the_field(kwargs, field):
+    with raises_one_line(rf"^RickerPulse: {field} = "):
+        RickerPulse(**kwargs)
+
+
+def test_pulse_constructor_accepts_numpy_scalars():
+    pulse = RickerPulse(np.float32(1.5), np.int64(1), np.float64(2.0))
+    assert type(pulse.ap) is float and pulse.Tp == 1.0
+
+
+# --------------------------------------------------------------------------------------------
+# Records
+# --------------------------------------------------------------------------------------------
+
+
+def test_record_interpolation_reproduces_samples_and_midpoints():
+    samples = np.array([0.0, 1.0, -2.0, 0.5, 3.0])
+    rec = Record("test", 0.02, samples, "made up")
+    t = 0.02 * np.arange(5)
+    np.testing.assert_allclose(rec.acceleration(t), samples, rtol=0, atol=1e-15)
+    mid = t[:-1] + 0.01
+    np.testing.assert_allclose(rec.acceleration(mid), 0.5 * (samples[:-1] + samples[1:]), atol=1e-14)
+    np.testing.assert_allclose(rec.jerk(mid), np.diff(samples) / 0.02, rtol=1e-12)
+
+
+def test_record_is_zero_outside_its_window():
+    rec = Record("test", 0.1, [1.0, 2.0, 3.0])
+    assert (rec.start_time, rec.end_time) == (0.0, pytest.approx(0.2))
+    outside = np.array([-1.0, -1e-9, 0.2 + 1e-9, 5.0])
+    assert np.all(rec.acceleration(outside) == 0.0)
+    assert np.all(rec.jerk(outside) == 0.0)
+    np.testing.assert_allclose(rec.breakpoints, [0.0, 0.2])
+
+
+def test_record_peak_max_step_and_label():
+    rec = Record("X.AT2", 0.005, [0.1, -0.4 * G, 0.2])
+    assert rec.peak == pytest.approx(0.4 * G)
+    assert rec.max_step == 0.005
+    assert rec.npts == 3
+    assert "X.AT2" in rec.label and "0.4 g" in rec.label
+
+
+def test_record_samples_are_a_read_only_copy():
+    samples = np.array([0.0, 1.0, 2.0])
+    rec = Record("test", 0.1, samples)
+    samples[1] = 99.0
+    assert rec.samples[1] == 1.0
+    with pytest.raises(ValueError):
+        rec.samples[0] = 5.0
+    assert Record("a", 0.1, [0.0, 1.0]) != Record("a", 0.1, [0.0, 1.0])  # identity equality
+    assert len({rec, rec}) == 1  # hashable
+
+
+@pytest.mark.parametrize(
+    "time_step, samples, match",
+    [
+        (0.0, [0.0, 1.0], r"^record r: time_step = 0: must be > 0$"),
+        (float("inf"), [0.0, 1.0], r"^record r: time_step = inf: expected a finite number$"),
+        (0.01, [[0.0, 1.0], [2.0, 3.0]], r"^record r: samples: expected a 1-D array"),
+        (0.01, [1.0], r"^record r: samples: need at least 2, got 1$"),
+        (0.01, [0.0, float("nan"), 1.0], r"^record r: samples\[1\] = nan: expected a finite"),
+        (0.01, ["a", "b"], r"^record r: samples: expected an array of numbers$"),
+    ],
+)
+def test_record_validation_rejects_bad_input(time_step, samples, match):
+    with raises_one_line(match):
+        Record("r", time_step, samples)
+
+
+def test_load_at2_pacoima_dam_has_npts_4172_dt_0_01_and_peak_of_raw_values():
+    rec = load_at2(PACOIMA)
+    raw = raw_at2_values(PACOIMA)
+    assert rec.npts == 4172 == raw.size
+    assert rec.time_step == 0.01
+    assert rec.name == "RSN77_SFERN_PUL164-hor1.AT2"
+    assert "Pacoima Dam" in rec.source
+    assert rec.samples[0] / G == pytest.approx(-0.4486975e-03, rel=1e-12)  # first value in file
+    np.testing.assert_allclose(rec.samples / G, raw, rtol=1e-14)
+    assert rec.peak / G == pytest.approx(np.max(np.abs(raw)), rel=1e-14)
+    assert rec.peak / G > 1.0  # Pacoima Dam 1971: the first record with a PGA above 1 g
+    assert rec.end_time == pytest.approx(4171 * 0.01)
+
+
+def test_load_at2_chino_hills_with_other_header_style_has_npts_16396_dt_0_005():
+    rec = load_at2(str(CHINO_HILLS))
+    raw = raw_at2_values(CHINO_HILLS)
+    assert rec.npts == 16396 == raw.size
+    assert rec.time_step == 0.005
+    assert rec.peak / G == pytest.approx(np.max(np.abs(raw)), rel=1e-14)
+    assert rec.max_step == 0.005
+
+
+AT2_HEADER = (
+    "PEER NGA STRONG MOTION DATABASE RECORD\n"
+    "Somewhere, 1/1/2000, Station, 90\n"
+    "ACCELERATION TIME SERIES IN UNITS OF G\n"
+)
+
+
+def write(tmp_path: Path, name: str, text: str) -> Path:
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
+@pytest.mark.parametrize(
+    "text, match",
+    [
+        (AT2_HEADER, r"line 4: expected 'NPTS=<int>, DT=<seconds>'|only 3 lines"),
+        ("A\nB\n", r"expected a 4-line PEER NGA header, the file has only 2 lines"),
+        (AT2_HEADER + "NPTS 3 DT .01\n .1 .2 .3\n", r"line 4: expected 'NPTS=<int>, DT=<seconds>', got 'NPTS 3 DT .01'"),
+        (AT2_HEADER + "DT= .0100 SEC,\n .1 .2 .3\n", r"line 4: expected 'NPTS=<int>, DT=<seconds>'"),
+        (AT2_HEADER.replace("UNITS OF G", "UNITS OF CM/SEC/SEC") + "NPTS= 3, DT= .01 SEC,\n .1 .2 .3\n", r"line 3: expected acceleration 'IN UNITS OF G'"),
+        (AT2_HEADER + "NPTS= 4, DT= .01 SEC,\n .1 .2 .3\n", r"NPTS = 4 but the file has 3 values"),
+        (AT2_HEADER + "NPTS= 2, DT= .01 SEC,\n .1 .2 .3\n", r"NPTS = 2 but the file has 3 values"),
+        (AT2_HEADER + "NPTS= 3, DT= .01 SEC,\n .1 .2\n abc\n", r"line 6: value 'abc' is not a number"),
+        (AT2_HEADER + "NPTS= 3, DT= .01 SEC,\n .1 NaN .3\n", r"line 5: value 'NaN' is not finite"),
+        (AT2_HEADER + "NPTS= 3, DT= .01 SEC,\n .1 .2 -inf\n", r"line 5: value '-inf' is not finite"),
+        (AT2_HEADER + "NPTS= 3, DT= 0.000 SEC,\n .1 .2 .3\n", r"line 4: DT = 0.000: must be > 0"),
+        (AT2_HEADER + "NPTS= 3, DT= -.01 SEC,\n .1 .2 .3\n", r"line 4: DT = -.01: must be > 0"),
+    ],
+)
+def test_load_at2_rejects_bad_files_naming_file_and_problem(tmp_path, text, match):
+    path = write(tmp_path, "bad.AT2", text)
+    with raises_one_line(r"^record bad\.AT2: ") as info:
+        load_at2(path)
+    assert re.search(match, str(info.value)), str(info.value)
+
+
+def test_load_at2_missing_file_says_it_cannot_be_read(tmp_path):
+    with raises_one_line(r"^record nothere\.AT2: cannot read file '.*nothere\.AT2': "):
+        load_at2(tmp_path / "nothere.AT2")
+
+
+def test_load_at2_accepts_both_dt_header_forms_and_fortran_d_exponents(tmp_path):
+    for line4 in ("NPTS=   3, DT=   .0100 SEC,", "NPTS=  3, DT=   0.01 SEC"):
+        path = write(tmp_path, "ok.AT2", AT2_HEADER + line4 + "\n  .1E+00 -.2D+00\n  .3E+00\n")
+        rec = load_at2(path)
+        assert rec.time_step == 0.01
+        np.testing.assert_allclose(rec.samples, np.array([0.1, -0.2, 0.3]) * 9.80665)
+
+
+# --------------------------------------------------------------------------------------------
+# CSV
+# --------------------------------------------------------------------------------------------
+
+
+def test_csv_round_trip_in_g_and_in_m_per_s2(tmp_path):
+    rec = load_at2(PACOIMA)
+    times = rec.time_step * np.arange(rec.npts)
+    for unit, scale in (("g", 9.80665), ("m/s^2", 1.0), ("m/s2", 1.0)):
+        path = tmp_path / f"pacoima_{unit.replace('/', '_')}.csv"
+        rows = "\n".join(f"{float(t)!r},{float(a) / scale!r}" for t, a in zip(times, rec.samples))
+        path.write_text(f"# Pacoima Dam, converted\ntime [s],acceleration [{unit}]\n{rows}\n")
+        back = load_csv(path)
+        assert back.npts == rec.npts
+        assert back.time_step == pytest.approx(rec.time_step, rel=1e-12)
+        np.testing.assert_allclose(back.samples, rec.samples, rtol=1e-15, atol=0)
+        assert back.name == path.name
+
+
+def test_csv_accepts_comments_blank_lines_and_spaces(tmp_path):
+    path = write(tmp_path, "a.csv", "# c1\n\n  # c2\ntime [s] , acc [ G ]\n0, 0.1\n\n0.5 ,-0.2\n1.0,0\n")
+    rec = load_csv(path)
+    assert rec.time_step == 0.5
+    np.testing.assert_allclose(rec.samples, np.array([0.1, -0.2, 0.0]) * 9.80665)
+
+
+@pytest.mark.parametrize(
+    "text, match",
+    [
+        ("time [s],acceleration\n0,1\n0.1,2\n", r"line 1: acceleration column 'acceleration' has no unit in square brackets; allowed units: \[g\], \[m/s\^2\], \[m/s2\]"),
+        ("# hi\ntime [s],acc [cm/s^2]\n0,1\n0.1,2\n", r"line 2: acceleration unit '\[cm/s\^2\]' is not allowed; allowed units: \[g\], \[m/s\^2\], \[m/s2\]"),
+        ("time,acc [g]\n0,1\n0.1,2\n", r"line 1: time column 'time' has no unit; expected \[s\]"),
+        ("time [ms],acc [g]\n0,1\n0.1,2\n", r"line 1: time column 'time \[ms\]' has unit '\[ms\]'; expected \[s\]"),
+        ("time [s],acc [g],x\n0,1\n0.1,2\n", r"line 1: header has 3 columns, expected 2"),
+        ("time [s],acc [g]\n0,1\n0.1,2,3\n", r"line 3: expected 2 comma-separated columns, got 3"),
+        ("time [s],acc [g]\n0,1\n0.1\n", r"line 3: expected 2 comma-separated columns, got 1"),
+        ("time [s],acc [g]\n0,1\n0.1,x1\n", r"line 3: acceleration 'x1' is not a number"),
+        ("time [s],acc [g]\n0,1\nabc,1\n", r"line 3: time 'abc' is not a number"),
+        ("time [s],acc [g]\n0,1\n0.1,nan\n", r"line 3: acceleration 'nan' is not finite"),
+        ("time [s],acc [g]\n0,1\n", r"need at least 2 data rows, got 1"),
+        ("# only a comment\n", r"no header line"),
+        ("time [s],acc [g]\n0,1\n0.1,2\n0.1,3\n", r"line 4: time 0.1\d* s is not greater than the previous time 0.1\d* s"),
+        ("time [s],acc [g]\n0,1\n0.1,2\n0.05,3\n", r"line 4: time 0.05\d* s is not greater"),
+        ("time [s],acc [g]\n0,1\n0.01,2\n0.02,3\n0.04,3\n", r"line 5: uneven time step: 0.02 s here against 0.01 s \(line 3\)"),
+        ("time [s],acc [g]\n0,1\n0.02,2\n0.03,3\n0.04,3\n", r"line 3: uneven time step: 0.02 s here against 0.01 s \(line [45]\)"),
+        ("time [s],acc [g]\n0.5,1\n0.6,2\n", r"line 2: first time is 0.5 s; the record must start at t = 0 s \(within 1e-9 s\)"),
+        ("time [s],acc [g]\n1e-6,1\n0.010001,2\n", r"line 2: first time is 1e-06 s; the record must start at t = 0 s"),
+    ],
+)
+def test_load_csv_rejects_bad_files_naming_file_line_and_problem(tmp_path, text, match):
+    path = write(tmp_path, "bad.csv", text)
+    with raises_one_line(r"^record bad\.csv: ") as info:
+        load_csv(path)
+    assert re.search(match, str(info.value)), str(info.value)
+
+
+def test_load_csv_missing_file_says_it_cannot_be_read(tmp_path):
+    with raises_one_line(r"^record gone\.csv: cannot read file"):
+        load_csv(tmp_path / "gone.csv")
+
+
+# --------------------------------------------------------------------------------------------
+# parse_motion
+# --------------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    "ap_text, ap",
+    [("0.5g", 0.5 * 9.80665), ("4.9m/s2", 4.9), ("4.9 m/s^2", 4.9), ("4.9", 4.9), (".5G", 0.5 * 9.80665), ("1e1", 10.0)],
+)
+def test_parse_motion_ap_accepts_g_m_per_s2_and_bare_numbers(ap_text, ap):
+    motion = parse_motion(f"ricker:ap={ap_text},Tp=0.5,t0=1.5")
+    assert isinstance(motion, RickerPulse)
+    assert motion.ap == pytest.approx(ap, rel=1e-15)
+
+
+def test_parse_motion_builds_each_pulse_kind():
+    sym = parse_motion("ricker:ap=0.5g,Tp=0.5,t0=1.5")
+    assert sym == RickerPulse(0.5 * 9.80665, 0.5, 1.5)
+    anti = parse_motion(" ricker-anti: ap=0.3g, Tp=1.0s, t0=3 s ")
+    assert anti == AntisymmetricRickerPulse(0.3 * 9.80665, 1.0, 3.0)
+    sine = parse_motion("sine:ap=0.5g,Tp=0.5")
+    assert sine == SinePulse(0.5 * 9.80665, 0.5, 0.0)
+    assert parse_motion("sine:ap=1,tp=0.5,T0=0.2") == SinePulse(1.0, 0.5, 0.2)
+
+
+def test_parse_motion_reads_at2_and_csv_paths(tmp_path):
+    assert parse_motion(str(PACOIMA)).npts == 4172
+    lower = tmp_path / "pacoima.at2"
+    shutil.copy(PACOIMA, lower)
+    assert isinstance(parse_motion(str(lower)), Record)
+    csv = write(tmp_path, "m.csv", "time [s],acc [m/s^2]\n0,0\n0.01,1\n0.02,0\n")
+    rec = parse_motion(str(csv))
+    assert rec.peak == 1.0 and rec.time_step == pytest.approx(0.01)
+
+
+@pytest.mark.parametrize(
+    "spec, match",
+    [
+        ("quake:ap=1,Tp=1", r"unknown kind 'quake'; allowed: ricker, ricker-anti, sine, or a path ending in \.AT2 or \.csv"),
+        ("", r"empty spec"),
+        ("ricker", r"missing key\(s\) ap, Tp, t0; required for ricker: ap, Tp, t0"),
+        ("ricker:ap=1,Tp=1", r"missing key\(s\) t0; required for ricker"),
+        ("sine:Tp=1", r"missing key\(s\) ap; required for sine: ap, Tp \(optional: t0\)"),
+        ("ricker:ap=1,Tp=1,t0=2,width=3", r"unknown key\(s\) width; allowed for ricker: ap, Tp, t0"),
+        ("ricker:ap=1,Tp=1,t0=2,ap=2", r"key ap given more than once"),
+        ("ricker:ap=1,Tp=1,t0=2,TP=2", r"key Tp given more than once"),
+        ("ricker:ap=1,Tp,t0=2", r"expected key=value, got 'Tp'"),
+        ("ricker:ap=1,,Tp=1,t0=2", r"expected key=value, got ''"),
+        ("ricker:ap=half,Tp=1,t0=2", r"ap = 'half': expected a number with optional unit g or m/s\^2"),
+        ("ricker:ap=0.5gal,Tp=1,t0=2", r"ap = '0.5gal': expected a number"),
+        ("ricker:ap=nan,Tp=1,t0=2", r"ap = 'nan': expected a number"),
+        ("ricker:ap=1,Tp=1x,t0=2", r"Tp = '1x': expected a number of seconds"),
+        ("ricker:ap=1,Tp=1,t0=2ms", r"t0 = '2ms': expected a number of seconds"),
+        ("ricker:ap=0g,Tp=1,t0=2", r"ap = 0g: must be > 0"),
+        ("sine:ap=-0.5g,Tp=1", r"ap = -0.5g: must be > 0"),
+        ("ricker:ap=1,Tp=0,t0=2", r"Tp = 0: must be > 0"),
+        ("ricker-anti:ap=1,Tp=-1s,t0=2", r"Tp = -1s: must be > 0"),
+        ("sine:ap=1,Tp=1,t0=-0.1", r"t0 = -0.1: must be >= 0"),
+        ("ricker:ap=1,Tp=1,t0=1", r"t0 = 1 s is too small: the pulse is truncated at t = 0 .*; use t0 >= [0-9.]+ s"),
+        ("ricker-anti:ap=1,Tp=1,t0=1.5", r"t0 = 1.5 s is too small: the pulse is truncated at t = 0"),
+    ],
+)
+def test_parse_motion_rejects_bad_specs_with_one_line_message(spec, match):
+    prefix = re.escape(f"motion '{spec.strip()}': ")
+    with raises_one_line(rf"^{prefix}{match}"):
+        parse_motion(spec)
+
+
+def test_parse_motion_unreadable_path_names_the_record(tmp_path):
+    with raises_one_line(r"^record missing\.AT2: cannot read file"):
+        parse_motion(str(tmp_path / "missing.AT2"))
+    with raises_one_line(r"^record missing\.csv: cannot read file"):
+        parse_motion(str(tmp_path / "missing.csv"))
+
+
+@pytest.mark.parametrize("kind, cls", [("ricker", RickerPulse), ("ricker-anti", AntisymmetricRickerPulse)])
+def test_parse_motion_truncation_error_states_a_minimum_t0_that_works(kind, cls):
+    tp, ap = 0.8, 2.0
+    with pytest.raises(InputError) as info:
+        parse_motion(f"{kind}:ap={ap},Tp={tp},t0={0.5 * tp}")
+    t0_min = float(re.search(r"t0 >= ([0-9.]+) s", str(info.value)).group(1))
+    motion = parse_motion(f"{kind}:ap={ap},Tp={tp},t0={t0_min}")
+    assert abs(float(motion.acceleration(0.0))) <= 1e-6 * ap
+    # the stated minimum is tight: 2 % less and the pulse is truncated
+    assert abs(float(cls(ap, tp, 0.98 * t0_min).acceleration(0.0))) > 1e-6 * ap
+    # |ag| stays below the tolerance for all t <= 0
+    t = np.linspace(-5 * tp, 0.0, 5001)
+    assert np.max(np.abs(motion.acceleration(t))) <= 1e-6 * ap
+
+
+def test_symmetric_ricker_minimum_t0_is_between_1_and_1_5_Tp():
+    assert 1.0 < RickerPulse.min_t0(1.0) < 1.5
+    assert 1.5 < AntisymmetricRickerPulse.min_t0(1.0) < 2.0
+    assert RickerPulse.min_t0(2.0) == pytest.approx(2 * RickerPulse.min_t0(1.0))
+
+
+def test_load_csv_time_step_tolerance_is_relative_1e_6_of_the_mean_step(tmp_path):
+    # steps 0.01, 0.01, 0.0100001: deviations 3.3e-6 and 6.7e-6 from the mean -> rejected
+    uneven = write(tmp_path, "u.csv", "time [s],acc [g]\n0,1\n0.01,2\n0.02,2\n0.0300001,3\n")
+    with raises_one_line(r"^record u\.csv: line 5: uneven time step: 0.0100001 s here against 0.01 s"):
+        load_csv(uneven)
+    # steps 0.01 and 0.01000001: each deviates 5e-7 from the mean -> accepted
+    close = write(tmp_path, "c.csv", "time [s],acc [g]\n0,1\n0.01,2\n0.02000001,3\n")
+    assert load_csv(close).time_step == pytest.approx(0.010000005, rel=1e-12)

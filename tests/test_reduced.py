@@ -1,0 +1,321 @@
+"""The paper's reduced models against independent truth: closed forms, a second
+formulation, the frequency domain, limits and energy balance."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy.integrate import cumulative_simpson, solve_ivp
+
+from inerter.design import STANDARD_GRAVITY as G
+from inerter.design import design
+from inerter.errors import InputError
+from inerter.hardware import Frame, FrameKind, Hardware
+from inerter.motions import AntisymmetricRickerPulse, RickerPulse, SinePulse, load_at2
+from inerter.reduced import (
+    ReducedModel,
+    frequency_response,
+    simulate_frequency_domain,
+    simulate_reduced,
+)
+
+DATA = __import__("pathlib").Path(__file__).parent / "data"
+
+
+def _rel(a: np.ndarray, b: np.ndarray) -> float:
+    """max |a - b| over the peak of b."""
+    return float(np.max(np.abs(a - b)) / np.max(np.abs(b)))
+
+
+def _input_energy(r) -> np.ndarray:
+    """W_in(t) = -int m ag u' dt per unit mass [J/kg], by Simpson's rule on the samples."""
+    return cumulative_simpson(-r.ag * r.v, x=r.t, initial=0.0)
+
+
+# ------------------------------------------------------------------ closed forms
+
+@pytest.mark.parametrize("sigma", [0.0, 0.5, 1.0, 2.0])
+def test_single_inerter_matches_closed_form_one_sine_response(sigma):
+    # Undamped (1 + sigma) u'' + w0^2 u = -ap sin(W t) on [0, Tp], then free vibration.
+    ap, Tp, T0 = 0.5 * G, 0.5, 1.0
+    hw = design(T0, sigma)
+    r = simulate_reduced(hw, SinePulse(ap, Tp), duration=3.0, dt=1e-3)
+    w = 2 * math.pi / T0 / math.sqrt(1 + sigma)
+    W = 2 * math.pi / Tp
+    A = ap / (1 + sigma)
+    t = r.t
+    u_in = -A / (w**2 - W**2) * (np.sin(W * t) - W / w * np.sin(w * t))
+    v_in = -A / (w**2 - W**2) * (W * np.cos(W * t) - W * np.cos(w * t))
+    uT = -A / (w**2 - W**2) * (np.sin(W * Tp) - W / w * np.sin(w * Tp))
+    vT = -A / (w**2 - W**2) * (W * np.cos(W * Tp) - W * np.cos(w * Tp))
+    s = t - Tp
+    u_free = uT * np.cos(w * s) + vT / w * np.sin(w * s)
+    u = np.where(t <= Tp, u_in, u_free)
+    assert _rel(r.u, u) < 1e-8
+    assert _rel(r.v[t <= Tp], v_in[t <= Tp]) < 1e-8
+    # eq 24: F1 = sigma m u''
+    np.testing.assert_allclose(r.frame_force, sigma * hw.storey.mass * r.a, rtol=0, atol=1e-9 * hw.storey.mass * ap)
+
+
+def test_viscous_damper_matches_damped_free_vibration_closed_form():
+    zeta_d, T0, ap, Tp = 0.2, 1.0, 0.3 * G, 0.25
+    hw = design(T0, 0.0)
+    r = simulate_reduced(hw, SinePulse(ap, Tp), ReducedModel.DAMPER, zeta_d=zeta_d, duration=4.0, dt=1e-3)
+    w0 = 2 * math.pi / T0
+    wd = w0 * math.sqrt(1 - zeta_d**2)
+    i = int(np.searchsorted(r.t, Tp))
+    t0, u0, v0 = r.t[i], r.u[i], r.v[i]
+    s = r.t[i:] - t0
+    u = np.exp(-zeta_d * w0 * s) * (u0 * np.cos(wd * s) + (v0 + zeta_d * w0 * u0) / wd * np.sin(wd * s))
+    assert _rel(r.u[i:], u) < 1e-8
+    np.testing.assert_allclose(r.damper_force, 2 * zeta_d * w0 * hw.storey.mass * r.v)
+
+
+# ------------------------------------------------------------- second formulation
+
+def _two_dof(hw: Hardware, motion, t: np.ndarray) -> np.ndarray:
+    """eqs 31-35 written in the rack travel w = u - uf instead of F1 (no ag' needed):
+    M_R w'' = F1 = kf (u - w) + cf (u' - w'),  m u'' + c u' + k u = -m ag - F1."""
+    m, k, c = hw.storey.mass, hw.storey.stiffness, hw.storey.damping
+    kf, cf, MR = hw.frame.stiffness, hw.frame.damping, hw.rotational_mass
+
+    def f(tt, y):
+        u, v, w, wv = y
+        force = kf * (u - w) + cf * (v - wv)
+        return [v, (-m * float(motion.acceleration(tt)) - c * v - k * u - force) / m, wv, force / MR]
+
+    sol = solve_ivp(f, (0, t[-1]), [0, 0, 0, 0], t_eval=t, method="DOP853", rtol=1e-11, atol=1e-14,
+                    max_step=motion.max_step)
+    return sol.y
+
+
+@pytest.mark.parametrize("lam,tau,sigma", [(0.01, 0.01, 1.0), (0.04, 0.001, 0.5), (0.02, 0.0, 1.0)])
+def test_flexible_frame_eq38_matches_two_dof_rack_travel_formulation(lam, tau, sigma):
+    hw = design(1.0, sigma, zeta=0.02, lambda_ratio=lam, tau_ratio=tau)
+    motion = AntisymmetricRickerPulse(0.4 * G, 0.6, 2.0)
+    r = simulate_reduced(hw, motion, duration=6.0, dt=2e-3)
+    u, v, w, wv = _two_dof(hw, motion, r.t)
+    assert _rel(r.u, u) < 1e-7
+    force = hw.frame.stiffness * (u - w) + hw.frame.damping * (v - wv)
+    assert _rel(r.frame_force, force) < 1e-6
+
+
+# --------------------------------------------------------------- frequency domain
+
+@pytest.mark.parametrize(
+    "kwargs,model,zeta_d",
+    [
+        (dict(sigma=1.0, zeta=0.05), None, None),
+        (dict(sigma=0.5, zeta=0.05, lambda_ratio=0.02, tau_ratio=0.01), None, None),
+        (dict(sigma=1.0, zeta=0.05, lambda_ratio=0.04, tau_ratio=0.001), None, None),
+        (dict(sigma=0.0, zeta=0.02), ReducedModel.DAMPER, 0.1),
+        (dict(sigma=1.0, zeta=0.02, lambda_ratio=0.02, tau_ratio=0.01), ReducedModel.MAXWELL, 0.3),
+    ],
+)
+def test_frequency_domain_matches_time_domain(kwargs, model, zeta_d):
+    hw = design(1.0, **kwargs)
+    motion = RickerPulse(0.5 * G, 0.5, 1.5)
+    td = simulate_reduced(hw, motion, model, zeta_d=zeta_d, duration=8.0, dt=2e-3)
+    fd = simulate_frequency_domain(hw, motion, model, zeta_d=zeta_d, duration=8.0, dt=2e-3, pad_factor=16)
+    # FFT of the sampled pulse: the error is that of sampling at dt = 2 ms, not of the model.
+    assert _rel(fd.u, td.u) < 1e-4
+    assert _rel(fd.total_acc, td.total_acc) < 1e-3
+    assert _rel(fd.frame_force, td.frame_force) < 1e-3
+
+
+def test_frequency_response_of_rigid_frame_is_eq15_resonance():
+    hw = design(1.0, 1.0, zeta=0.02)
+    w0 = hw.storey.omega0
+    w = np.linspace(0.1, 3 * w0, 2000)
+    h = frequency_response(hw, w)
+    expected = -1.0 / (w0**2 - (1 + hw.sigma) * w**2 + 2j * 0.02 * w0 * w)
+    np.testing.assert_allclose(h, expected, rtol=1e-12)
+
+
+# ------------------------------------------------------------------------ limits
+
+def test_stiff_frame_recovers_eq15():
+    motion = RickerPulse(0.5 * G, 0.5, 1.5)
+    rigid = simulate_reduced(design(1.0, 1.0, zeta=0.02), motion, duration=5.0, dt=1e-3)
+    errors = []
+    for lam in (1e-2, 3e-3, 1e-3):
+        flex = simulate_reduced(design(1.0, 1.0, zeta=0.02, lambda_ratio=lam, tau_ratio=0.0), motion,
+                                duration=5.0, dt=1e-3)
+        errors.append(_rel(flex.u, rigid.u))
+    # The departure falls as the frame stiffens, like lambda^2 (kf = M_R / lambda^2).
+    assert errors[0] > errors[1] > errors[2]
+    assert errors[2] < 1e-4
+    assert errors[0] / errors[2] > 30
+
+
+def test_stiff_frame_maxwell_damper_recovers_viscous_damper():
+    motion = RickerPulse(0.5 * G, 0.5, 1.5)
+    viscous = simulate_reduced(design(1.0, 0.0, zeta=0.02), motion, ReducedModel.DAMPER, zeta_d=0.2,
+                               duration=5.0, dt=1e-3)
+    maxwell = simulate_reduced(design(1.0, 1.0, zeta=0.02, lambda_ratio=1e-3), motion, ReducedModel.MAXWELL,
+                               zeta_d=0.2, duration=5.0, dt=1e-3)
+    assert _rel(maxwell.u, viscous.u) < 1e-3
+
+
+@pytest.mark.parametrize("sigma", [0.5, 1.0])
+def test_flexible_pair_with_frame_damping_converges_to_rigid_pair_like_lambda_squared(sigma):
+    motion = RickerPulse(0.5 * G, 0.5, 1.5)
+    rigid = simulate_reduced(design(1.0, sigma, pair=True), motion, duration=4.0, dt=1e-3)
+    errors = [
+        _rel(simulate_reduced(design(1.0, sigma, pair=True, lambda_ratio=lam, tau_ratio=lam), motion,
+                              duration=4.0, dt=1e-3).u, rigid.u)
+        for lam in (1e-3, 1e-4)
+    ]
+    assert errors[1] < 2e-6
+    assert errors[0] / errors[1] > 50  # ~100 for lambda^2
+
+
+@pytest.mark.parametrize("sigma", [0.5, 1.0])
+def test_flexible_pair_on_undamped_frame_does_not_converge_to_rigid_pair(sigma):
+    # A finding, not a tolerance: with cf = 0 every engagement from a relaxed frame rings
+    # the frame at ~1/lambda, the ringing never decays, and eq 52's test u' u'' >= 0 then
+    # releases the chain early. The departure does not shrink as the frame stiffens.
+    motion = RickerPulse(0.5 * G, 0.5, 1.5)
+    rigid = simulate_reduced(design(1.0, sigma, pair=True), motion, duration=4.0, dt=1e-3)
+    errors = [
+        _rel(simulate_reduced(design(1.0, sigma, pair=True, lambda_ratio=lam, tau_ratio=0.0), motion,
+                              duration=4.0, dt=1e-3).u, rigid.u)
+        for lam in (1e-2, 1e-3, 1e-4)
+    ]
+    assert min(errors) > 0.1
+    assert errors[2] > 0.8 * errors[0]
+
+
+# ------------------------------------------------------------------ energy balance
+
+@pytest.mark.parametrize("sigma", [0.5, 1.0])
+def test_single_inerter_undamped_conserves_energy(sigma):
+    hw = design(1.0, sigma)
+    r = simulate_reduced(hw, RickerPulse(0.5 * G, 0.5, 1.5), duration=5.0, dt=5e-4)
+    w0 = hw.storey.omega0
+    stored = 0.5 * (1 + sigma) * r.v**2 + 0.5 * w0**2 * r.u**2  # per unit mass
+    w_in = _input_energy(r)
+    assert np.max(np.abs(stored - w_in)) < 1e-6 * np.max(np.abs(w_in))
+
+
+def test_flexible_frame_undamped_conserves_energy():
+    hw = design(1.0, 1.0, lambda_ratio=0.02, tau_ratio=0.0)
+    r = simulate_reduced(hw, RickerPulse(0.5 * G, 0.5, 1.5), duration=5.0, dt=2e-4)
+    m, kf = hw.storey.mass, hw.frame.stiffness
+    uf = r.frame_force / kf
+    uf_rate = r.extra["F1_rate [N/s]"] / kf
+    stored = 0.5 * r.v**2 + 0.5 * hw.storey.omega0**2 * r.u**2 + (
+        0.5 * hw.rotational_mass * (r.v - uf_rate) ** 2 + 0.5 * kf * uf**2) / m
+    w_in = _input_energy(r)
+    assert np.max(np.abs(stored - w_in)) < 1e-6 * np.max(np.abs(w_in))
+
+
+@pytest.mark.parametrize("lam", [None, 0.02])
+def test_ratcheted_pair_energy_balance_closes_with_harvest(lam):
+    hw = design(1.0, 1.0, pair=True, lambda_ratio=lam, tau_ratio=None if lam is None else 0.0)
+    r = simulate_reduced(hw, SinePulse(0.5 * G, 0.5), duration=5.0, dt=2e-4)
+    m = hw.storey.mass
+    structure = 0.5 * r.v**2 + 0.5 * hw.storey.omega0**2 * r.u**2
+    if lam is None:
+        chain = np.where(r.engaged, 0.5 * hw.sigma * r.v**2, 0.0)
+    else:
+        kf = hw.frame.stiffness
+        uf, uf_rate = r.frame_force / kf, r.extra["F1_rate [N/s]"] / kf
+        chain = np.where(r.engaged, 0.5 * hw.rotational_mass * (r.v - uf_rate) ** 2 + 0.5 * kf * uf**2, 0.0) / m
+    harvested = r.extra["harvested_energy [J]"] / m
+    w_in = _input_energy(r)
+    # Simpson's rule across the kinks of u' at the switches limits this check to ~1e-6.
+    assert np.max(np.abs(structure + chain + harvested - w_in)) < 1e-5 * np.max(np.abs(w_in))
+    assert harvested[-1] > 0.3 * w_in[-1]  # the pair does take energy out (Fig. 4 right decays)
+
+
+# ------------------------------------------------------------------ ratcheted pair
+
+@pytest.mark.parametrize(
+    "motion",
+    [SinePulse(0.5 * G, 0.5), RickerPulse(0.5 * G, 0.5, 1.5), AntisymmetricRickerPulse(0.3 * G, 1.0, 3.0)],
+)
+def test_ratcheted_pair_force_never_drives_the_storey(motion):
+    # The paper's claim for eqs 26-27: the force of the chains on the storey, -F1,
+    # never has the sign of u'.
+    hw = design(1.0, 1.0, zeta=0.02, pair=True)
+    r = simulate_reduced(hw, motion, dt=1e-3)
+    power_on_storey = -r.frame_force * r.v
+    assert np.max(power_on_storey) <= 1e-9 * np.max(np.abs(r.frame_force)) * np.max(np.abs(r.v))
+    assert r.switches > 2
+
+
+def test_flexible_pair_frame_rebound_can_drive_the_storey():
+    # A finding: on a flexible frame, eqs 52-53 keep a chain engaged while u' u'' >= 0,
+    # and the frame's elastic rebound can then push the storey along its motion.
+    hw = design(1.0, 1.0, zeta=0.02, pair=True, lambda_ratio=0.02, tau_ratio=0.01)
+    r = simulate_reduced(hw, SinePulse(0.5 * G, 0.5), dt=1e-3)
+    power_on_storey = -r.frame_force * r.v
+    assert np.max(power_on_storey) > 0.01 * np.max(np.abs(r.frame_force)) * np.max(np.abs(r.v))
+    assert np.all(r.engaged[power_on_storey > 0])  # it happens while engaged, as eq 52 allows
+
+
+def test_ratcheted_pair_obeys_eq27_at_every_sample():
+    hw = design(1.0, 1.0, zeta=0.05, pair=True)
+    r = simulate_reduced(hw, AntisymmetricRickerPulse(0.4 * G, 0.8, 2.5), dt=1e-3)
+    w0 = hw.storey.omega0
+    a0 = -r.ag - 2 * 0.05 * w0 * r.v - w0**2 * r.u
+    decided = np.abs(r.v * a0) > 1e-9 * np.max(np.abs(r.v * a0))
+    assert np.all(r.engaged[decided] == (r.v * a0 >= 0)[decided])
+    np.testing.assert_allclose(r.a, a0 / (1 + hw.sigma * r.engaged), rtol=1e-12, atol=1e-12)
+
+
+def test_ratcheted_pair_switching_converges_without_chattering():
+    # Located events: the switch count does not grow as the output step shrinks.
+    hw = design(1.0, 1.0, pair=True)
+    motion = SinePulse(0.5 * G, 0.5)
+    coarse = simulate_reduced(hw, motion, duration=4.0, dt=2e-3)
+    fine = simulate_reduced(hw, motion, duration=4.0, dt=5e-4)
+    assert coarse.switches == fine.switches
+    assert fine.switches < 4 * 4 * 2  # at most a few per half cycle over 4 s at T ~ 1 s
+    assert _rel(coarse.u, fine.u[::4]) < 1e-9
+
+
+def test_flexible_pair_counts_frame_force_restarts():
+    # Read literally, eqs 52-53 zero and restart F1 whenever u'' crosses zero while u'
+    # keeps its sign: there are more switches than on the rigid frame.
+    motion = RickerPulse(0.5 * G, 0.5, 1.5)
+    rigid = simulate_reduced(design(1.0, 1.0, pair=True), motion, duration=4.0)
+    flexible = simulate_reduced(design(1.0, 1.0, pair=True, lambda_ratio=0.01, tau_ratio=0.0), motion, duration=4.0)
+    assert flexible.switches > rigid.switches
+
+
+# ------------------------------------------------------------------------ records
+
+def test_single_inerter_runs_on_pacoima_record_and_conserves_energy():
+    record = load_at2(DATA / "RSN77_SFERN_PUL164-hor1.AT2")
+    hw = design(1.0, 1.0)
+    r = simulate_reduced(hw, record, duration=12.0, dt=record.time_step / 4)
+    stored = 0.5 * 2.0 * r.v**2 + 0.5 * hw.storey.omega0**2 * r.u**2
+    w_in = _input_energy(r)
+    assert np.max(np.abs(stored - w_in)) < 1e-5 * np.max(np.abs(w_in))
+    assert np.max(np.abs(r.ag)) == pytest.approx(record.peak, rel=1e-12)
+
+
+# ------------------------------------------------------------------------ input
+
+def test_damper_model_without_zeta_d_is_an_input_error():
+    with pytest.raises(InputError, match="zeta_d"):
+        simulate_reduced(design(1.0, 0.0), SinePulse(1.0, 0.5), ReducedModel.DAMPER)
+
+
+def test_pair_model_on_single_chain_is_an_input_error():
+    with pytest.raises(InputError, match="model 'pair'"):
+        simulate_reduced(design(1.0, 1.0), SinePulse(1.0, 0.5), ReducedModel.PAIR)
+
+
+def test_maxwell_needs_flexible_frame():
+    with pytest.raises(InputError, match="flexible frame"):
+        simulate_reduced(design(1.0, 1.0), SinePulse(1.0, 0.5), ReducedModel.MAXWELL, zeta_d=0.1)
+
+
+def test_pair_has_no_frequency_response():
+    with pytest.raises(InputError, match="switches"):
+        frequency_response(design(1.0, 1.0, pair=True), np.ones(3))
