@@ -3,12 +3,12 @@
 The reduced models of Makris & Kampas (2016) derived from one hardware description::
 
     import inerter
-    hw = inerter.design(1.0, 1.0, pair=True)          # T0 = 1 s, sigma = 1
+    from inerter.design import design
+    hw = design(1.0, 1.0, pair=True)                  # T0 = 1 s, sigma = 1
     r = inerter.simulate_reduced(hw, inerter.parse_motion("ricker:ap=0.5g,Tp=0.5,t0=1.5"))
     r.peaks()
 """
 
-from inerter.design import design as design
 from inerter.errors import InputError as InputError
 from inerter.errors import NumericalError as NumericalError
 from inerter.hardware import Hardware as Hardware

@@ -4,8 +4,8 @@
 tau_f/T0 equal the requested values (to rounding), built by these rules:
 
 1. Every mesh is a spur mesh with a 20-tooth pinion (no undercut at 20 degrees pressure
-   angle needs 17 or more) and the same whole gear ratio z_gear / z_pinion = r, with
-   2 <= r <= 8 (the usual range of a single spur stage).
+   angle needs 17 or more) and the same gear ratio z_gear / z_pinion = r, a whole number
+   of gear teeth from 40 to 160, so 2 <= r <= 8 (the usual range of a single spur stage).
 2. Each mesh's module is the smallest ISO 54 module whose Lewis bending stress
    F / (b m Y) stays below 200 MPa (through-hardened steel) with face width b = 10 m and
    Y = 0.322 (20 teeth, 20 degrees full depth), under the tangential force that mesh
@@ -38,6 +38,7 @@ from inerter.hardware import (
     Sense,
     Stage,
     Storey,
+    check_name,
 )
 
 __all__ = ["ISO_MODULES", "design"]
@@ -163,7 +164,9 @@ def design(
     tau_ratio = check_nonnegative("tau_ratio", 0.0 if tau_ratio is None else tau_ratio)
 
     storey = Storey(mass, mass * (2.0 * math.pi / period) ** 2, zeta)
-    if name is None:
+    if name is not None:
+        check_name("name", name)
+    else:
         name = f"T{period:g}-sigma{sigma:g}" + ("-pair" if pair else "")
         if lambda_ratio is not None:
             name += f"-lambda{lambda_ratio:g}"

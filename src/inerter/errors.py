@@ -22,7 +22,10 @@ def check_finite(field: str, value: object) -> float:
     """Returns `value` as a float, or raises InputError naming `field`."""
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise InputError(f"{field} = {value!r}: expected a number")
-    value = float(value)
+    try:
+        value = float(value)
+    except OverflowError:
+        raise InputError(f"{field} = {value}: too large for a floating-point number") from None
     if not math.isfinite(value):
         raise InputError(f"{field} = {value!r}: expected a finite number")
     return value

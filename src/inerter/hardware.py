@@ -42,6 +42,7 @@ import dataclasses
 import enum
 import math
 import pathlib
+import re
 import tomllib
 from typing import Any
 
@@ -483,7 +484,9 @@ def load_hardware(path: str | pathlib.Path) -> Hardware:
         text = path.read_text(encoding="utf-8")
     except OSError as error:
         raise InputError(f"{path}: cannot read the hardware file ({error.strerror})") from None
-    return parse_hardware(text, source=str(path), default_name=path.stem)
+    # A file without a name key is named after the file, made a valid name.
+    default_name = re.sub(r"[^A-Za-z0-9_-]+", "-", path.stem).strip("-") or "hardware"
+    return parse_hardware(text, source=str(path), default_name=default_name)
 
 
 def parse_hardware(text: str, *, source: str = "<string>", default_name: str = "hardware") -> Hardware:
@@ -517,6 +520,11 @@ def _enum(kind: type[enum.Enum], field: str, value: Any) -> Any:
         raise InputError(f"{field} = {value!r}: allowed {allowed}") from None
 
 
+def check_name(field: str, value: Any) -> str:
+    """A hardware or chain name: letters, digits, '-' and '_' (safe in TOML and paths)."""
+    return _name(field, value)
+
+
 def _name(field: str, value: Any) -> str:
     if not isinstance(value, str) or not value.strip() or not value.replace("-", "").replace("_", "").isalnum():
         raise InputError(f"{field} = {value!r}: expected a name of letters, digits, '-' and '_'")
@@ -547,7 +555,10 @@ def _hardware_from_dict(data: dict[str, Any], default_name: str) -> Hardware:
     if kind is FrameKind.RIGID:
         extra = sorted(set(frame_t) & {"stiffness", "damping"})
         if extra:
-            raise InputError(f"frame.{extra[0]}: a rigid frame takes no {extra[0]}; use kind = 'flexible'")
+            raise InputError(
+                f"frame.{extra[0]} = {frame_t[extra[0]]!r}: a rigid frame takes no {extra[0]}; "
+                "use kind = 'flexible'"
+            )
         frame = Frame(kind, mass=frame_mass)
     else:
         if "stiffness" not in frame_t:
@@ -600,7 +611,7 @@ def _stage_from_dict(stage_t: Any, where: str) -> Stage:
         if "density" in stage_t:
             raise InputError(f"{where}: give material or density, not both")
         material = stage_t["material"]
-        if material not in MATERIALS:
+        if not isinstance(material, str) or material not in MATERIALS:
             raise InputError(
                 f"{where}.material = {material!r}: allowed {', '.join(map(repr, MATERIALS))}"
             )

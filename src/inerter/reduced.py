@@ -524,7 +524,15 @@ def simulate_frequency_domain(
     h = frequency_response(hardware, omega, model, zeta_d=zeta_d)
     spectrum = np.fft.rfft(ag_full)
     n = len(t)
-    u = np.fft.irfft(h * spectrum, n_fft)[:n]
+    u_full = np.fft.irfft(h * spectrum, n_fft)
+    tail = np.max(np.abs(u_full[-max(n_fft // 20, 1):]))
+    if tail > 1e-6 * np.max(np.abs(u_full)):
+        raise NumericalError(
+            f"frequency domain: the response has not died out within the padded window "
+            f"({n_fft * step:.4g} s; at its end |u| is {tail / np.max(np.abs(u_full)):.1e} of the peak), so the "
+            "FFT wraps it around; add damping (zeta > 0), or use the time domain"
+        )
+    u = u_full[:n]
     v = np.fft.irfft(1j * omega * h * spectrum, n_fft)[:n]
     a = np.fft.irfft(-(omega**2) * h * spectrum, n_fft)[:n]
     m = hardware.storey.mass

@@ -143,6 +143,9 @@ class write_atomically:  # noqa: N801 (used as a context manager, like open)
     def __exit__(self, kind, value, traceback) -> None:
         self.handle.close()
         if kind is None:
+            umask = os.umask(0)
+            os.umask(umask)
+            os.chmod(self.tmp, 0o666 & ~umask)  # as open() would have made it
             os.replace(self.tmp, self.path)
         else:
             os.unlink(self.tmp)

@@ -1,0 +1,337 @@
+"""Tests of the `inerter` command: design, info and simulate, their outputs and their errors.
+
+The command runs in-process through `inerter.cli.main(argv)`, and as a subprocess to prove
+that `python -m inerter.cli` works. Expected values come from the paper's equations
+(Makris & Kampas 2016) applied to the written CSV columns, not from the code's output.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import re
+import shutil
+import stat
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from inerter.cli import main
+
+DATA = Path(__file__).parent / "data"
+HARDWARE = DATA / "hardware"
+PACOIMA = DATA / "RSN77_SFERN_PUL164-hor1.AT2"
+G = 9.80665  # m/s^2
+RICKER = "ricker:ap=0.5g,Tp=0.5,t0=1.5"
+AP, TP, T0_PULSE = 0.5 * G, 0.5, 1.5
+
+
+def run(capsys, *argv: str) -> tuple[int, str, str]:
+    """Runs the command in-process; returns (status, stdout, stderr)."""
+    status = main([str(a) for a in argv])
+    captured = capsys.readouterr()
+    return status, captured.out, captured.err
+
+
+def read_csv(path: Path) -> dict[str, np.ndarray]:
+    """The columns of a CSV written by `inerter simulate`, by header name."""
+    lines = [line for line in path.read_text().splitlines() if line and not line.startswith("#")]
+    names = lines[0].split(",")
+    table = np.array([[float(x) for x in line.split(",")] for line in lines[1:]])
+    return {name: table[:, i] for i, name in enumerate(names)}
+
+
+def csv_units(path: Path) -> str:
+    return next(line for line in path.read_text().splitlines() if line.startswith("# units:"))
+
+
+def ricker(t: np.ndarray) -> np.ndarray:
+    """Eq 29: ap (1 - 2 pi^2 s^2 / Tp^2) exp(-pi^2 s^2 / Tp^2), s = t - t0."""
+    u = (math.pi * (t - T0_PULSE) / TP) ** 2
+    return AP * (1.0 - 2.0 * u) * np.exp(-u)
+
+
+@pytest.fixture
+def designed(tmp_path, capsys):
+    """A rigid single-chain design, sigma 0.5, T0 1 s, zeta 0.05, written by the CLI."""
+    path = tmp_path / "sys.toml"
+    status, _, err = run(capsys, "design", "--period", "1", "--sigma", "0.5", "--zeta", "0.05", "-o", path)
+    assert status == 0, err
+    return path
+
+
+# ------------------------------------------------------------------- design and info
+
+
+def test_design_writes_the_file_it_reports(tmp_path, capsys):
+    path = tmp_path / "sys.toml"
+    status, out, err = run(capsys, "design", "--period", "2", "--sigma", "0.8", "-o", path)
+    assert status == 0
+    assert err == ""
+    assert path.is_file()
+    assert f"wrote {path}" in out
+    assert [p.name for p in tmp_path.iterdir()] == ["sys.toml"]  # no temporary file left
+
+
+def test_info_prints_the_requested_sigma_and_period(tmp_path, capsys):
+    path = tmp_path / "sys.toml"
+    assert run(capsys, "design", "--period", "2", "--sigma", "0.8", "-o", path)[0] == 0
+    status, out, err = run(capsys, "info", path)
+    assert status == 0 and err == ""
+    rows = dict(re.split(r"\s{2,}", line.strip(), maxsplit=1) for line in out.splitlines())
+    assert float(rows["sigma [-]"]) == pytest.approx(0.8, rel=1e-6)
+    assert float(rows["T0 [s]"]) == pytest.approx(2.0, rel=1e-6)
+
+
+def test_info_json_gives_the_requested_sigma_lambda_and_tau(tmp_path, capsys):
+    path = tmp_path / "sys.toml"
+    status, _, _ = run(
+        capsys, "design", "--period", "0.5", "--sigma", "1.5", "--lambda-ratio", "0.03",
+        "--tau-ratio", "0.002", "--pair", "-o", path,
+    )
+    assert status == 0
+    status, out, err = run(capsys, "info", path, "--json")
+    assert status == 0 and err == ""
+    summary = json.loads(out)
+    assert summary["configuration"] == "pair"
+    assert summary["frame"] == "flexible"
+    assert summary["sigma [-]"] == pytest.approx(1.5, rel=1e-9)
+    assert summary["T0 [s]"] == pytest.approx(0.5, rel=1e-9)
+    assert summary["lambda/T0 [-]"] == pytest.approx(0.03, rel=1e-9)
+    assert summary["tau_f/T0 [-]"] == pytest.approx(0.002, rel=1e-9)
+    assert summary["M_R [kg]"] == pytest.approx(1.5 * summary["m [kg]"], rel=1e-9)
+
+
+def test_info_json_of_a_hand_written_file_gives_its_hand_computed_sigma(capsys):
+    status, out, _ = run(capsys, "info", HARDWARE / "valid_two_stage.toml", "--json")
+    assert status == 0
+    # eq 20 with pinions and shafts, for the numbers in the file
+    inertia1 = 2525.0 * 0.8**2 / 2 + 150.0 * 0.32**2 / 2 + 2.0
+    inertia2 = 1000.0 * 0.6**2 / 2 + 40.0 * 0.16**2 / 2 + 0.5
+    rotational_mass = inertia1 / 0.32**2 + inertia2 * (0.8 / (0.32 * 0.16)) ** 2
+    summary = json.loads(out)
+    assert summary["sigma [-]"] == pytest.approx(rotational_mass / 1.0e5, rel=1e-12)
+    assert summary["lambda [s]"] == pytest.approx(math.sqrt(rotational_mass / 1.0e9), rel=1e-12)
+
+
+def test_console_entry_runs_design_and_info_as_a_subprocess(tmp_path):
+    path = tmp_path / "sys.toml"
+    command = [sys.executable, "-m", "inerter.cli"]
+    done = subprocess.run([*command, "design", "--period", "1", "--sigma", "0.25", "-o", str(path)],
+                          capture_output=True, text=True, timeout=60)
+    assert done.returncode == 0, done.stderr
+    done = subprocess.run([*command, "info", str(path), "--json"], capture_output=True, text=True, timeout=60)
+    assert done.returncode == 0, done.stderr
+    assert json.loads(done.stdout)["sigma [-]"] == pytest.approx(0.25, rel=1e-9)
+
+
+def test_console_entry_reports_bad_input_with_status_2_on_one_line(tmp_path):
+    done = subprocess.run(
+        [sys.executable, "-m", "inerter.cli", "info", str(HARDWARE / "negative_storey_mass.toml")],
+        capture_output=True, text=True, timeout=60,
+    )
+    assert done.returncode == 2
+    assert done.stdout == ""
+    assert len(done.stderr.splitlines()) == 1
+    assert done.stderr.startswith("inerter: error: ")
+    assert "storey.mass = -50000" in done.stderr
+
+
+def test_design_output_file_has_the_permissions_of_a_normally_created_file(tmp_path, capsys):
+    umask = os.umask(0)
+    os.umask(umask)
+    path = tmp_path / "sys.toml"
+    assert run(capsys, "design", "--period", "1", "--sigma", "0.5", "-o", path)[0] == 0
+    assert stat.S_IMODE(path.stat().st_mode) == 0o666 & ~umask
+
+
+# ------------------------------------------------------------------------- simulate
+
+
+def test_simulate_writes_si_columns_and_json_peaks_that_match_them(designed, tmp_path, capsys):
+    out_csv = tmp_path / "out.csv"
+    status, out, err = run(capsys, "simulate", designed, "--motion", RICKER, "-o", out_csv, "--json")
+    assert status == 0 and err == ""
+    peaks = json.loads(out)
+    cols = read_csv(out_csv)
+    assert {"t", "u", "v", "total_acc", "frame_force"} <= set(cols)
+    units = csv_units(out_csv)
+    for unit in ("t [s]", "u [m]", "v [m/s]", "total_acc [m/s^2]", "frame_force [N]"):
+        assert unit in units
+    assert peaks["peak_u"] == pytest.approx(np.max(np.abs(cols["u"])), rel=1e-6)
+    assert peaks["peak_total_acc"] == pytest.approx(np.max(np.abs(cols["total_acc"])), rel=1e-6)
+    assert peaks["peak_frame_force"] == pytest.approx(np.max(np.abs(cols["frame_force"])), rel=1e-6)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["out.csv", "sys.toml"]
+
+
+def test_simulate_csv_holds_the_ricker_pulse_in_m_per_s2_and_obeys_eq_15(designed, tmp_path, capsys):
+    out_csv = tmp_path / "out.csv"
+    assert run(capsys, "simulate", designed, "--motion", RICKER, "-o", out_csv)[0] == 0
+    c = read_csv(out_csv)
+    t = c["t"]
+    assert t[0] == 0.0
+    assert np.diff(t) == pytest.approx(np.full(len(t) - 1, t[1] - t[0]), rel=1e-6)
+    assert c["ag"] == pytest.approx(ricker(t), abs=1e-8 * AP)
+    assert c["total_acc"] == pytest.approx(c["a"] + c["ag"], abs=1e-8 * AP)
+    # eq 15 divided by m: (1 + sigma) u'' + 2 zeta w0 u' + w0^2 u = -ag, with sigma 0.5, zeta 0.05
+    w0 = 2.0 * math.pi
+    residual = 1.5 * c["a"] + 2.0 * 0.05 * w0 * c["v"] + w0**2 * c["u"] + c["ag"]
+    assert np.max(np.abs(residual)) < 1e-6 * AP
+    # eq 24: the inerter pushes on its support with M_R u'', M_R = 0.5 m = 5e4 kg
+    assert c["frame_force"] == pytest.approx(0.5 * 1.0e5 * c["a"], rel=1e-6, abs=1e-6 * 5e4 * AP)
+
+
+def test_simulate_damper_model_uses_zeta_d_and_reports_the_damper_force(designed, tmp_path, capsys):
+    out_csv = tmp_path / "out.csv"
+    status, out, err = run(capsys, "simulate", designed, "--motion", RICKER, "--model", "damper",
+                           "--zeta-d", "0.2", "-o", out_csv, "--json")
+    assert status == 0 and err == ""
+    c = read_csv(out_csv)
+    w0, m = 2.0 * math.pi, 1.0e5
+    damper_force = 2.0 * 0.2 * w0 * m * c["v"]  # cd u', cd = 2 zeta_d w0 m
+    assert c["damper_force"] == pytest.approx(damper_force, rel=1e-6, abs=1e-9 * np.max(np.abs(damper_force)))
+    # eq 28 divided by m: u'' + 2 (zeta + zeta_d) w0 u' + w0^2 u = -ag
+    residual = c["a"] + 2.0 * (0.05 + 0.2) * w0 * c["v"] + w0**2 * c["u"] + c["ag"]
+    assert np.max(np.abs(residual)) < 1e-6 * AP
+    peaks = json.loads(out)
+    assert peaks["peak_damper_force"] == pytest.approx(np.max(np.abs(c["damper_force"])), rel=1e-6)
+
+
+@pytest.mark.parametrize("model", [[], ["--model", "damper", "--zeta-d", "0.2"]], ids=["inerter", "damper"])
+def test_frequency_domain_peaks_equal_time_domain_peaks_of_damped_hardware(designed, capsys, model):
+    status, out, err = run(capsys, "simulate", designed, "--motion", RICKER, *model, "--json", "--domain", "frequency")
+    assert status == 0 and err == ""
+    frequency = json.loads(out)
+    status, out, _ = run(capsys, "simulate", designed, "--motion", RICKER, *model, "--json", "--domain", "time")
+    assert status == 0
+    time = json.loads(out)
+    for key in ("peak_u", "peak_total_acc", "peak_frame_force"):
+        assert frequency[key] == pytest.approx(time[key], rel=1e-5), key
+
+
+def test_frequency_domain_on_undamped_hardware_agrees_with_time_domain_or_refuses(tmp_path, capsys):
+    path = tmp_path / "undamped.toml"
+    assert run(capsys, "design", "--period", "1", "--sigma", "0.5", "-o", path)[0] == 0
+    status, out, _ = run(capsys, "simulate", path, "--motion", RICKER, "--json", "--domain", "frequency")
+    if status != 0:
+        return
+    frequency = json.loads(out)
+    status, out, _ = run(capsys, "simulate", path, "--motion", RICKER, "--json")
+    assert status == 0
+    assert frequency["peak_u"] == pytest.approx(json.loads(out)["peak_u"], rel=1e-3)
+
+
+def test_simulate_a_record_for_a_given_duration(designed, tmp_path, capsys):
+    out_csv = tmp_path / "out.csv"
+    status, out, err = run(capsys, "simulate", designed, "--motion", PACOIMA, "--duration", "5", "-o", out_csv, "--json")
+    assert status == 0 and err == ""
+    c = read_csv(out_csv)
+    assert c["t"][0] == 0.0
+    assert c["t"][-1] == pytest.approx(5.0, abs=1e-9)
+    # The record in m/s^2, linearly interpolated between its samples at DT = 0.01 s.
+    lines = PACOIMA.read_text().splitlines()
+    samples = np.array(" ".join(lines[4:]).split(), dtype=float) * G
+    expected = np.interp(c["t"], 0.01 * np.arange(samples.size), samples)
+    assert c["ag"] == pytest.approx(expected, abs=1e-8 * np.max(np.abs(samples)))
+    assert json.loads(out)["peak_u"] == pytest.approx(np.max(np.abs(c["u"])), rel=1e-6)
+
+
+# --------------------------------------------------------------------------- errors
+
+
+def _write(folder: Path, name: str, text: str) -> Path:
+    path = folder / name
+    path.write_text(text, encoding="utf-8")
+    return path
+
+
+def _short_at2(line3: str = "ACCELERATION TIME SERIES IN UNITS OF G",
+               line4: str = "NPTS=   10, DT=   .0100 SEC,", values: str = "0 1e-3 2e-3 1e-3 0\n0 -1e-3 -2e-3 -1e-3 0") -> str:
+    return f"PEER NGA STRONG MOTION DATABASE RECORD\nTest, 1/1/2000, Nowhere, 0\n{line3}\n{line4}\n{values}\n"
+
+
+MOTION_FILES = {
+    "bad_unit.AT2": _short_at2(line3="ACCELERATION TIME SERIES IN UNITS OF CM/SEC/SEC"),
+    "no_dt.AT2": _short_at2(line4="NPTS=   10"),
+    "nan_value.AT2": _short_at2(values="0 1e-3 NaN 1e-3 0\n0 -1e-3 -2e-3 -1e-3 0"),
+    "uneven.csv": "time [s],acceleration [g]\n0,0\n0.01,0.1\n0.02,0.2\n0.035,0.1\n0.045,0\n",
+    "no_time_unit.csv": "time,acceleration [g]\n0,0\n0.01,0.1\n0.02,0\n",
+    "no_acc_unit.csv": "time [s],acceleration\n0,0\n0.01,0.1\n0.02,0\n",
+}
+
+SIM = ("simulate", "{hw}", "--motion", RICKER)
+ERRORS = [
+    # (id, argv with {hw} = a valid designed file, {dir} = the test folder; pattern on stderr)
+    ("design negative sigma", ("design", "--period", "1", "--sigma", "-1"), "sigma = -1"),
+    ("design zero period", ("design", "--period", "0", "--sigma", "0.5"), "period = 0"),
+    ("design five stages", ("design", "--period", "1", "--sigma", "0.5", "--stages", "5"), "stages = 5"),
+    ("design tau without lambda", ("design", "--period", "1", "--sigma", "0.5", "--tau-ratio", "0.01"), "tau_ratio = 0.01"),
+    ("design pair without chain", ("design", "--period", "1", "--sigma", "0", "--pair"), "pair: needs sigma"),
+    ("negative storey mass", ("simulate", str(HARDWARE / "negative_storey_mass.toml"), "--motion", RICKER), "storey.mass = -50000"),
+    ("nan period", ("simulate", str(HARDWARE / "nan_period.toml"), "--motion", RICKER), "storey.period = nan"),
+    ("unknown stage key", ("simulate", str(HARDWARE / "unknown_stage_key.toml"), "--motion", RICKER), "chain[0].stage[1]: unknown key 'colour'"),
+    ("non-whole teeth", ("simulate", str(HARDWARE / "non_whole_teeth.toml"), "--motion", RICKER), "chain[0].stage[0].pinion_radius = 0.33"),
+    ("rigid frame stiffness", ("simulate", str(HARDWARE / "rigid_frame_with_stiffness.toml"), "--motion", RICKER), "frame.stiffness"),
+    ("one-way without sense", ("simulate", str(HARDWARE / "one_way_without_sense.toml"), "--motion", RICKER), "chain[0].sense"),
+    ("invalid TOML", ("simulate", str(HARDWARE / "invalid_toml.toml"), "--motion", RICKER), "not valid TOML"),
+    ("missing hardware file", ("simulate", "{dir}/absent.toml", "--motion", RICKER), "absent.toml: cannot read"),
+    ("lone one-way chain", ("simulate", str(HARDWARE / "lone_one_way_chain.toml"), "--motion", RICKER), "'front' (one-way)"),
+    ("ricker missing keys", ("simulate", "{hw}", "--motion", "ricker:ap=0.5g"), "missing key(s) Tp, t0"),
+    ("unknown motion kind", ("simulate", "{hw}", "--motion", "wave:ap=1"), "unknown kind 'wave'"),
+    ("ap not a number", ("simulate", "{hw}", "--motion", "ricker:ap=abc,Tp=1,t0=2"), "ap = 'abc'"),
+    ("negative Tp", ("simulate", "{hw}", "--motion", "ricker:ap=0.5g,Tp=-1,t0=2"), "Tp = -1"),
+    ("AT2 unit not g", ("simulate", "{hw}", "--motion", "{dir}/bad_unit.AT2"), "record bad_unit.AT2: line 3"),
+    ("AT2 without DT", ("simulate", "{hw}", "--motion", "{dir}/no_dt.AT2"), "record no_dt.AT2: line 4"),
+    ("AT2 NaN value", ("simulate", "{hw}", "--motion", "{dir}/nan_value.AT2"), "record nan_value.AT2: line 5: value 'NaN'"),
+    ("missing AT2 file", ("simulate", "{hw}", "--motion", "{dir}/absent.AT2"), "record absent.AT2: cannot read"),
+    ("CSV uneven step", ("simulate", "{hw}", "--motion", "{dir}/uneven.csv"), "record uneven.csv: line 5: uneven time step"),
+    ("CSV no time unit", ("simulate", "{hw}", "--motion", "{dir}/no_time_unit.csv"), "record no_time_unit.csv: line 1: time column 'time' has no unit"),
+    ("CSV no acc unit", ("simulate", "{hw}", "--motion", "{dir}/no_acc_unit.csv"), "record no_acc_unit.csv: line 1: acceleration column 'acceleration' has no unit"),
+    ("zeta-d on inerter", (*SIM, "--zeta-d", "0.2"), "zeta_d = 0.2"),
+    ("damper without zeta-d", (*SIM, "--model", "damper"), "model 'damper': needs zeta_d"),
+    ("negative zeta-d", (*SIM, "--model", "damper", "--zeta-d", "-0.2"), "zeta_d = -0.2"),
+    ("pair model on single chain", (*SIM, "--model", "pair"), "model 'pair': does not describe"),
+    ("maxwell on rigid frame", (*SIM, "--model", "maxwell", "--zeta-d", "0.2"), "model 'maxwell': needs a flexible frame"),
+    ("zero dt", (*SIM, "--dt", "0"), "dt = 0"),
+    ("zero dt frequency", (*SIM, "--dt", "0", "--domain", "frequency"), "dt = 0"),
+    ("negative duration", (*SIM, "--duration", "-1"), "duration = -1"),
+]
+
+
+@pytest.mark.parametrize("argv, pattern", [e[1:] for e in ERRORS], ids=[e[0] for e in ERRORS])
+def test_bad_input_exits_2_with_one_error_line_and_writes_nothing(tmp_path, capsys, argv, pattern):
+    hardware = tmp_path / "sys.toml"
+    shutil.copyfile(HARDWARE / "valid_two_stage.toml", hardware)
+    hardware.write_text(hardware.read_text().replace('kind = "flexible"', 'kind = "rigid"', 1)
+                        .replace("stiffness = 1.0e9\ndamping = 1.0e6\n", ""))
+    for name, text in MOTION_FILES.items():
+        _write(tmp_path, name, text)
+    before = sorted(p.name for p in tmp_path.iterdir())
+    suffix = ".toml" if argv[0] == "design" else ".csv"
+    output = tmp_path / f"result{suffix}"
+    argv = [a.format(hw=hardware, dir=tmp_path) for a in argv] + ["-o", str(output)]
+    status, out, err = run(capsys, *argv)
+    assert status == 2
+    assert out == ""
+    assert err.startswith("inerter: error: ")
+    assert err.endswith("\n") and err.count("\n") == 1, err
+    assert pattern in err
+    assert not output.exists()
+    assert sorted(p.name for p in tmp_path.iterdir()) == before
+
+
+@pytest.mark.parametrize(
+    "name, pattern",
+    [("negative_storey_mass.toml", "storey.mass = -50000"), ("invalid_toml.toml", "not valid TOML"),
+     ("unknown_stage_key.toml", "unknown key 'colour'")],
+)
+def test_info_on_a_bad_hardware_file_exits_2_with_one_error_line(capsys, name, pattern):
+    status, out, err = run(capsys, "info", HARDWARE / name)
+    assert status == 2
+    assert out == ""
+    assert err.count("\n") == 1 and err.startswith(f"inerter: error: {HARDWARE / name}: ")
+    assert pattern in err

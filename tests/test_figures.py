@@ -1,0 +1,58 @@
+"""The paper's figures and findings, on a coarse grid of T0/Tp."""
+
+import numpy as np
+import pytest
+
+from inerter import figures
+from inerter.figures import Verdict
+
+
+@pytest.fixture(scope="module")
+def fig6(tmp_path_factory):
+    out = tmp_path_factory.mktemp("fig6")
+    return out, figures.fig6(out, np.linspace(0.25, 6.0, 24), jobs=2)
+
+
+@pytest.fixture(scope="module")
+def fig8(tmp_path_factory):
+    out = tmp_path_factory.mktemp("fig8")
+    return out, figures.fig8(out, np.linspace(0.25, 6.0, 24), jobs=2, pair=False)
+
+
+def test_fig6_writes_png_and_csv_with_every_curve(fig6):
+    out, spectra = fig6
+    assert (out / "fig6.png").stat().st_size > 10_000
+    header = (out / "fig6.csv").read_text().splitlines()[1].split(",")
+    assert len(header) == 1 + 3 * len(spectra)
+
+
+def test_fig6_findings_of_the_paper_hold(fig6):
+    rows = figures.findings(fig6[1])
+    verdicts = {r.claim: r.verdict for r in rows}
+    for claim, verdict in verdicts.items():
+        if "suppresses Sa" in claim:
+            # "(say 1.5 < T0/Tp < 3)": for sigma = 1 the inerter's Sa rises above the
+            # dampers' before T0/Tp = 3, so the claim holds over part of that band.
+            assert verdict in (Verdict.YES, Verdict.PARTLY), claim
+        else:
+            assert verdict is Verdict.YES, claim
+
+
+def test_fig8_stiff_frames_suppress_acceleration_more_than_flexible(fig8):
+    spectra = fig8[1]
+    bare = spectra["bare"]
+    band = (bare.period_ratio > 1.5) & (bare.period_ratio < 3.0)
+    share = {lam: np.mean(spectra[f"single_sigma1_lambda{lam:g}"].peak_total_acc[band] < bare.peak_total_acc[band])
+             for lam in figures.LAMBDA_RATIOS}
+    assert share[0.01] >= share[0.02] > share[0.04]
+
+
+def test_fig4_pair_force_opposes_velocity_and_single_drives(tmp_path):
+    responses = figures.fig4(tmp_path)
+    single, pair = responses["single"], responses["pair"]
+    assert np.max(-single.frame_force * single.v) > 0  # the single inerter drives the storey at times
+    assert np.max(-pair.frame_force * pair.v) <= 1e-9 * np.max(np.abs(pair.frame_force * pair.v))
+    assert (tmp_path / "fig4.png").exists() and (tmp_path / "fig4.csv").exists()
+    # Fig. 4 right decays: the pair's late motion is smaller than the single inerter's.
+    late = single.t > 3.0
+    assert np.max(np.abs(pair.u[late])) < 0.5 * np.max(np.abs(single.u[late]))
