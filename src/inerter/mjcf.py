@@ -1,0 +1,249 @@
+"""The hardware as a MuJoCo multibody model, built with `mujoco.MjSpec`.
+
+The model, body by body (x is the direction of shaking, y the axis of every shaft):
+
+- `base`: the shaker, on slide joint `base` with a motor whose force is its total mass
+  times the control; the control is the ground acceleration ag [m/s^2]. The base is
+  `SolverSettings.base_mass_ratio` times heavier than everything it carries, so its
+  acceleration follows ag to about the inverse of that ratio.
+- `storey`: mass m on slide joint `u` (relative to the base) with stiffness k and damping
+  c; the rack is a geom of the storey.
+- `frame`: the support of the shafts; on slide joint `uf` with stiffness kf, damping cf
+  for a flexible frame, welded to the base for a rigid one.
+- `<chain>_shaft<j>`: pinion j with gearwheel/flywheel j, on hinge `<chain>_theta<j>`
+  carried by the frame; mass and inertia from the disks of the hardware (pinion of its
+  pitch radius and face width, wheel of its radius and thickness), shaft inertia as
+  joint armature.
+- meshes as equality constraints: rack-pinion 1 is u - uf - rho_1 theta_1 = 0 (a fixed
+  tendon `<chain>_rack` held at length 0; on a rigid frame a joint equality
+  theta_1 = u / rho_1), gear j - pinion j+1 is theta_{j+1} = -(R_j / rho_{j+1}) theta_j
+  (a joint equality; an external mesh reverses the sense).
+
+`Idealisation.PAPER` keeps every rotational inertia but gives the frame and the shafts a
+negligible translational mass (`PAPER_MASS_RATIO` of the storey): the physics of the
+paper's reduced models. `Idealisation.HARDWARE` gives them their real masses.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import enum
+import math
+
+import mujoco
+import numpy as np
+
+from inerter.errors import InputError
+from inerter.hardware import ClutchKind, FrameKind, Hardware
+
+__all__ = ["Idealisation", "SolverSettings", "build_spec", "choose_settings", "compile_model"]
+
+# Translational mass of frame and shafts in the paper's idealisation, per storey mass.
+PAPER_MASS_RATIO = 1e-6
+
+
+class Idealisation(enum.Enum):
+    """Which masses the multibody model carries."""
+
+    PAPER = "paper"  # massless frame and flywheel translation (the reduced models' physics)
+    HARDWARE = "hardware"  # the real masses of frame, shafts, pinions and flywheels
+
+
+class Integrator(enum.Enum):
+    EULER = "Euler"
+    IMPLICITFAST = "implicitfast"
+    RK4 = "RK4"
+
+    @property
+    def mjt(self) -> int:
+        return {
+            Integrator.EULER: mujoco.mjtIntegrator.mjINT_EULER,
+            Integrator.IMPLICITFAST: mujoco.mjtIntegrator.mjINT_IMPLICITFAST,
+            Integrator.RK4: mujoco.mjtIntegrator.mjINT_RK4,
+        }[self]
+
+
+@dataclasses.dataclass(frozen=True)
+class SolverSettings:
+    """How MuJoCo integrates the model.
+
+    Attributes:
+        timestep: integration step [s].
+        integrator: MuJoCo's integrator.
+        solref: (timeconst [s], dampratio [-]) of the mesh constraints.
+        solimp: (dmin, dmax, width [m], midpoint, power) of the mesh constraints.
+        base_mass_ratio: shaker base mass per mass it carries [-].
+    """
+
+    timestep: float
+    integrator: Integrator = Integrator.IMPLICITFAST
+    solref: tuple[float, float] = (0.0, 1.0)
+    solimp: tuple[float, float, float, float, float] = (0.9999, 0.9999, 0.001, 0.5, 2.0)
+    base_mass_ratio: float = 1e6
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.timestep) and self.timestep > 0.0):
+            raise InputError(f"timestep = {self.timestep!r}: must be a finite number > 0 s")
+        timeconst = self.solref[0] if self.solref[0] > 0.0 else 2.0 * self.timestep
+        object.__setattr__(self, "solref", (timeconst, float(self.solref[1])))
+        if self.solref[0] < 2.0 * self.timestep * (1.0 - 1e-12):
+            raise InputError(
+                f"solref timeconst = {self.solref[0]:g} s: MuJoCo needs at least 2 timesteps "
+                f"({2.0 * self.timestep:g} s)"
+            )
+
+    def halved(self) -> "SolverSettings":
+        """The same settings at half the timestep (constraint time constant halved too)."""
+        return dataclasses.replace(self, timestep=self.timestep / 2.0, solref=(self.solref[0] / 2.0, self.solref[1]))
+
+
+def choose_settings(hardware: Hardware, *, max_step: float | None = None) -> SolverSettings:
+    """Solver settings from the hardware's fastest dynamics.
+
+    MuJoCo's RK4 integrator, which on this model is accurate to ~1e-5 of the peak where the
+    first-order `implicitfast` gives ~1e-3 at the same cost (measured: `tests/test_multibody.py`).
+    The step resolves the storey period T0 with 2000 steps, the frame's retardation time
+    lambda (the frame mode has a period of about 2 pi lambda) with 20 and, if given,
+    `max_step` (the ground motion's own step) with 5. The mesh constraints get the stiffest
+    softness MuJoCo allows, a time constant of two steps, critically damped.
+    """
+    candidates = [hardware.T0 / 2000.0]
+    if hardware.frame.kind is FrameKind.FLEXIBLE and hardware.chains:
+        candidates.append(hardware.lambda_ / 20.0)
+    if max_step is not None:
+        candidates.append(max_step / 5.0)
+    return SolverSettings(timestep=min(candidates), integrator=Integrator.RK4)
+
+
+def _disk_inertia(mass: float, radius: float, thickness: float, offset: float) -> np.ndarray:
+    """Diagonal inertia (x, y, z) of a disk on the y axis at `offset` along y [kg m^2]."""
+    axial = 0.5 * mass * radius**2
+    transverse = 0.25 * mass * radius**2 + mass * thickness**2 / 12.0 + mass * offset**2
+    return np.array([transverse, axial, transverse])
+
+
+def _set_inertial(body, mass: float, inertia) -> None:
+    """Mass and diagonal inertia about the body's own origin and axes."""
+    body.explicitinertial = True
+    body.mass = mass
+    body.ipos = [0.0, 0.0, 0.0]  # MjSpec leaves it unset (NaN) otherwise
+    body.iquat = [1.0, 0.0, 0.0, 0.0]
+    body.inertia = list(inertia)
+
+
+def build_spec(hardware: Hardware, settings: SolverSettings, *, idealisation: Idealisation = Idealisation.HARDWARE) -> mujoco.MjSpec:
+    """The MjSpec of `hardware` (see the module docstring for its bodies and joints)."""
+    for chain in hardware.chains:
+        if chain.clutch is not ClutchKind.NONE:
+            raise InputError(
+                f"chain '{chain.name}': clutch = '{chain.clutch.value}' is not modelled in the multibody "
+                "engine yet (one-way clutches are the ratchet issue); use --engine reduced"
+            )
+    m = hardware.storey.mass
+    spec = mujoco.MjSpec()
+    spec.modelname = hardware.name
+    spec.compiler.inertiafromgeom = mujoco.mjtInertiaFromGeom.mjINERTIAFROMGEOM_FALSE
+    spec.compiler.autolimits = True
+    spec.option.timestep = settings.timestep
+    spec.option.integrator = settings.integrator.mjt
+    spec.option.gravity = [0.0, 0.0, 0.0]  # horizontal shaking: gravity does no work
+    spec.option.tolerance = 1e-12
+    spec.option.iterations = 200
+    spec.option.ls_iterations = 100
+    spec.option.solver = mujoco.mjtSolver.mjSOL_NEWTON
+
+    tiny = PAPER_MASS_RATIO * m
+    paper = idealisation is Idealisation.PAPER
+    flexible = hardware.frame.kind is FrameKind.FLEXIBLE
+
+    # Sizes for the picture only.
+    rack_y = 0.0
+    storey_height = 1.0
+
+    base = spec.worldbody.add_body(name="base", pos=[0, 0, 0])
+    base.add_joint(name="base", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[1, 0, 0])
+    base.add_geom(name="ground", type=mujoco.mjtGeom.mjGEOM_BOX, size=[2.0, 1.0, 0.05], pos=[0, 0, -0.05],
+                  rgba=[0.5, 0.5, 0.5, 1], contype=0, conaffinity=0)
+
+    storey = base.add_body(name="storey", pos=[0, 0, storey_height + 1.5])
+    _set_inertial(storey, m, [m, m, m])
+    storey.add_joint(name="u", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[1, 0, 0],
+                     stiffness=hardware.storey.stiffness, damping=hardware.storey.damping)
+    storey.add_geom(name="storey", type=mujoco.mjtGeom.mjGEOM_BOX, size=[1.0, 0.6, 0.2],
+                    rgba=[0.7, 0.7, 0.8, 1], contype=0, conaffinity=0)
+
+    # A massless frame is a stiff spring on nothing: its mass must keep kf / mass within
+    # what the step resolves. kf h^2 puts that mode at one radian per step, and weighs
+    # (h / lambda)^2 of M_R: negligible when h resolves lambda.
+    stiff_floor = hardware.frame.stiffness * settings.timestep**2 if flexible else 0.0
+    frame_mass = max(tiny, stiff_floor) if paper else max(hardware.frame.mass, tiny, stiff_floor)
+    frame = base.add_body(name="frame", pos=[0, 0, 0.5])
+    _set_inertial(frame, frame_mass, [frame_mass] * 3)
+    if flexible:
+        frame.add_joint(name="uf", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[1, 0, 0],
+                        stiffness=hardware.frame.stiffness, damping=hardware.frame.damping)
+    frame.add_geom(name="frame", type=mujoco.mjtGeom.mjGEOM_BOX, size=[0.1, 0.4, 0.5],
+                   rgba=[0.3, 0.3, 0.3, 1], contype=0, conaffinity=0)
+
+    carried = m + frame_mass
+    solref = list(settings.solref)
+    solimp = list(settings.solimp)
+    for c, chain in enumerate(hardware.chains):
+        x = 0.0
+        z = storey_height + 1.3 - chain.stages[0].pinion_radius - 0.5  # pinion 1 under the rack
+        y = rack_y + 0.8 * c
+        for j, stage in enumerate(chain.stages):
+            wheel_t = stage.flywheel_thickness if stage.flywheel_thickness is not None else stage.face_width
+            body = frame.add_body(name=f"{chain.name}_shaft{j + 1}", pos=[x, y, z])
+            pinion_y, wheel_y = -0.5 * stage.face_width, 0.5 * wheel_t
+            inertia = _disk_inertia(stage.pinion_mass, stage.pinion_radius, stage.face_width, pinion_y) + \
+                _disk_inertia(stage.wheel_mass, stage.gear_radius, wheel_t, wheel_y)
+            mass = stage.pinion_mass + stage.wheel_mass
+            _set_inertial(body, tiny if paper else mass, inertia)
+            carried += body.mass
+            body.add_joint(name=f"{chain.name}_theta{j + 1}", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0, 1, 0],
+                           armature=stage.shaft_inertia)
+            body.add_geom(name=f"{chain.name}_pinion{j + 1}", type=mujoco.mjtGeom.mjGEOM_CYLINDER,
+                          size=[stage.pinion_radius, 0.5 * stage.face_width, 0], pos=[0, pinion_y, 0],
+                          quat=[math.sqrt(0.5), math.sqrt(0.5), 0, 0], rgba=[0.8, 0.6, 0.2, 1],
+                          contype=0, conaffinity=0)
+            body.add_geom(name=f"{chain.name}_wheel{j + 1}", type=mujoco.mjtGeom.mjGEOM_CYLINDER,
+                          size=[stage.gear_radius, 0.5 * wheel_t, 0], pos=[0, wheel_y, 0],
+                          quat=[math.sqrt(0.5), math.sqrt(0.5), 0, 0], rgba=[0.2, 0.4, 0.8, 0.8],
+                          contype=0, conaffinity=0)
+            if j + 1 < len(chain.stages):
+                nxt = chain.stages[j + 1]
+                x += stage.gear_radius + nxt.pinion_radius  # the next pinion meshes with this gear
+                y += wheel_t
+        first = chain.stages[0]
+        if flexible:
+            tendon = spec.add_tendon(name=f"{chain.name}_rack")
+            tendon.wrap_joint("u", 1.0)
+            tendon.wrap_joint("uf", -1.0)
+            tendon.wrap_joint(f"{chain.name}_theta1", -first.pinion_radius)
+            spec.add_equality(name=f"{chain.name}_mesh1", type=mujoco.mjtEq.mjEQ_TENDON,
+                              name1=f"{chain.name}_rack", data=np.zeros(12), solref=solref, solimp=solimp)
+        else:
+            data = np.zeros(12)
+            data[1] = 1.0 / first.pinion_radius
+            spec.add_equality(name=f"{chain.name}_mesh1", type=mujoco.mjtEq.mjEQ_JOINT,
+                              name1=f"{chain.name}_theta1", name2="u", data=data, solref=solref, solimp=solimp)
+        for j in range(1, len(chain.stages)):
+            data = np.zeros(12)
+            data[1] = -chain.stages[j - 1].gear_radius / chain.stages[j].pinion_radius
+            spec.add_equality(name=f"{chain.name}_mesh{j + 1}", type=mujoco.mjtEq.mjEQ_JOINT,
+                              name1=f"{chain.name}_theta{j + 1}", name2=f"{chain.name}_theta{j}", data=data,
+                              solref=solref, solimp=solimp)
+
+    base_mass = settings.base_mass_ratio * carried
+    _set_inertial(base, base_mass, [base_mass] * 3)
+    actuator = spec.add_actuator(name="shaker", target="base", trntype=mujoco.mjtTrn.mjTRN_JOINT)
+    actuator.set_to_motor()
+    actuator.gear = [base_mass + carried, 0, 0, 0, 0, 0]
+    actuator.ctrllimited = False
+    return spec
+
+
+def compile_model(hardware: Hardware, settings: SolverSettings, *, idealisation: Idealisation = Idealisation.HARDWARE):
+    """The compiled MjModel of `hardware`."""
+    return build_spec(hardware, settings, idealisation=idealisation).compile()
