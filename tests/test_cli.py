@@ -335,3 +335,72 @@ def test_info_on_a_bad_hardware_file_exits_2_with_one_error_line(capsys, name, p
     assert out == ""
     assert err.count("\n") == 1 and err.startswith(f"inerter: error: {HARDWARE / name}: ")
     assert pattern in err
+
+
+# ------------------------------------------------------------- the multibody engine
+
+
+def test_simulate_mujoco_writes_internal_coordinates_and_matches_reduced_peaks(designed, tmp_path, capsys):
+    out_mj, out_red = tmp_path / "mj.csv", tmp_path / "red.csv"
+    status, stdout, err = run(capsys, "simulate", designed, "--motion", RICKER, "--engine", "mujoco",
+                              "--idealisation", "paper", "-o", out_mj, "--json")
+    assert status == 0, err
+    mj = read_csv(out_mj)
+    assert {"t", "u", "v", "total_acc", "frame_force", "chain_theta1", "chain_omega2"} <= set(mj)
+    assert "chain_theta1 [rad]" in csv_units(out_mj)
+    peaks = json.loads(stdout)
+    assert peaks["peak_u"] == pytest.approx(np.max(np.abs(mj["u"])), rel=1e-6)
+    status, stdout, err = run(capsys, "simulate", designed, "--motion", RICKER, "-o", out_red, "--json")
+    reduced = json.loads(stdout)
+    for key in ("peak_u", "peak_total_acc", "peak_frame_force"):
+        assert peaks[key] == pytest.approx(reduced[key], rel=2e-3), key
+
+
+def test_info_reports_sigma_measured_in_mujoco_beside_eq20(designed, capsys):
+    status, stdout, _ = run(capsys, "info", designed, "--json")
+    info = json.loads(stdout)
+    assert info["sigma measured in MuJoCo [-]"] == pytest.approx(info["sigma [-]"], rel=1e-12)
+
+
+def test_build_writes_mjcf_that_mujoco_loads(designed, tmp_path, capsys):
+    import mujoco
+
+    out = tmp_path / "sys.xml"
+    status, stdout, err = run(capsys, "build", designed, "-o", out)
+    assert status == 0, err
+    assert "mujoco.viewer" in stdout
+    model = mujoco.MjModel.from_xml_path(str(out))
+    assert model.neq == 2 and model.nu == 1
+
+
+def test_build_of_a_ratcheted_pair_is_refused_with_status_2_and_no_file(tmp_path, capsys):
+    path = tmp_path / "pair.toml"
+    run(capsys, "design", "--period", "1", "--sigma", "1", "--pair", "-o", path)
+    out = tmp_path / "pair.xml"
+    status, stdout, err = run(capsys, "build", path, "-o", out)
+    assert status == 2 and err.startswith("inerter: error:") and "one-way" in err
+    assert len(err.strip().splitlines()) == 1 and not out.exists()
+
+
+def test_verify_prints_differences_at_dt_and_half_dt(designed, capsys):
+    status, stdout, err = run(capsys, "verify", designed, "--motion", RICKER, "--duration", "3")
+    assert status == 0, err
+    rows = [line.split() for line in stdout.splitlines() if re.match(r"\s+[0-9.e-]+\s", line)]
+    assert len(rows) == 2
+    h0, h1 = float(rows[0][0]), float(rows[1][0])
+    assert h1 == pytest.approx(h0 / 2)
+    assert all(float(x) < 1e-3 for x in rows[0][1:] + rows[1][1:])
+
+
+def test_reduced_only_options_are_refused_by_the_mujoco_engine(designed, tmp_path, capsys):
+    out = tmp_path / "x.csv"
+    status, _, err = run(capsys, "simulate", designed, "--motion", RICKER, "--engine", "mujoco", "--model", "single",
+                         "-o", out)
+    assert status == 2 and "--model" in err and not out.exists()
+
+
+def test_bench_reports_overhead_ratio(capsys):
+    status, stdout, err = run(capsys, "bench", "--repeats", "1")
+    assert status == 0, err
+    line = next(line for line in stdout.splitlines() if "overhead" in line)
+    assert float(line.split()[1]) > 0.0

@@ -33,13 +33,15 @@ import math
 import mujoco
 import numpy as np
 
-from inerter.errors import InputError
+from inerter.errors import InputError, NumericalError
 from inerter.hardware import ClutchKind, FrameKind, Hardware
 
 __all__ = ["Idealisation", "SolverSettings", "build_spec", "choose_settings", "compile_model"]
 
 # Translational mass of frame and shafts in the paper's idealisation, per storey mass.
 PAPER_MASS_RATIO = 1e-6
+# Largest frame mass, per M_R, that a timestep may force onto a flexible frame (see build_spec).
+FRAME_FLOOR_LIMIT = 0.01
 
 
 class Idealisation(enum.Enum):
@@ -171,11 +173,24 @@ def build_spec(hardware: Hardware, settings: SolverSettings, *, idealisation: Id
                      stiffness=hardware.storey.stiffness, damping=hardware.storey.damping)
     storey.add_geom(name="storey", type=mujoco.mjtGeom.mjGEOM_BOX, size=[1.0, 0.6, 0.2],
                     rgba=[0.7, 0.7, 0.8, 1], contype=0, conaffinity=0)
+    for c, chain in enumerate(hardware.chains):  # the racks, their pitch lines on the storey's underside
+        first = chain.stages[0]
+        storey.add_geom(name=f"{chain.name}_rack", type=mujoco.mjtGeom.mjGEOM_BOX,
+                        size=[1.2, 0.5 * first.face_width, first.module], pos=[0, 0.8 * c, -0.2 - first.module],
+                        rgba=[0.6, 0.5, 0.3, 1], contype=0, conaffinity=0)
 
     # A massless frame is a stiff spring on nothing: its mass must keep kf / mass within
-    # what the step resolves. kf h^2 puts that mode at one radian per step, and weighs
-    # (h / lambda)^2 of M_R: negligible when h resolves lambda.
+    # what the step resolves. kf h^2 puts that mode at one radian per step and weighs
+    # (h / lambda)^2 of M_R, 2.5e-3 at h = lambda / 20. (kf h^2 / 4, two radians per step,
+    # is still stable under RK4 but resolves the mode so poorly that u converges worse.)
     stiff_floor = hardware.frame.stiffness * settings.timestep**2 if flexible else 0.0
+    if flexible and hardware.chains and stiff_floor > FRAME_FLOOR_LIMIT * hardware.rotational_mass:
+        raise NumericalError(
+            f"timestep = {settings.timestep:g} s: resolves the frame's lambda = {hardware.lambda_:g} s with "
+            f"{hardware.lambda_ / settings.timestep:.1f} steps, so the frame needs a mass of "
+            f"{stiff_floor / hardware.rotational_mass:.1%} of M_R to stay stable; lower the timestep to "
+            f"{hardware.lambda_ / 20:g} s or less"
+        )
     frame_mass = max(tiny, stiff_floor) if paper else max(hardware.frame.mass, tiny, stiff_floor)
     frame = base.add_body(name="frame", pos=[0, 0, 0.5])
     _set_inertial(frame, frame_mass, [frame_mass] * 3)
@@ -190,7 +205,8 @@ def build_spec(hardware: Hardware, settings: SolverSettings, *, idealisation: Id
     solimp = list(settings.solimp)
     for c, chain in enumerate(hardware.chains):
         x = 0.0
-        z = storey_height + 1.3 - chain.stages[0].pinion_radius - 0.5  # pinion 1 under the rack
+        # pinion 1's pitch circle touches the rack's pitch line, the storey's underside
+        z = storey_height + 1.5 - 0.2 - 0.5 - chain.stages[0].pinion_radius
         y = rack_y + 0.8 * c
         for j, stage in enumerate(chain.stages):
             wheel_t = stage.flywheel_thickness if stage.flywheel_thickness is not None else stage.face_width

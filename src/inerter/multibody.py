@@ -170,6 +170,7 @@ def _outputs(body: Multibody, motion: GroundMotion, states: np.ndarray, stride: 
         uf_rate = qvel[:, body.dof("uf")]
         extra["uf [m]"] = uf
         extra["uf_rate [m/s]"] = uf_rate
+        extra["uf_acc [m/s^2]"] = acc[:, body.dof("uf")]
         extra["support_force [N]"] = hardware.frame.stiffness * uf + hardware.frame.damping * uf_rate
     for name in body.shaft_joints:
         extra[f"{name} [rad]"] = qpos[:, body.qpos(name)]

@@ -1,0 +1,61 @@
+"""Benchmarks: speeds reported as ratios measured in the same run (`inerter bench`)."""
+
+from __future__ import annotations
+
+import time
+
+import mujoco
+from mujoco import rollout
+
+from inerter.design import STANDARD_GRAVITY, design
+from inerter.mjcf import Idealisation, choose_settings
+from inerter.motions import RickerPulse
+from inerter.multibody import Multibody, _outputs
+
+__all__ = ["run_benchmarks"]
+
+
+def _best(fn, repeats: int) -> float:
+    best = float("inf")
+    for _ in range(repeats):
+        start = time.perf_counter()
+        fn()
+        best = min(best, time.perf_counter() - start)
+    return best
+
+
+def engine_overhead(*, repeats: int = 3, duration: float = 10.0) -> dict[str, float]:
+    """The MuJoCo engine (controls, rollout, checks, measured outputs) against raw
+    `mujoco.rollout` of the same compiled model with the same controls."""
+    hardware = design(1.0, 1.0, zeta=0.02, lambda_ratio=0.02, tau_ratio=0.01)
+    motion = RickerPulse(0.5 * STANDARD_GRAVITY, 0.5, 1.5)
+    settings = choose_settings(hardware, max_step=motion.max_step)
+    body = Multibody.build(hardware, settings, Idealisation.HARDWARE)
+    n_steps = int(round(duration / settings.timestep))
+    stride = max(1, int(round(hardware.T0 / 200.0 / settings.timestep)))
+    data = mujoco.MjData(body.model)
+    state0 = body.initial_state()
+    controls = body.controls(motion, n_steps)[None]
+
+    def raw():
+        rollout.rollout(body.model, data, state0, controls)
+
+    def engine():
+        _outputs(body, motion, body.step(motion, n_steps), stride)
+
+    raw()  # warm up
+    t_raw = _best(raw, repeats)
+    t_engine = _best(engine, repeats)
+    return {"steps": n_steps, "raw_steps_per_s": n_steps / t_raw, "engine_steps_per_s": n_steps / t_engine,
+            "overhead": t_engine / t_raw}
+
+
+def run_benchmarks(*, repeats: int = 3) -> list[str]:
+    """Runs every benchmark; returns the report lines."""
+    e = engine_overhead(repeats=repeats)
+    return [
+        "multibody engine, Fig. 8 set-up (sigma = 1, lambda/T0 = 0.02), real masses, RK4:",
+        f"  raw mujoco.rollout   {e['raw_steps_per_s']:>12,.0f} steps/s ({e['steps']} steps)",
+        f"  inerter engine       {e['engine_steps_per_s']:>12,.0f} steps/s (controls, rollout, checks, outputs)",
+        f"  overhead             {e['overhead']:>12.3f} x  (target <= 1.5)",
+    ]
