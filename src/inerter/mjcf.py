@@ -36,7 +36,7 @@ import numpy as np
 from inerter.errors import InputError, NumericalError
 from inerter.hardware import ClutchKind, FrameKind, Hardware
 
-__all__ = ["Idealisation", "SolverSettings", "build_spec", "choose_settings", "compile_model"]
+__all__ = ["Idealisation", "Integrator", "SolverSettings", "build_spec", "choose_settings", "compile_model"]
 
 # Translational mass of frame and shafts in the paper's idealisation, per storey mass.
 PAPER_MASS_RATIO = 1e-6

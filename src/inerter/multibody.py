@@ -20,6 +20,7 @@ from inerter.errors import InputError, NumericalError
 from inerter.hardware import FrameKind, Hardware
 from inerter.mjcf import Idealisation, SolverSettings, choose_settings, compile_model
 from inerter.motions import GroundMotion
+from inerter.reduced import default_duration
 from inerter.response import Engine, Response
 
 __all__ = ["Multibody", "measured_sigma", "simulate_mujoco"]
@@ -125,7 +126,7 @@ def simulate_mujoco(
     body = Multibody.build(hardware, settings, idealisation)
     h = body.model.opt.timestep
     if duration is None:
-        duration = motion.end_time + 3.0 * hardware.T0 * math.sqrt(1.0 + hardware.sigma)
+        duration = default_duration(hardware, motion)
     if not (math.isfinite(duration) and duration > 0.0):
         raise InputError(f"duration = {duration!r}: must be a finite number > 0 s")
     if dt is None:

@@ -117,7 +117,8 @@ def _check_model(hardware: Hardware, model: ReducedModel, zeta_d: float | None) 
             )
 
 
-def _default_duration(hardware: Hardware, motion: GroundMotion) -> float:
+def default_duration(hardware: Hardware, motion: GroundMotion) -> float:
+    """The motion plus 3 periods of the slowest mode, T0 sqrt(1 + sigma) [s]."""
     # Long enough for the free vibration after the motion to reach its peak: 3 periods
     # of the slowest mode, T0 sqrt(1 + sigma).
     sigma = hardware.sigma if hardware.configuration is not Configuration.OTHER else 0.0
@@ -126,7 +127,7 @@ def _default_duration(hardware: Hardware, motion: GroundMotion) -> float:
 
 def _time_grid(hardware: Hardware, motion: GroundMotion, duration: float | None, dt: float | None) -> np.ndarray:
     if duration is None:
-        duration = _default_duration(hardware, motion)
+        duration = default_duration(hardware, motion)
     duration = check_positive("duration", duration)
     if dt is None:
         dt = min(hardware.T0 / 200.0, motion.max_step)
@@ -291,7 +292,11 @@ def _sign(x: float) -> float:
 
 
 def _integrate(system: _System, t_out: np.ndarray, t_first: float):
-    """Integrates from rest at t_first; returns states (n, k), engaged (n,), switches."""
+    """Integrates from rest at t_first.
+
+    Returns the states (n, n_states), eps (n,) bool, the number of switches, and the
+    energy the switching chains have taken out up to each sample (n,) [J/kg].
+    """
     n = len(t_out)
     states = np.zeros((n, system.n_states))
     engaged_out = np.ones(n, dtype=bool)
@@ -310,7 +315,7 @@ def _integrate(system: _System, t_out: np.ndarray, t_first: float):
     atol = np.array([scale_u, scale_u * system.w0, scale_u * system.w0**2, scale_u * system.w0**3])[: system.n_states] * 1e-12
     last_event_t = -np.inf
     close_events = 0
-    for w_start, w_end, max_step in _windows(system.motion, t_end):
+    for _, w_end, max_step in _windows(system.motion, t_end):
         if w_end <= t:
             continue
         while t < w_end:
@@ -362,18 +367,17 @@ def _integrate(system: _System, t_out: np.ndarray, t_first: float):
                 y = candidate if engaged else _disengaged(system, y_event)
                 # The idealisation's harvest: what a chain holds when it lets go, less what
                 # it must hold when it takes hold again (its flywheels turning with the rack).
-                if was_engaged and (restarts or not engaged):
+                released = was_engaged and (restarts or not engaged)
+                taken = engaged and (restarts or not was_engaged)
+                if released:
                     harvested += system.chain_energy(t_event, y_event)
-                    switches += 1
-                if engaged and (restarts or not was_engaged):
+                if taken:
                     harvested -= system.chain_energy(t_event, y)
-                    switches += 0 if was_engaged else 1
+                switches += released or taken
                 t = t_event
             else:
                 y = y_steps[:, -1].copy()
                 t = w_end
-                if not system.switching:
-                    directions = [0.0, 0.0]
     if filled != n:
         raise NumericalError(f"{system.model.equations}: filled {filled} of {n} samples; report this as a bug")
     return states, engaged_out, switches, harvested_out
