@@ -183,7 +183,8 @@ def test_committed_mjcf_loads_and_steps_without_warnings(name):
     assert body.dof("u") == 1 and len(body.shaft_joints) == len(hardware.chains[0].stages)
 
 
-def test_mujoco_warning_during_a_run_is_an_error_with_advice():
+def test_mujoco_warning_during_a_run_is_an_error_with_advice(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # MuJoCo writes MUJOCO_LOG.TXT into the working folder
     hardware, motion = CASES["fig6-ricker-T1-sigma0.5"]
     body = Multibody.build(hardware, choose_settings(hardware, max_step=motion.max_step), Idealisation.PAPER)
     body.model.jnt_stiffness[body.model.joint("u").id] = 1e18  # a spring no step can follow
