@@ -373,13 +373,16 @@ def test_build_writes_mjcf_that_mujoco_loads(designed, tmp_path, capsys):
     assert model.neq == 2 and model.nu == 1
 
 
-def test_build_of_a_ratcheted_pair_is_refused_with_status_2_and_no_file(tmp_path, capsys):
+def test_build_of_a_ratcheted_pair_writes_two_clutches(tmp_path, capsys):
+    import mujoco
+
     path = tmp_path / "pair.toml"
     run(capsys, "design", "--period", "1", "--sigma", "1", "--pair", "-o", path)
     out = tmp_path / "pair.xml"
     status, stdout, err = run(capsys, "build", path, "-o", out)
-    assert status == 2 and err.startswith("inerter: error:") and "one-way" in err
-    assert len(err.strip().splitlines()) == 1 and not out.exists()
+    assert status == 0, err
+    model = mujoco.MjModel.from_xml_path(str(out))
+    assert [model.actuator(i).name for i in range(model.nu)] == ["shaker", "front_clutch", "back_clutch"]
 
 
 def test_verify_prints_differences_at_dt_and_half_dt(designed, capsys):

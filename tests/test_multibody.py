@@ -148,11 +148,6 @@ def test_output_step_must_be_a_multiple_of_the_timestep():
         simulate_mujoco(hardware, motion, duration=1.0, dt=7.3e-4)
 
 
-def test_one_way_clutch_is_refused_until_modelled():
-    with pytest.raises(InputError, match="one-way"):
-        build_spec(design(1.0, 1.0, pair=True), choose_settings(design(1.0, 1.0)))
-
-
 # ---------------------------------------------------------------- generated models
 
 @pytest.mark.parametrize("name", ["fig4-single", "fig8-single-lambda0p02"])

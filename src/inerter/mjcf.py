@@ -34,7 +34,7 @@ import mujoco
 import numpy as np
 
 from inerter.errors import InputError, NumericalError
-from inerter.hardware import ClutchKind, FrameKind, Hardware
+from inerter.hardware import ClutchKind, FrameKind, GeneratorMode, Hardware, Sense
 
 __all__ = ["Idealisation", "Integrator", "SolverSettings", "build_spec", "choose_settings", "compile_model"]
 
@@ -42,6 +42,9 @@ __all__ = ["Idealisation", "Integrator", "SolverSettings", "build_spec", "choose
 PAPER_MASS_RATIO = 1e-6
 # Largest frame mass, per M_R, that a timestep may force onto a flexible frame (see build_spec).
 FRAME_FLOOR_LIMIT = 0.01
+# One-way clutch: relaxation rate of its relative motion per step, and an unreachable torque cap.
+CLUTCH_RATE = 0.5
+CLUTCH_FORCE_MAX = 1e30
 
 
 class Idealisation(enum.Enum):
@@ -133,13 +136,53 @@ def _set_inertial(body, mass: float, inertia) -> None:
     body.inertia = list(inertia)
 
 
+def clutch_damping(hardware: Hardware, chain, timestep: float) -> float:
+    """Rate constant b [N m s/rad] of the one-way clutch of `chain` (see `_add_clutch`).
+
+    b = CLUTCH_RATE * I / h with I the reduced inertia of the clutch's relative motion:
+    the pinion side (pinion 1 and the storey through the rack, m rho_1^2) against the chain
+    side (the chain's M_R rho_1^2 less pinion 1). Its relative mode then takes 1/CLUTCH_RATE
+    steps to relax, which RK4 resolves; as h shrinks, b grows and the slip vanishes.
+    """
+    first = chain.stages[0]
+    rho2 = first.pinion_radius**2
+    pinion_side = first.pinion_inertia + hardware.storey.mass * rho2
+    chain_side = max(chain.rotational_mass * rho2 - first.pinion_inertia, 1e-300)
+    reduced = 1.0 / (1.0 / pinion_side + 1.0 / chain_side)
+    return CLUTCH_RATE * reduced / timestep
+
+
+def _add_clutch(spec: mujoco.MjSpec, hardware: Hardware, chain, timestep: float) -> None:
+    """A one-way clutch between pinion 1 and gearwheel 1: a one-sided viscous coupling.
+
+    On the tendon c = theta_pinion - theta_1, a bias-only actuator pulls with -b c'
+    (a stiff rotational damper), and its force range lets it act only in the sense in
+    which the pinion drives the gearwheel: the chain can overrun the pinion freely, and
+    the pinion locks onto it (to a slip of torque / b) when it catches up. A sprag
+    clutch, continuous engagement; b scales with 1/h, so the slip goes to zero with h.
+    """
+    tendon = spec.add_tendon(name=f"{chain.name}_clutch")
+    tendon.wrap_joint(f"{chain.name}_pinion", 1.0)
+    tendon.wrap_joint(f"{chain.name}_theta1", -1.0)
+    actuator = spec.add_actuator(name=f"{chain.name}_clutch", target=f"{chain.name}_clutch",
+                                 trntype=mujoco.mjtTrn.mjTRN_TENDON)
+    actuator.gaintype = mujoco.mjtGain.mjGAIN_FIXED
+    actuator.gainprm[0] = 0.0
+    actuator.biastype = mujoco.mjtBias.mjBIAS_AFFINE
+    actuator.biasprm[:3] = [0.0, 0.0, -clutch_damping(hardware, chain, timestep)]
+    actuator.ctrllimited = False
+    actuator.forcelimited = True
+    # The pinion drives the gear in the chain's sense: c' > 0 for POSITIVE, force -b c' < 0.
+    actuator.forcerange = [-CLUTCH_FORCE_MAX, 0.0] if chain.sense is Sense.POSITIVE else [0.0, CLUTCH_FORCE_MAX]
+
+
 def build_spec(hardware: Hardware, settings: SolverSettings, *, idealisation: Idealisation = Idealisation.HARDWARE) -> mujoco.MjSpec:
     """The MjSpec of `hardware` (see the module docstring for its bodies and joints)."""
     for chain in hardware.chains:
-        if chain.clutch is not ClutchKind.NONE:
+        if chain.generator is GeneratorMode.IDLE:
             raise InputError(
-                f"chain '{chain.name}': clutch = '{chain.clutch.value}' is not modelled in the multibody "
-                "engine yet (one-way clutches are the ratchet issue); use --engine reduced"
+                f"chain '{chain.name}': generator = 'idle' is not modelled in the multibody engine yet; "
+                "use 'always' or 'none'"
             )
     m = hardware.storey.mass
     spec = mujoco.MjSpec()
@@ -200,6 +243,9 @@ def build_spec(hardware: Hardware, settings: SolverSettings, *, idealisation: Id
     frame.add_geom(name="frame", type=mujoco.mjtGeom.mjGEOM_BOX, size=[0.1, 0.4, 0.5],
                    rgba=[0.3, 0.3, 0.3, 1], contype=0, conaffinity=0)
 
+    shaker = spec.add_actuator(name="shaker", target="base", trntype=mujoco.mjtTrn.mjTRN_JOINT)
+    shaker.set_to_motor()
+    shaker.ctrllimited = False
     carried = m + frame_mass
     solref = list(settings.solref)
     solimp = list(settings.solimp)
@@ -208,18 +254,32 @@ def build_spec(hardware: Hardware, settings: SolverSettings, *, idealisation: Id
         # pinion 1's pitch circle touches the rack's pitch line, the storey's underside
         z = storey_height + 1.5 - 0.2 - 0.5 - chain.stages[0].pinion_radius
         y = rack_y + 0.8 * c
+        one_way = chain.clutch is ClutchKind.ONE_WAY
+        generator = chain.generator is GeneratorMode.ALWAYS
         for j, stage in enumerate(chain.stages):
             wheel_t = stage.flywheel_thickness if stage.flywheel_thickness is not None else stage.face_width
             body = frame.add_body(name=f"{chain.name}_shaft{j + 1}", pos=[x, y, z])
             pinion_y, wheel_y = -0.5 * stage.face_width, 0.5 * wheel_t
-            inertia = _disk_inertia(stage.pinion_mass, stage.pinion_radius, stage.face_width, pinion_y) + \
-                _disk_inertia(stage.wheel_mass, stage.gear_radius, wheel_t, wheel_y)
-            mass = stage.pinion_mass + stage.wheel_mass
+            pinion_inertia = _disk_inertia(stage.pinion_mass, stage.pinion_radius, stage.face_width, pinion_y)
+            wheel_inertia = _disk_inertia(stage.wheel_mass, stage.gear_radius, wheel_t, wheel_y)
+            if j == 0 and one_way:
+                # The clutch sits between pinion 1 and gearwheel 1: the pinion turns on its
+                # own hinge, concentric with the shaft.
+                pinion = frame.add_body(name=f"{chain.name}_input", pos=[x, y, z])
+                _set_inertial(pinion, tiny if paper else max(stage.pinion_mass, tiny), pinion_inertia)
+                carried += pinion.mass
+                pinion.add_joint(name=f"{chain.name}_pinion", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0, 1, 0])
+                inertia, mass = wheel_inertia, stage.wheel_mass
+            else:
+                inertia = pinion_inertia + wheel_inertia
+                mass = stage.pinion_mass + stage.wheel_mass
             _set_inertial(body, tiny if paper else mass, inertia)
             carried += body.mass
             body.add_joint(name=f"{chain.name}_theta{j + 1}", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0, 1, 0],
-                           armature=stage.shaft_inertia)
-            body.add_geom(name=f"{chain.name}_pinion{j + 1}", type=mujoco.mjtGeom.mjGEOM_CYLINDER,
+                           armature=stage.shaft_inertia,
+                           damping=stage.generator_damping if generator else 0.0)
+            (pinion if j == 0 and one_way else body).add_geom(
+                          name=f"{chain.name}_pinion{j + 1}", type=mujoco.mjtGeom.mjGEOM_CYLINDER,
                           size=[stage.pinion_radius, 0.5 * stage.face_width, 0], pos=[0, pinion_y, 0],
                           quat=[math.sqrt(0.5), math.sqrt(0.5), 0, 0], rgba=[0.8, 0.6, 0.2, 1],
                           contype=0, conaffinity=0)
@@ -232,18 +292,21 @@ def build_spec(hardware: Hardware, settings: SolverSettings, *, idealisation: Id
                 x += stage.gear_radius + nxt.pinion_radius  # the next pinion meshes with this gear
                 y += wheel_t
         first = chain.stages[0]
+        input_joint = f"{chain.name}_pinion" if one_way else f"{chain.name}_theta1"
         if flexible:
             tendon = spec.add_tendon(name=f"{chain.name}_rack")
             tendon.wrap_joint("u", 1.0)
             tendon.wrap_joint("uf", -1.0)
-            tendon.wrap_joint(f"{chain.name}_theta1", -first.pinion_radius)
+            tendon.wrap_joint(input_joint, -first.pinion_radius)
             spec.add_equality(name=f"{chain.name}_mesh1", type=mujoco.mjtEq.mjEQ_TENDON,
                               name1=f"{chain.name}_rack", data=np.zeros(12), solref=solref, solimp=solimp)
         else:
             data = np.zeros(12)
             data[1] = 1.0 / first.pinion_radius
             spec.add_equality(name=f"{chain.name}_mesh1", type=mujoco.mjtEq.mjEQ_JOINT,
-                              name1=f"{chain.name}_theta1", name2="u", data=data, solref=solref, solimp=solimp)
+                              name1=input_joint, name2="u", data=data, solref=solref, solimp=solimp)
+        if one_way:
+            _add_clutch(spec, hardware, chain, settings.timestep)
         for j in range(1, len(chain.stages)):
             data = np.zeros(12)
             data[1] = -chain.stages[j - 1].gear_radius / chain.stages[j].pinion_radius
@@ -253,10 +316,7 @@ def build_spec(hardware: Hardware, settings: SolverSettings, *, idealisation: Id
 
     base_mass = settings.base_mass_ratio * carried
     _set_inertial(base, base_mass, [base_mass] * 3)
-    actuator = spec.add_actuator(name="shaker", target="base", trntype=mujoco.mjtTrn.mjTRN_JOINT)
-    actuator.set_to_motor()
-    actuator.gear = [base_mass + carried, 0, 0, 0, 0, 0]
-    actuator.ctrllimited = False
+    shaker.gear = [base_mass + carried, 0, 0, 0, 0, 0]
     return spec
 
 

@@ -17,7 +17,7 @@ import scipy.linalg
 from mujoco import rollout
 
 from inerter.errors import InputError, NumericalError
-from inerter.hardware import FrameKind, Hardware
+from inerter.hardware import ClutchKind, FrameKind, Hardware, Sense
 from inerter.mjcf import Idealisation, SolverSettings, choose_settings, compile_model
 from inerter.motions import GroundMotion
 from inerter.reduced import default_duration
@@ -57,6 +57,11 @@ class Multibody:
     def shaft_joints(self) -> list[str]:
         return [f"{c.name}_theta{j + 1}" for c in self.hardware.chains for j in range(len(c.stages))]
 
+    @property
+    def clutches(self) -> list:
+        """The chains with one-way clutches."""
+        return [c for c in self.hardware.chains if c.clutch is ClutchKind.ONE_WAY]
+
     def initial_state(self) -> np.ndarray:
         data = mujoco.MjData(self.model)
         mujoco.mj_forward(self.model, data)
@@ -65,9 +70,12 @@ class Multibody:
         return state
 
     def controls(self, motion: GroundMotion, n_steps: int) -> np.ndarray:
-        """ag at the middle of each step, (n_steps, 1) [m/s^2]: the best constant over a step."""
+        """Controls, (n_steps, nu): the shaker's is ag at the middle of each step [m/s^2], the
+        best constant over a step; the clutches take none (zeros)."""
         h = self.model.opt.timestep
-        return np.asarray(motion.acceleration((np.arange(n_steps) + 0.5) * h), dtype=float)[:, None]
+        controls = np.zeros((n_steps, self.model.nu))
+        controls[:, 0] = motion.acceleration((np.arange(n_steps) + 0.5) * h)
+        return controls
 
     def step(self, motion: GroundMotion, n_steps: int, data: mujoco.MjData | None = None) -> np.ndarray:
         """The states after each of `n_steps` steps from rest, (n_steps, nstate)."""
@@ -152,6 +160,7 @@ def _outputs(body: Multibody, motion: GroundMotion, states: np.ndarray, stride: 
     qvel = samples[:, 1 + model.nq:1 + model.nq + model.nv]
     acc = np.empty((n, model.nv))
     f1 = np.empty(n)
+    clutch_force = np.empty((n, model.nu))
     violation = 0.0
     equality_rows = mujoco.mjtConstraint.mjCNSTR_EQUALITY
     for k in range(n):
@@ -159,6 +168,7 @@ def _outputs(body: Multibody, motion: GroundMotion, states: np.ndarray, stride: 
         data.ctrl[0] = float(motion.acceleration(t[k]))
         mujoco.mj_forward(model, data)
         acc[k] = data.qacc
+        clutch_force[k] = data.actuator_force
         f1[k] = -data.qfrc_constraint[u]  # eq 24/35: the mesh force the storey pushes into the chains
         rows = data.efc_type[: data.nefc] == equality_rows
         if rows.any():
@@ -176,6 +186,18 @@ def _outputs(body: Multibody, motion: GroundMotion, states: np.ndarray, stride: 
     for name in body.shaft_joints:
         extra[f"{name} [rad]"] = qpos[:, body.qpos(name)]
         extra[f"{name.replace('theta', 'omega')} [rad/s]"] = qvel[:, body.dof(name)]
+    for chain in body.clutches:
+        sense = 1.0 if chain.sense is Sense.POSITIVE else -1.0
+        # Torque the pinion passes to gearwheel 1, positive in the chain's sense (>= 0).
+        torque = -sense * clutch_force[:, model.actuator(f"{chain.name}_clutch").id]
+        extra[f"{chain.name}_pinion_omega [rad/s]"] = qvel[:, body.dof(f"{chain.name}_pinion")]
+        extra[f"{chain.name}_clutch_torque [N m]"] = torque
+        extra[f"{chain.name}_engaged [-]"] = (torque > 0.0).astype(float)
+        if chain.generator.value == "always":
+            power = sum(s.generator_damping * qvel[:, body.dof(f"{chain.name}_theta{j + 1}")] ** 2
+                        for j, s in enumerate(chain.stages))
+            extra[f"{chain.name}_generator_power [W]"] = power
+            extra[f"{chain.name}_harvested_energy [J]"] = _cumulative_trapezoid(power, t)
     scale = max(float(np.max(np.abs(u_pos))), 1e-300)
     radius = min((s.pinion_radius for c in hardware.chains for s in c.stages), default=1.0)
     if violation * radius / scale > MESH_TOLERANCE and violation > 0.0:
@@ -189,6 +211,12 @@ def _outputs(body: Multibody, motion: GroundMotion, states: np.ndarray, stride: 
               f"h = {model.opt.timestep:g} s)",
         engine=Engine.MUJOCO, hardware=hardware.name, motion=motion.label, extra=extra,
     )
+
+
+def _cumulative_trapezoid(y: np.ndarray, t: np.ndarray) -> np.ndarray:
+    out = np.zeros_like(y)
+    out[1:] = np.cumsum(0.5 * (y[1:] + y[:-1]) * np.diff(t))
+    return out
 
 
 def measured_sigma(hardware: Hardware, *, idealisation: Idealisation = Idealisation.HARDWARE) -> float:
