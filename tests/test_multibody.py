@@ -185,3 +185,156 @@ def test_mujoco_warning_during_a_run_is_an_error_with_advice(tmp_path, monkeypat
     body.model.jnt_stiffness[body.model.joint("u").id] = 1e18  # a spring no step can follow
     with pytest.raises(NumericalError, match="MuJoCo warned.*lower the timestep"):
         body.step(motion, 5000)
+
+
+# ----------------------------------------------------------- the ratcheted pair (clutches)
+
+from inerter.hardware import Sense  # noqa: E402
+from inerter.multibody import IdleRule  # noqa: E402
+from inerter.reduced import simulate_reduced  # noqa: E402
+
+FIG4 = SinePulse(0.5 * G, 0.5)
+
+
+def _pair_run(generator="idle", braking_ratio=0.05, motion=FIG4, rule=IdleRule.DIRECTION, duration=4.0, **kwargs):
+    hardware = design(1.0, 1.0, pair=True, generator=generator, braking_ratio=braking_ratio, **kwargs)
+    settings = choose_settings(hardware, max_step=motion.max_step)
+    dt = settings.timestep * 4
+    return hardware, simulate_mujoco(hardware, motion, duration=duration, dt=dt, idealisation=Idealisation.PAPER,
+                                     idle_rule=rule, settings=settings)
+
+
+def _slip(hardware, r, chain):
+    """s (omega_pinion - omega_gear1): > 0 when the pinion drives, < 0 when the chain overruns."""
+    sense = 1.0 if chain.sense is Sense.POSITIVE else -1.0
+    return sense * (r.extra[f"{chain.name}_pinion_omega [rad/s]"] - r.extra[f"{chain.name}_omega1 [rad/s]"])
+
+
+def test_clutch_never_transmits_torque_in_its_free_sense():
+    hardware, r = _pair_run(generator="none")
+    for chain in hardware.chains:
+        torque = r.extra[f"{chain.name}_clutch_torque [N m]"]
+        slip = _slip(hardware, r, chain)
+        assert np.min(torque) >= 0.0
+        assert np.all(torque[slip < 0.0] == 0.0)  # overrunning: no torque at all
+        assert np.max(torque) > 1e4  # and it does drive the chain when locked
+
+
+def test_clutch_slip_while_driving_vanishes_as_the_timestep_shrinks():
+    slips = []
+    for halvings in (0, 1):
+        hardware = design(1.0, 1.0, pair=True)
+        settings = choose_settings(hardware, max_step=FIG4.max_step)
+        for _ in range(halvings):
+            settings = settings.halved()
+        r = simulate_mujoco(hardware, FIG4, duration=0.5, dt=2e-3, settings=settings, idealisation=Idealisation.PAPER)
+        chain = hardware.chains[0]
+        locked = r.extra[f"{chain.name}_clutch_torque [N m]"] > 0.0
+        slips.append(np.max(np.abs(_slip(hardware, r, chain)[locked])) / np.max(np.abs(r.extra["front_pinion_omega [rad/s]"])))
+    assert slips[0] < 2e-2
+    assert slips[1] < 0.6 * slips[0]
+
+
+def test_idle_flywheel_speed_decays_at_the_rate_its_braking_predicts():
+    hardware, r = _pair_run(generator="always", braking_ratio=0.2, duration=3.0)
+    chain = hardware.chains[0]
+    n = len(chain.stages)
+    omega = r.extra[f"{chain.name}_omega{n} [rad/s]"]
+    free = (r.extra[f"{chain.name}_clutch_torque [N m]"] == 0.0) & (r.t > 0.6) & (np.abs(omega) > 1e-3 * np.max(np.abs(omega)))
+    # the longest free stretch
+    edges = np.flatnonzero(np.diff(np.r_[0, free.astype(int), 0]))
+    start, stop = max(zip(edges[::2], edges[1::2]), key=lambda p: p[1] - p[0])
+    t, w = r.t[start + 2:stop - 2], omega[start + 2:stop - 2]
+    measured = -np.polyfit(t, np.log(np.abs(w)), 1)[0]
+    # The free chain is everything downstream of the clutch; J and c seen at shaft n.
+    ratios = chain.shaft_speed_ratios
+    inertia = sum(s.shaft_total_inertia * (ratios[j] / ratios[-1]) ** 2 for j, s in enumerate(chain.stages))
+    inertia -= chain.stages[0].pinion_inertia * (ratios[0] / ratios[-1]) ** 2
+    damping = sum(s.generator_damping * (ratios[j] / ratios[-1]) ** 2 for j, s in enumerate(chain.stages))
+    assert measured == pytest.approx(damping / inertia, rel=1e-3)
+
+
+def test_clutch_engages_only_when_the_pinion_catches_up_with_the_chain():
+    hardware, r = _pair_run(generator="none", motion=RickerPulse(0.5 * G, 0.5, 1.5))
+    scale = np.max(np.abs(r.extra["front_pinion_omega [rad/s]"]))
+    onsets = 0
+    for chain in hardware.chains:
+        engaged = r.extra[f"{chain.name}_clutch_torque [N m]"] > 0.0
+        slip = _slip(hardware, r, chain)
+        for k in np.flatnonzero(~engaged[:-1] & engaged[1:]):
+            onsets += 1
+            assert slip[k] <= 1e-2 * scale  # just before: the pinion had not overtaken the chain
+            assert abs(slip[k + 1]) < 2e-2 * scale  # at engagement the two turn together
+    assert onsets >= 2
+
+
+def _u_difference(hardware, r, motion) -> float:
+    reduced = simulate_reduced(hardware, motion, duration=float(r.t[-1]), dt=float(r.t[1] - r.t[0]))
+    n = min(len(r.t), len(reduced.t))
+    return float(np.max(np.abs(r.u[:n] - reduced.u[:n])) / np.max(np.abs(reduced.u)))
+
+
+@pytest.mark.parametrize("motion", [FIG4, RickerPulse(0.5 * G, 1.0, 2.0), RickerPulse(0.5 * G, 0.5, 1.5),
+                                    RickerPulse(0.5 * G, 1 / 3, 1.0)],
+                         ids=["fig4-right", "fig6-right-T0/Tp=1", "fig6-right-T0/Tp=2", "fig6-right-T0/Tp=3"])
+def test_pair_with_idle_braking_converges_to_eqs_26_27(motion):
+    hardware, r = _pair_run(motion=motion)
+    assert _u_difference(hardware, r, motion) < 2e-2
+
+
+def test_pair_departs_from_eq27_when_a_short_pulse_reaccelerates_the_storey():
+    # A finding: at T0/Tp = 6 the storey is pushed again in the direction it already moves.
+    # Eq 27 re-engages the released chain at once (turning with the rack, by fiat); a real
+    # chain coasts at its release speed and the pinion must catch up with it first.
+    motion = RickerPulse(0.5 * G, 1 / 6, 0.5)
+    hardware, r = _pair_run(motion=motion)
+    assert _u_difference(hardware, r, motion) > 0.1
+
+
+def test_idle_braking_switched_by_direction_approaches_eqs_26_27_as_braking_grows():
+    errors = {ratio: _u_difference(*_pair_run(braking_ratio=ratio), FIG4) for ratio in (0.5, 0.2, 0.05)}
+    assert errors[0.5] > errors[0.2] > errors[0.05]
+    assert errors[0.05] < 2e-2
+
+
+def test_idle_braking_switched_by_clutch_state_departs_more_as_braking_grows():
+    # A finding: braking whenever the clutch is free catches the chain released at
+    # u'' = 0 at once, and chain and brake then ride the decelerating storey as a damper.
+    errors = {ratio: _u_difference(*_pair_run(braking_ratio=ratio, rule=IdleRule.CLUTCH_FREE), FIG4)
+              for ratio in (0.05, 0.01)}
+    assert errors[0.01] > errors[0.05] > 0.02
+
+
+def test_unbraked_pair_locks_once_and_then_rings():
+    # Without braking both chains overrun for good after the pulse: the storey keeps
+    # ringing, where eqs 26-27 decay.
+    hardware, r = _pair_run(generator="none", duration=6.0)
+    reduced = simulate_reduced(hardware, FIG4, duration=float(r.t[-1]), dt=float(r.t[1] - r.t[0]))
+    late = r.t > 4.0
+    assert np.max(np.abs(r.u[late])) > 3 * np.max(np.abs(reduced.u[: len(r.u)][late]))
+
+
+def test_energy_balance_of_the_braked_pair_closes():
+    # Relative frame: input -ag sum m_i v_i = kinetic + strain + dissipated (storey damper,
+    # clutch slip, generators); rigid frame, paper masses.
+    hardware, r = _pair_run(generator="idle", duration=3.0, zeta=0.02)
+    m, k, c = hardware.storey.mass, hardware.storey.stiffness, hardware.storey.damping
+    p_in = -r.ag * m * r.v
+    kinetic = 0.5 * m * r.v**2
+    slip_power = np.zeros_like(r.t)
+    harvested = np.zeros_like(r.t)
+    for chain in hardware.chains:
+        first = chain.stages[0]
+        kinetic += 0.5 * first.pinion_inertia * r.extra[f"{chain.name}_pinion_omega [rad/s]"] ** 2
+        for j, s in enumerate(chain.stages):
+            wheel = s.shaft_total_inertia - (first.pinion_inertia if j == 0 else 0.0)
+            kinetic += 0.5 * wheel * r.extra[f"{chain.name}_omega{j + 1} [rad/s]"] ** 2
+        slip_power += r.extra[f"{chain.name}_clutch_torque [N m]"] * _slip(hardware, r, chain)
+        harvested += r.extra[f"{chain.name}_harvested_energy [J]"]
+    strain = 0.5 * k * r.u**2
+    integral = lambda p: np.r_[0.0, np.cumsum(0.5 * (p[1:] + p[:-1]) * np.diff(r.t))]  # noqa: E731
+    w_in = integral(p_in)
+    dissipated = integral(c * r.v**2) + integral(slip_power)
+    balance = kinetic + strain + dissipated + harvested - w_in
+    assert np.max(np.abs(balance)) < 1e-3 * np.max(np.abs(w_in))
+    assert harvested[-1] > 0.1 * w_in[-1]

@@ -41,7 +41,7 @@ def engine_overhead(*, repeats: int = 3, duration: float = 10.0) -> dict[str, fl
         rollout.rollout(body.model, data, state0, controls)
 
     def engine():
-        _outputs(body, motion, body.step(motion, n_steps), stride)
+        _outputs(body, motion, *body.step_with_harvest(motion, n_steps)[:1], stride)
 
     raw()  # warm up
     t_raw = _best(raw, repeats)

@@ -39,12 +39,13 @@ def _number(text: str) -> float:
 
 def _cmd_design(args: argparse.Namespace) -> int:
     from inerter.design import design
-    from inerter.hardware import to_toml
+    from inerter.hardware import GeneratorMode, to_toml
     from inerter.response import write_atomically
 
     hardware = design(
         args.period, args.sigma, mass=args.mass, zeta=args.zeta, stages=args.stages,
         lambda_ratio=args.lambda_ratio, tau_ratio=args.tau_ratio, pair=args.pair,
+        generator=GeneratorMode(args.generator), braking_ratio=args.braking_ratio,
         design_acceleration=args.design_acceleration, name=args.name,
     )
     command = "inerter " + shlex.join(args.argv)
@@ -239,6 +240,10 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--lambda-ratio", type=_number, help="lambda/T0 of a flexible frame [-]")
     p.add_argument("--tau-ratio", type=_number, help="tau_f/T0 of a flexible frame [-]")
     p.add_argument("--pair", action="store_true", help="ratcheted pair of one-way chains")
+    p.add_argument("--generator", choices=["none", "always", "idle"], default="none",
+                   help="generator on each flywheel shaft: always on, or only while its clutch is free")
+    p.add_argument("--braking-ratio", type=_number, default=0.05,
+                   help="braking time of a free chain per T0 [-] (default 0.05)")
     p.add_argument("--design-acceleration", type=_number, default=0.5 * 9.80665,
                    help="relative acceleration that sizes the gears [m/s^2] (default 0.5 g)")
     p.add_argument("--name", help="name written in the file")

@@ -18,10 +18,15 @@ tau_f/T0 equal the requested values (to rounding), built by these rules:
    whose thickness is solved so that sigma is exact. Of the admissible ratios r, the one
    giving the flywheel closest to a thickness of 1/10 of its diameter is chosen.
 5. A flexible frame gets kf = M_R / lambda^2 and cf = tau_f kf (eqs 39-42).
+6. With `generator` = `always` or `idle`, a generator on the flywheel's shaft gets the
+   damping c = J / tau_g that stops a free chain with time constant tau_g =
+   `braking_ratio` T0 (default 0.05 T0: an idle chain has lost 1 - e^-10 of its speed by
+   the time the storey turns back, half a period later). The file can override it.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -56,6 +61,7 @@ LEWIS_FORM_FACTOR = 0.322  # Y for 20 teeth, 20 deg full depth
 ALLOWABLE_BENDING_STRESS = 200e6  # Pa
 RATIO_RANGE = (2, 8)
 TARGET_THICKNESS_PER_DIAMETER = 0.1
+DEFAULT_BRAKING_RATIO = 0.05
 STEEL = MATERIALS["steel"]
 
 
@@ -118,6 +124,15 @@ def _chain(rotational_mass: float, stages: int, gear_teeth: int, design_accelera
     return Chain(tuple(stage_list))
 
 
+def _with_generator(chain: Chain, braking_time: float) -> tuple[Stage, ...]:
+    """The stages with a generator on the last shaft that brakes the free chain with time
+    constant `braking_time` [s]: c = J / tau_g, J = M_R / r_n^2 the chain's inertia seen at
+    that shaft (r_n = theta_n' / u')."""
+    ratio = float(chain.shaft_speed_ratios[-1])
+    damping = chain.rotational_mass / ratio**2 / braking_time
+    return chain.stages[:-1] + (dataclasses.replace(chain.stages[-1], generator_damping=damping),)
+
+
 def design(
     period: float,
     sigma: float,
@@ -128,6 +143,8 @@ def design(
     lambda_ratio: float | None = None,
     tau_ratio: float | None = None,
     pair: bool = False,
+    generator: GeneratorMode = GeneratorMode.NONE,
+    braking_ratio: float = DEFAULT_BRAKING_RATIO,
     design_acceleration: float = 0.5 * STANDARD_GRAVITY,
     name: str | None = None,
 ) -> Hardware:
@@ -142,6 +159,10 @@ def design(
         lambda_ratio: lambda / T0 [-] of a flexible frame (eq 41); None for a rigid frame.
         tau_ratio: tau_f / T0 [-] of a flexible frame (eq 42); 0 when not given.
         pair: two one-way chains of opposite senses (eqs 26-27) instead of one chain.
+        generator: generator mode of every chain; for `always` and `idle` a generator on
+            the flywheel's shaft brakes the freely spinning chain with a time constant of
+            `braking_ratio` T0 (rule 6 of the module docstring).
+        braking_ratio: tau_g / T0 [-], the idle chain's braking time per storey period.
         design_acceleration: relative acceleration that sizes the meshes [m/s^2].
         name: name written in the hardware file.
 
@@ -188,14 +209,20 @@ def design(
             raise InputError(
                 f"stages = {stages}: the gearwheels alone exceed sigma = {sigma:g}; use fewer stages"
             )
-        chain = best[1]
+        stages = best[1].stages
+        generator = GeneratorMode(generator)
+        if generator is not GeneratorMode.NONE:
+            braking_ratio = check_positive("braking_ratio", braking_ratio)
+            stages = _with_generator(Chain(stages), braking_ratio * period)
         if pair:
             chains = (
-                Chain(chain.stages, "front", ClutchKind.ONE_WAY, Sense.POSITIVE, GeneratorMode.NONE),
-                Chain(chain.stages, "back", ClutchKind.ONE_WAY, Sense.NEGATIVE, GeneratorMode.NONE),
+                Chain(stages, "front", ClutchKind.ONE_WAY, Sense.POSITIVE, generator),
+                Chain(stages, "back", ClutchKind.ONE_WAY, Sense.NEGATIVE, generator),
             )
         else:
-            chains = (Chain(chain.stages, "chain"),)
+            if generator is GeneratorMode.IDLE:
+                raise InputError("generator = 'idle': needs a one-way clutch, i.e. pair = True")
+            chains = (Chain(stages, "chain", generator=generator),)
     elif pair:
         raise InputError("pair: needs sigma > 0")
 

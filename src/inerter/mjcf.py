@@ -14,6 +14,10 @@ The model, body by body (x is the direction of shaking, y the axis of every shaf
   carried by the frame; mass and inertia from the disks of the hardware (pinion of its
   pitch radius and face width, wheel of its radius and thickness), shaft inertia as
   joint armature.
+- a one-way chain: pinion 1 on its own hinge `<chain>_pinion`, coupled to gearwheel 1 by
+  the clutch `<chain>_clutch` (see `_add_clutch`);
+- generators as damping of the shaft hinges: always on (`always`), or switched by the
+  engine while the chain's clutch is free (`idle`: the hinges are built undamped);
 - meshes as equality constraints: rack-pinion 1 is u - uf - rho_1 theta_1 = 0 (a fixed
   tendon `<chain>_rack` held at length 0; on a rigid frame a joint equality
   theta_1 = u / rho_1), gear j - pinion j+1 is theta_{j+1} = -(R_j / rho_{j+1}) theta_j
@@ -43,7 +47,7 @@ PAPER_MASS_RATIO = 1e-6
 # Largest frame mass, per M_R, that a timestep may force onto a flexible frame (see build_spec).
 FRAME_FLOOR_LIMIT = 0.01
 # One-way clutch: relaxation rate of its relative motion per step, and an unreachable torque cap.
-CLUTCH_RATE = 0.5
+CLUTCH_RATE = 1.0
 CLUTCH_FORCE_MAX = 1e30
 
 
@@ -179,10 +183,10 @@ def _add_clutch(spec: mujoco.MjSpec, hardware: Hardware, chain, timestep: float)
 def build_spec(hardware: Hardware, settings: SolverSettings, *, idealisation: Idealisation = Idealisation.HARDWARE) -> mujoco.MjSpec:
     """The MjSpec of `hardware` (see the module docstring for its bodies and joints)."""
     for chain in hardware.chains:
-        if chain.generator is GeneratorMode.IDLE:
+        if chain.generator is GeneratorMode.IDLE and chain.clutch is not ClutchKind.ONE_WAY:
             raise InputError(
-                f"chain '{chain.name}': generator = 'idle' is not modelled in the multibody engine yet; "
-                "use 'always' or 'none'"
+                f"chain '{chain.name}': generator = 'idle' needs a one-way clutch (it brakes the chain "
+                "while the clutch is free); allowed: 'always' or 'none'"
             )
     m = hardware.storey.mass
     spec = mujoco.MjSpec()

@@ -9,6 +9,7 @@ acceleration, F1 from the constraint force the rack-pinion mesh puts on the stor
 from __future__ import annotations
 
 import dataclasses
+import enum
 import math
 
 import mujoco
@@ -17,17 +18,34 @@ import scipy.linalg
 from mujoco import rollout
 
 from inerter.errors import InputError, NumericalError
-from inerter.hardware import ClutchKind, FrameKind, Hardware, Sense
+from inerter.hardware import ClutchKind, FrameKind, GeneratorMode, Hardware, Sense
 from inerter.mjcf import Idealisation, SolverSettings, choose_settings, compile_model
 from inerter.motions import GroundMotion
 from inerter.reduced import default_duration
 from inerter.response import Engine, Response
 
-__all__ = ["Multibody", "measured_sigma", "simulate_mujoco"]
+__all__ = ["IdleRule", "Multibody", "measured_sigma", "simulate_mujoco"]
 
 _STATE = mujoco.mjtState.mjSTATE_FULLPHYSICS
 # Largest mesh violation accepted, as rim travel per peak rack travel.
 MESH_TOLERANCE = 1e-4
+
+
+class IdleRule(enum.Enum):
+    """When an `idle` generator is switched on. Both keep it off while its clutch drives.
+
+    DIRECTION: while the storey moves against the chain's sense (its pinion turns backwards),
+        so a chain released while the storey decelerates coasts, and is braked to rest
+        during the half cycle in which the other chain resists. This is the hardware that
+        reproduces eqs 26-27 (measured: `tests/test_multibody.py`).
+    CLUTCH_FREE: whenever the clutch is free. A chain released at u'' = 0 is then braked
+        below the pinion's speed at once, the pinion catches it again, and chain and brake
+        ride the decelerating storey as a damper: the stronger the braking, the further
+        from eqs 26-27.
+    """
+
+    DIRECTION = "direction"
+    CLUTCH_FREE = "clutch-free"
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -38,10 +56,13 @@ class Multibody:
     settings: SolverSettings
     idealisation: Idealisation
     model: mujoco.MjModel
+    idle_rule: IdleRule = IdleRule.DIRECTION
 
     @classmethod
-    def build(cls, hardware: Hardware, settings: SolverSettings, idealisation: Idealisation) -> "Multibody":
-        return cls(hardware, settings, idealisation, compile_model(hardware, settings, idealisation=idealisation))
+    def build(cls, hardware: Hardware, settings: SolverSettings, idealisation: Idealisation,
+              idle_rule: IdleRule = IdleRule.DIRECTION) -> "Multibody":
+        model = compile_model(hardware, settings, idealisation=idealisation)
+        return cls(hardware, settings, idealisation, model, idle_rule)
 
     def qpos(self, joint: str) -> int:
         return int(self.model.joint(joint).qposadr[0])
@@ -77,10 +98,49 @@ class Multibody:
         controls[:, 0] = motion.acceleration((np.arange(n_steps) + 0.5) * h)
         return controls
 
+    @property
+    def idle_generators(self) -> list[tuple[int, int, float, np.ndarray, np.ndarray]]:
+        """Per chain with `idle` generators: (pinion dof, gearwheel-1 dof, sense, shaft dofs,
+        their damping [N m s/rad])."""
+        out = []
+        for chain in self.clutches:
+            if chain.generator is GeneratorMode.IDLE:
+                dofs = np.array([self.dof(f"{chain.name}_theta{j + 1}") for j in range(len(chain.stages))])
+                damping = np.array([s.generator_damping for s in chain.stages])
+                sense = 1.0 if chain.sense is Sense.POSITIVE else -1.0
+                out.append((self.dof(f"{chain.name}_pinion"), self.dof(f"{chain.name}_theta1"), sense, dofs, damping))
+        return out
+
+    def gate(self, qvel: np.ndarray) -> None:
+        """Switches each idle generator by `idle_rule` (see `IdleRule`)."""
+        direction = self.idle_rule is IdleRule.DIRECTION
+        for pinion, gear, sense, dofs, damping in self.idle_generators:
+            if direction:
+                on = sense * qvel[pinion] < 0.0
+            else:
+                on = sense * (qvel[pinion] - qvel[gear]) <= 0.0
+            self.model.dof_damping[dofs] = damping if on else 0.0
+
     def step(self, motion: GroundMotion, n_steps: int, data: mujoco.MjData | None = None) -> np.ndarray:
-        """The states after each of `n_steps` steps from rest, (n_steps, nstate)."""
+        """The states after each of `n_steps` steps from rest, (n_steps, nstate).
+
+        Without idle generators the model steps in `mujoco.rollout`, with no Python in the
+        loop. Idle generators are switched between steps, so that model steps in Python,
+        its generators decided on the state at the start of each step (an error of order h).
+        """
+        return self.step_with_harvest(motion, n_steps, data)[0]
+
+    def step_with_harvest(self, motion: GroundMotion, n_steps: int, data: mujoco.MjData | None = None):
+        """`step`, and for idle generators the energy they have harvested after each step,
+        (n_chains, n_steps) [J], summed step by step with each step's own switching (None
+        without idle generators)."""
         data = mujoco.MjData(self.model) if data is None else data
-        state, _ = rollout.rollout(self.model, data, self.initial_state(), self.controls(motion, n_steps)[None])
+        harvest = None
+        if self.idle_generators:
+            states, harvest = self._step_switched(motion, n_steps, data)
+            state = states[None]
+        else:
+            state, _ = rollout.rollout(self.model, data, self.initial_state(), self.controls(motion, n_steps)[None])
         warnings = {mujoco.mjtWarning(i).name: int(w.number) for i, w in enumerate(data.warning) if w.number}
         if warnings:
             raise NumericalError(
@@ -91,7 +151,30 @@ class Multibody:
             raise NumericalError(
                 f"the multibody state is not finite; lower the timestep (now {self.model.opt.timestep:g} s)"
             )
-        return state[0]
+        return state[0], harvest
+
+
+    def _step_switched(self, motion: GroundMotion, n_steps: int, data: mujoco.MjData) -> np.ndarray:
+        model = self.model
+        mujoco.mj_setState(model, data, self.initial_state(), _STATE)
+        controls = self.controls(motion, n_steps)
+        states = np.empty((n_steps, mujoco.mj_stateSize(model, _STATE)))
+        generators = self.idle_generators
+        dofs = [g[3] for g in generators]
+        power = np.zeros((len(generators), n_steps + 1))  # 0.5 h c (w_start^2 + w_end^2) pieces
+        h = model.opt.timestep
+        step, get_state, gate, qvel, ctrl, damping = (
+            mujoco.mj_step, mujoco.mj_getState, self.gate, data.qvel, data.ctrl, model.dof_damping)
+        for k in range(n_steps):
+            ctrl[:] = controls[k]
+            gate(qvel)
+            for i, d in enumerate(dofs):
+                power[i, k] = np.dot(damping[d], qvel[d] ** 2)
+            step(model, data)
+            for i, d in enumerate(dofs):
+                power[i, k] = 0.5 * h * (power[i, k] + np.dot(damping[d], qvel[d] ** 2))
+            get_state(model, data, states[k], _STATE)
+        return states, np.cumsum(power[:, :n_steps], axis=1)
 
 
 def _time_grid(duration: float, dt: float, h: float) -> tuple[int, int]:
@@ -114,6 +197,7 @@ def simulate_mujoco(
     dt: float | None = None,
     settings: SolverSettings | None = None,
     idealisation: Idealisation = Idealisation.HARDWARE,
+    idle_rule: IdleRule = IdleRule.DIRECTION,
 ) -> Response:
     """The response of the multibody model.
 
@@ -124,6 +208,7 @@ def simulate_mujoco(
         dt: output step [s], a whole multiple of the timestep; default about T0/200.
         settings: solver settings; by default `choose_settings(hardware)`.
         idealisation: HARDWARE (real masses) or PAPER (massless frame and shaft translation).
+        idle_rule: how `idle` generators are switched.
 
     Returns:
         A Response with, besides u, v, total_acc and F1, the frame deflection uf, its rate,
@@ -131,7 +216,7 @@ def simulate_mujoco(
     """
     if settings is None:
         settings = choose_settings(hardware, max_step=motion.max_step)
-    body = Multibody.build(hardware, settings, idealisation)
+    body = Multibody.build(hardware, settings, idealisation, idle_rule)
     h = body.model.opt.timestep
     if duration is None:
         duration = default_duration(hardware, motion)
@@ -144,11 +229,12 @@ def simulate_mujoco(
     n_steps, stride = _time_grid(duration, dt, h)
     if n_steps == 0:
         raise InputError(f"dt = {dt:g} s: longer than the duration {duration:g} s")
-    states = body.step(motion, n_steps)
-    return _outputs(body, motion, states, stride)
+    states, harvest = body.step_with_harvest(motion, n_steps)
+    return _outputs(body, motion, states, stride, harvest)
 
 
-def _outputs(body: Multibody, motion: GroundMotion, states: np.ndarray, stride: int) -> Response:
+def _outputs(body: Multibody, motion: GroundMotion, states: np.ndarray, stride: int,
+             harvest: np.ndarray | None = None) -> Response:
     """Measures the outputs at every `stride`-th state (and at t = 0)."""
     model = body.model
     data = mujoco.MjData(model)
@@ -161,11 +247,14 @@ def _outputs(body: Multibody, motion: GroundMotion, states: np.ndarray, stride: 
     acc = np.empty((n, model.nv))
     f1 = np.empty(n)
     clutch_force = np.empty((n, model.nu))
+    damping_used = np.empty((n, model.nv))
     violation = 0.0
     equality_rows = mujoco.mjtConstraint.mjCNSTR_EQUALITY
     for k in range(n):
         mujoco.mj_setState(model, data, samples[k], _STATE)
         data.ctrl[0] = float(motion.acceleration(t[k]))
+        body.gate(data.qvel)
+        damping_used[k] = model.dof_damping
         mujoco.mj_forward(model, data)
         acc[k] = data.qacc
         clutch_force[k] = data.actuator_force
@@ -193,11 +282,17 @@ def _outputs(body: Multibody, motion: GroundMotion, states: np.ndarray, stride: 
         extra[f"{chain.name}_pinion_omega [rad/s]"] = qvel[:, body.dof(f"{chain.name}_pinion")]
         extra[f"{chain.name}_clutch_torque [N m]"] = torque
         extra[f"{chain.name}_engaged [-]"] = (torque > 0.0).astype(float)
-        if chain.generator.value == "always":
-            power = sum(s.generator_damping * qvel[:, body.dof(f"{chain.name}_theta{j + 1}")] ** 2
-                        for j, s in enumerate(chain.stages))
+        if chain.generator is not GeneratorMode.NONE:
+            dofs = [body.dof(f"{chain.name}_theta{j + 1}") for j in range(len(chain.stages))]
+            power = np.sum(damping_used[:, dofs] * qvel[:, dofs] ** 2, axis=1)
+            extra[f"{chain.name}_generator_on [-]"] = (damping_used[:, dofs[-1]] > 0.0).astype(float)
             extra[f"{chain.name}_generator_power [W]"] = power
-            extra[f"{chain.name}_harvested_energy [J]"] = _cumulative_trapezoid(power, t)
+            if chain.generator is GeneratorMode.IDLE:
+                i = [c for c in body.clutches if c.generator is GeneratorMode.IDLE].index(chain)
+                energy = np.r_[0.0, harvest[i][stride - 1::stride]]
+            else:
+                energy = _cumulative_trapezoid(power, t)
+            extra[f"{chain.name}_harvested_energy [J]"] = energy
     scale = max(float(np.max(np.abs(u_pos))), 1e-300)
     radius = min((s.pinion_radius for c in hardware.chains for s in c.stages), default=1.0)
     if violation * radius / scale > MESH_TOLERANCE and violation > 0.0:
