@@ -24,10 +24,9 @@ def _best(fn, repeats: int) -> float:
     return best
 
 
-def engine_overhead(*, repeats: int = 3, duration: float = 10.0) -> dict[str, float]:
-    """The MuJoCo engine (controls, rollout, checks, measured outputs) against raw
+def engine_overhead(hardware, *, repeats: int = 3, duration: float = 10.0) -> dict[str, float]:
+    """The MuJoCo engine (controls, stepping, checks, measured outputs) against raw
     `mujoco.rollout` of the same compiled model with the same controls."""
-    hardware = design(1.0, 1.0, zeta=0.02, lambda_ratio=0.02, tau_ratio=0.01)
     motion = RickerPulse(0.5 * STANDARD_GRAVITY, 0.5, 1.5)
     settings = choose_settings(hardware, max_step=motion.max_step)
     body = Multibody.build(hardware, settings, Idealisation.HARDWARE)
@@ -41,7 +40,8 @@ def engine_overhead(*, repeats: int = 3, duration: float = 10.0) -> dict[str, fl
         rollout.rollout(body.model, data, state0, controls)
 
     def engine():
-        _outputs(body, motion, *body.step_with_harvest(motion, n_steps)[:1], stride)
+        states, harvest = body.step_with_harvest(motion, n_steps)
+        _outputs(body, motion, states, stride, harvest)
 
     raw()  # warm up
     t_raw = _best(raw, repeats)
@@ -50,12 +50,25 @@ def engine_overhead(*, repeats: int = 3, duration: float = 10.0) -> dict[str, fl
             "overhead": t_engine / t_raw}
 
 
+CASES = {
+    "Fig. 8 single chain (sigma = 1, lambda/T0 = 0.02)":
+        dict(period=1.0, sigma=1.0, zeta=0.02, lambda_ratio=0.02, tau_ratio=0.01),
+    "ratcheted pair, clutches, no generators (rollout)":
+        dict(period=1.0, sigma=1.0, zeta=0.02, pair=True),
+    "ratcheted pair, clutches, idle generators (chunked rollout, switched between chunks)":
+        dict(period=1.0, sigma=1.0, zeta=0.02, pair=True, generator="idle"),
+}
+
+
 def run_benchmarks(*, repeats: int = 3) -> list[str]:
     """Runs every benchmark; returns the report lines."""
-    e = engine_overhead(repeats=repeats)
-    return [
-        "multibody engine, Fig. 8 set-up (sigma = 1, lambda/T0 = 0.02), real masses, RK4:",
-        f"  raw mujoco.rollout   {e['raw_steps_per_s']:>12,.0f} steps/s ({e['steps']} steps)",
-        f"  inerter engine       {e['engine_steps_per_s']:>12,.0f} steps/s (controls, rollout, checks, outputs)",
-        f"  overhead             {e['overhead']:>12.3f} x  (target <= 1.5)",
-    ]
+    lines = ["multibody engine against raw mujoco.rollout of the same model (real masses, RK4, 10 s):"]
+    for label, kwargs in CASES.items():
+        e = engine_overhead(design(**kwargs), repeats=repeats)
+        lines += [
+            f"  {label}:",
+            f"    raw mujoco.rollout   {e['raw_steps_per_s']:>12,.0f} steps/s ({e['steps']} steps)",
+            f"    inerter engine       {e['engine_steps_per_s']:>12,.0f} steps/s (controls, stepping, checks, outputs)",
+            f"    overhead             {e['overhead']:>12.3f} x  (target <= 1.5)",
+        ]
+    return lines

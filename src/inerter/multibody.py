@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import enum
+import functools
 import math
 
 import mujoco
@@ -98,7 +99,7 @@ class Multibody:
         controls[:, 0] = motion.acceleration((np.arange(n_steps) + 0.5) * h)
         return controls
 
-    @property
+    @functools.cached_property
     def idle_generators(self) -> list[tuple[int, int, float, np.ndarray, np.ndarray]]:
         """Per chain with `idle` generators: (pinion dof, gearwheel-1 dof, sense, shaft dofs,
         their damping [N m s/rad])."""
@@ -111,22 +112,32 @@ class Multibody:
                 out.append((self.dof(f"{chain.name}_pinion"), self.dof(f"{chain.name}_theta1"), sense, dofs, damping))
         return out
 
+    def gating(self, qvel: np.ndarray) -> np.ndarray:
+        """Whether each idle generator is on for velocities `qvel`, (..., nv) -> (..., n_idle)."""
+        on = []
+        for pinion, gear, sense, _, _ in self.idle_generators:
+            if self.idle_rule is IdleRule.DIRECTION:
+                on.append(sense * qvel[..., pinion] < 0.0)
+            else:
+                on.append(sense * (qvel[..., pinion] - qvel[..., gear]) <= 0.0)
+        if not on:
+            return np.zeros(np.shape(qvel)[:-1] + (0,), dtype=bool)
+        return np.stack(on, axis=-1)
+
     def gate(self, qvel: np.ndarray) -> None:
         """Switches each idle generator by `idle_rule` (see `IdleRule`)."""
-        direction = self.idle_rule is IdleRule.DIRECTION
-        for pinion, gear, sense, dofs, damping in self.idle_generators:
-            if direction:
-                on = sense * qvel[pinion] < 0.0
-            else:
-                on = sense * (qvel[pinion] - qvel[gear]) <= 0.0
-            self.model.dof_damping[dofs] = damping if on else 0.0
+        self._apply(self.gating(qvel))
+
+    def _apply(self, on: np.ndarray) -> None:
+        for flag, (_, _, _, dofs, damping) in zip(on, self.idle_generators):
+            self.model.dof_damping[dofs] = damping if flag else 0.0
 
     def step(self, motion: GroundMotion, n_steps: int, data: mujoco.MjData | None = None) -> np.ndarray:
         """The states after each of `n_steps` steps from rest, (n_steps, nstate).
 
-        Without idle generators the model steps in `mujoco.rollout`, with no Python in the
-        loop. Idle generators are switched between steps, so that model steps in Python,
-        its generators decided on the state at the start of each step (an error of order h).
+        The model steps in `mujoco.rollout`, with no Python in the loop. Idle generators are
+        decided on the state at the start of each step (an error of order h), see
+        `_step_switched`.
         """
         return self.step_with_harvest(motion, n_steps, data)[0]
 
@@ -154,27 +165,45 @@ class Multibody:
         return state[0], harvest
 
 
-    def _step_switched(self, motion: GroundMotion, n_steps: int, data: mujoco.MjData) -> np.ndarray:
+    def _step_switched(self, motion: GroundMotion, n_steps: int, data: mujoco.MjData):
+        """Steps with each idle generator decided on the state at the start of every step.
+
+        The switching is rare (twice a cycle per chain), so the model runs in chunks of
+        `mujoco.rollout` with the generators fixed; where a chunk's states call for a
+        switch, the chunk is cut after that state and the next one starts switched. This
+        gives the same steps as deciding before every step, without Python in the loop.
+        """
         model = self.model
-        mujoco.mj_setState(model, data, self.initial_state(), _STATE)
         controls = self.controls(motion, n_steps)
         states = np.empty((n_steps, mujoco.mj_stateSize(model, _STATE)))
-        generators = self.idle_generators
-        dofs = [g[3] for g in generators]
-        power = np.zeros((len(generators), n_steps + 1))  # 0.5 h c (w_start^2 + w_end^2) pieces
+        state = self.initial_state()
+        vel = slice(1 + model.nq, 1 + model.nq + model.nv)
+        on = self.gating(state[vel])
+        gates = np.empty((n_steps, len(on)), dtype=bool)  # the generators during each step
+        k = 0
+        chunk = 128
+        while k < n_steps:
+            self._apply(on)
+            m = min(chunk, n_steps - k)
+            out, _ = rollout.rollout(model, data, state, controls[k:k + m][None])
+            out = out[0]
+            changed = np.flatnonzero(np.any(self.gating(out[:, vel]) != on, axis=1))
+            j = int(changed[0]) + 1 if changed.size else m
+            states[k:k + j] = out[:j]
+            gates[k:k + j] = on
+            state = out[j - 1]
+            on = self.gating(state[vel])
+            k += j
+        # Harvest per step: c (w_start^2 + w_end^2) h / 2 with that step's generators.
         h = model.opt.timestep
-        step, get_state, gate, qvel, ctrl, damping = (
-            mujoco.mj_step, mujoco.mj_getState, self.gate, data.qvel, data.ctrl, model.dof_damping)
-        for k in range(n_steps):
-            ctrl[:] = controls[k]
-            gate(qvel)
-            for i, d in enumerate(dofs):
-                power[i, k] = np.dot(damping[d], qvel[d] ** 2)
-            step(model, data)
-            for i, d in enumerate(dofs):
-                power[i, k] = 0.5 * h * (power[i, k] + np.dot(damping[d], qvel[d] ** 2))
-            get_state(model, data, states[k], _STATE)
-        return states, np.cumsum(power[:, :n_steps], axis=1)
+        start = np.vstack([self.initial_state()[None, vel], states[:-1, vel]])
+        end = states[:, vel]
+        harvest = []
+        for i, (_, _, _, dofs, damping) in enumerate(self.idle_generators):
+            piece = 0.5 * h * ((start[:, dofs] ** 2 + end[:, dofs] ** 2) @ damping)
+            harvest.append(np.cumsum(np.where(gates[:, i], piece, 0.0)))
+        self._apply(on)
+        return states, np.array(harvest)
 
 
 def _time_grid(duration: float, dt: float, h: float) -> tuple[int, int]:
