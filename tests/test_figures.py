@@ -56,3 +56,17 @@ def test_fig4_pair_force_opposes_velocity_and_single_drives(tmp_path):
     # Fig. 4 right decays: the pair's late motion is smaller than the single inerter's.
     late = single.t > 3.0
     assert np.max(np.abs(pair.u[late])) < 0.5 * np.max(np.abs(single.u[late]))
+
+
+def test_fig6_hardware_idle_generators_match_the_idealisation_and_the_others_depart(tmp_path):
+    ratios = np.array([1.0, 2.0, 3.0, 5.0])
+    spectra = figures.fig6_hardware(tmp_path, ratios, jobs=2)
+    assert (tmp_path / "fig6_hardware.png").exists() and (tmp_path / "fig6_hardware.csv").exists()
+    ideal = spectra["idealisation"]
+    idle, none, always = spectra["hardware_idle"], spectra["hardware_none"], spectra["hardware_always"]
+    up_to_3 = ratios <= 3.0
+    np.testing.assert_allclose(idle.peak_u[up_to_3], ideal.peak_u[up_to_3], rtol=1e-2)
+    # Unbraked chains never re-engage after the first lock: more displacement for long periods.
+    assert np.all(none.peak_u[ratios >= 3.0] > 1.1 * ideal.peak_u[ratios >= 3.0])
+    # Generators always on are a large viscous damper: less displacement, more acceleration.
+    assert np.all(always.peak_u < ideal.peak_u) and np.all(always.peak_total_acc[ratios >= 2.0] > ideal.peak_total_acc[ratios >= 2.0])

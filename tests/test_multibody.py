@@ -338,3 +338,9 @@ def test_energy_balance_of_the_braked_pair_closes():
     balance = kinetic + strain + dissipated + harvested - w_in
     assert np.max(np.abs(balance)) < 1e-3 * np.max(np.abs(w_in))
     assert harvested[-1] > 0.1 * w_in[-1]
+
+
+def test_one_way_clutch_on_a_flexible_frame_is_refused_until_it_converges():
+    hardware = design(1.0, 1.0, pair=True, lambda_ratio=0.02, tau_ratio=0.01)
+    with pytest.raises(InputError, match="flexible frame is not modelled yet"):
+        build_spec(hardware, choose_settings(hardware))

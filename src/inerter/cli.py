@@ -184,6 +184,22 @@ def _cmd_departure(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_braking(args: argparse.Namespace) -> int:
+    from inerter.crosscheck import braking_approach
+    from inerter.motions import RickerPulse, SinePulse
+
+    g = 9.80665
+    motions = {"Fig. 4 right (one-sine)": SinePulse(0.5 * g, 0.5), "Fig. 6 right, T0/Tp = 2": RickerPulse(0.5 * g, 0.5, 1.0)}
+    rows = braking_approach(args.ratios, motions)
+    keys = [k for k in rows[0] if k != "braking_ratio"]
+    print("max |u - u(eqs 26-27)| / peak, ratcheted pair with idle generators (T0 = 1 s, sigma = 1):")
+    print("| tau_g/T0 | " + " | ".join(keys) + " |")
+    print("| --- |" + " --- |" * len(keys))
+    for row in rows:
+        print(f"| {row['braking_ratio']:g} | " + " | ".join(f"{row[k]:.1e}" for k in keys) + " |")
+    return 0
+
+
 def _cmd_bench(args: argparse.Namespace) -> int:
     from inerter.bench import run_benchmarks
 
@@ -207,6 +223,8 @@ def _cmd_paper(args: argparse.Namespace) -> int:
     if not args.skip_fig8:
         fig8 = figures.fig8(out, ratios, jobs=args.jobs, progress=True)
         print(f"  fig8.png, fig8.csv  (flexible frame spectra)", flush=True)
+    figures.fig6_hardware(out, ratios[::2], jobs=args.jobs, progress=True)
+    print("  fig6_hardware.png, .csv  (Fig. 6 right: eqs 26-27 beside the multibody pair)", flush=True)
     rows = figures.findings(fig6, fig8)
     figures.write_findings(out / "findings.csv", rows)
     print()
@@ -294,6 +312,11 @@ def _parser() -> argparse.ArgumentParser:
     p = sub.add_parser("departure", help="how the real masses on the frame move the Fig. 8 peaks (a table)")
     p.add_argument("--ratios", type=_number, nargs="+", default=[1.0, 2.0, 4.0], help="T0/Tp values")
     p.set_defaults(run=_cmd_departure)
+
+    p = sub.add_parser("braking", help="how the multibody pair approaches eqs 26-27 as idle braking grows")
+    p.add_argument("--ratios", type=_number, nargs="+", default=[0.5, 0.2, 0.1, 0.05, 0.02, 0.01],
+                   help="braking times tau_g/T0")
+    p.set_defaults(run=_cmd_braking)
 
     p = sub.add_parser("bench", help="speed of the engines, as ratios measured in one run")
     p.add_argument("--repeats", type=_positive_int, default=3)

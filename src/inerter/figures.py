@@ -19,10 +19,12 @@ import numpy as np  # noqa: E402
 from inerter.design import STANDARD_GRAVITY, design  # noqa: E402
 from inerter.motions import SinePulse  # noqa: E402
 from inerter.reduced import ReducedModel, simulate_reduced  # noqa: E402
-from inerter.response import Response, write_atomically  # noqa: E402
+from inerter.design import DEFAULT_BRAKING_RATIO  # noqa: E402
+from inerter.hardware import GeneratorMode  # noqa: E402
+from inerter.response import Engine, Response, write_atomically  # noqa: E402
 from inerter.spectra import DesignFamily, PulseSpectrum, pulse_spectrum  # noqa: E402
 
-__all__ = ["Finding", "fig4", "fig6", "fig8", "findings", "format_findings", "write_findings"]
+__all__ = ["Finding", "fig4", "fig6", "fig6_hardware", "fig8", "findings", "format_findings", "write_findings"]
 
 SIGMAS = (0.5, 1.0)
 DAMPER_ZETAS_FIG6 = (0.1, 0.2, 0.3)
@@ -182,6 +184,42 @@ def fig8(out_dir: pathlib.Path, ratios: np.ndarray, *, jobs: int = 1, progress: 
     _plot_spectra(out_dir / "fig8.png", "Fig. 8: flexible frame, zeta = 0.02, tau_f/T0 = 0.01, symmetric Ricker",
                   panels)
     _write_spectra_csv(out_dir / "fig8.csv", "Fig. 8 spectra (flexible frame)", spectra)
+    return spectra
+
+
+def fig6_hardware(out_dir: pathlib.Path, ratios: np.ndarray, *, jobs: int = 1, progress: bool = False,
+                  sigma: float = 1.0) -> dict[str, PulseSpectrum]:
+    """Fig. 6 right, the idealisation (eqs 26-27) beside the multibody ratcheted pair with
+    no generators, generators always on, and idle generators (real masses, rigid frame)."""
+    families = {
+        "idealisation": DesignFamily(sigma, pair=True, label=f"eqs 26-27, sigma={sigma:g}"),
+        "hardware_none": DesignFamily(sigma, pair=True, engine=Engine.MUJOCO,
+                                      label="multibody, no generators"),
+        "hardware_always": DesignFamily(sigma, pair=True, engine=Engine.MUJOCO, generator=GeneratorMode.ALWAYS,
+                                        label="multibody, generators always on"),
+        "hardware_idle": DesignFamily(sigma, pair=True, engine=Engine.MUJOCO, generator=GeneratorMode.IDLE,
+                                      label="multibody, idle generators"),
+    }
+    spectra = _spectra(families, ratios, jobs, progress)
+    fig, axes = plt.subplots(3, 1, figsize=(7.5, 10), sharex=True)
+    styles = {"idealisation": dict(color="k", lw=2.0), "hardware_none": dict(color="tab:red", ls="--"),
+              "hardware_always": dict(color="tab:blue", ls="-."), "hardware_idle": dict(color="tab:green", ls=":",
+                                                                                        lw=2.0)}
+    for key, spectrum in spectra.items():
+        data = spectrum.normalized()
+        for row, axis in enumerate(_AXES):
+            axes[row].plot(data["T0/Tp"], data[axis], label=spectrum.family.label, **styles[key])
+    for row in range(3):
+        axes[row].set_ylabel(_YLABELS[row])
+        axes[row].grid(alpha=0.3)
+        axes[row].set_ylim(bottom=0.0)
+    axes[0].legend(fontsize=8)
+    axes[-1].set_xlabel("$T_0 / T_p$")
+    fig.suptitle(f"Fig. 6 right, ratcheted pair (sigma = {sigma:g}): the idealisation and the hardware\n"
+                 f"symmetric Ricker; generators brake a free chain in {DEFAULT_BRAKING_RATIO:g} T0")
+    fig.tight_layout()
+    _save(fig, out_dir / "fig6_hardware.png")
+    _write_spectra_csv(out_dir / "fig6_hardware.csv", "Fig. 6 right, idealisation and multibody pair", spectra)
     return spectra
 
 

@@ -140,23 +140,24 @@ def _set_inertial(body, mass: float, inertia) -> None:
     body.inertia = list(inertia)
 
 
-def clutch_damping(hardware: Hardware, chain, timestep: float) -> float:
+def clutch_damping(hardware: Hardware, chain, timestep: float, *, frame_mass: float = math.inf) -> float:
     """Rate constant b [N m s/rad] of the one-way clutch of `chain` (see `_add_clutch`).
 
     b = CLUTCH_RATE * I / h with I the reduced inertia of the clutch's relative motion:
-    the pinion side (pinion 1 and the storey through the rack, m rho_1^2) against the chain
-    side (the chain's M_R rho_1^2 less pinion 1). Its relative mode then takes 1/CLUTCH_RATE
-    steps to relax, which RK4 resolves; as h shrinks, b grows and the slip vanishes.
+    the pinion side (pinion 1, and through the rack the storey, or on a flexible frame the
+    lighter of storey and frame, `frame_mass` [kg]) against the chain side (the chain's
+    M_R rho_1^2 less pinion 1). Its relative mode then takes 1/CLUTCH_RATE steps to relax,
+    which RK4 resolves; as h shrinks, b grows and the slip vanishes.
     """
     first = chain.stages[0]
     rho2 = first.pinion_radius**2
-    pinion_side = first.pinion_inertia + hardware.storey.mass * rho2
+    pinion_side = first.pinion_inertia + min(hardware.storey.mass, frame_mass) * rho2
     chain_side = max(chain.rotational_mass * rho2 - first.pinion_inertia, 1e-300)
     reduced = 1.0 / (1.0 / pinion_side + 1.0 / chain_side)
     return CLUTCH_RATE * reduced / timestep
 
 
-def _add_clutch(spec: mujoco.MjSpec, hardware: Hardware, chain, timestep: float) -> None:
+def _add_clutch(spec: mujoco.MjSpec, hardware: Hardware, chain, timestep: float, frame_mass: float) -> None:
     """A one-way clutch between pinion 1 and gearwheel 1: a one-sided viscous coupling.
 
     On the tendon c = theta_pinion - theta_1, a bias-only actuator pulls with -b c'
@@ -173,7 +174,7 @@ def _add_clutch(spec: mujoco.MjSpec, hardware: Hardware, chain, timestep: float)
     actuator.gaintype = mujoco.mjtGain.mjGAIN_FIXED
     actuator.gainprm[0] = 0.0
     actuator.biastype = mujoco.mjtBias.mjBIAS_AFFINE
-    actuator.biasprm[:3] = [0.0, 0.0, -clutch_damping(hardware, chain, timestep)]
+    actuator.biasprm[:3] = [0.0, 0.0, -clutch_damping(hardware, chain, timestep, frame_mass=frame_mass)]
     actuator.ctrllimited = False
     actuator.forcelimited = True
     # The pinion drives the gear in the chain's sense: c' > 0 for POSITIVE, force -b c' < 0.
@@ -183,6 +184,12 @@ def _add_clutch(spec: mujoco.MjSpec, hardware: Hardware, chain, timestep: float)
 def build_spec(hardware: Hardware, settings: SolverSettings, *, idealisation: Idealisation = Idealisation.HARDWARE) -> mujoco.MjSpec:
     """The MjSpec of `hardware` (see the module docstring for its bodies and joints)."""
     for chain in hardware.chains:
+        if chain.clutch is ClutchKind.ONE_WAY and hardware.frame.kind is FrameKind.FLEXIBLE:
+            raise InputError(
+                f"chain '{chain.name}': a one-way clutch on a flexible frame is not modelled yet (the "
+                "viscous clutch's slip does not vanish there as the step shrinks); use a rigid frame, "
+                "or --engine reduced for eqs 52-53"
+            )
         if chain.generator is GeneratorMode.IDLE and chain.clutch is not ClutchKind.ONE_WAY:
             raise InputError(
                 f"chain '{chain.name}': generator = 'idle' needs a one-way clutch (it brakes the chain "
@@ -310,7 +317,7 @@ def build_spec(hardware: Hardware, settings: SolverSettings, *, idealisation: Id
             spec.add_equality(name=f"{chain.name}_mesh1", type=mujoco.mjtEq.mjEQ_JOINT,
                               name1=input_joint, name2="u", data=data, solref=solref, solimp=solimp)
         if one_way:
-            _add_clutch(spec, hardware, chain, settings.timestep)
+            _add_clutch(spec, hardware, chain, settings.timestep, frame_mass if flexible else math.inf)
         for j in range(1, len(chain.stages)):
             data = np.zeros(12)
             data[1] = -chain.stages[j - 1].gear_radius / chain.stages[j].pinion_radius

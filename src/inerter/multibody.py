@@ -152,17 +152,21 @@ class Multibody:
             state = states[None]
         else:
             state, _ = rollout.rollout(self.model, data, self.initial_state(), self.controls(motion, n_steps)[None])
+        self._check(data, state)
+        return state[0], harvest
+
+    def _check(self, data: mujoco.MjData, states: np.ndarray) -> None:
+        """Raises NumericalError if MuJoCo warned or the states are not finite."""
         warnings = {mujoco.mjtWarning(i).name: int(w.number) for i, w in enumerate(data.warning) if w.number}
         if warnings:
             raise NumericalError(
                 f"MuJoCo warned during the run ({warnings}); the model diverged or hit a limit: "
                 f"lower the timestep (now {self.model.opt.timestep:g} s)"
             )
-        if not np.all(np.isfinite(state)):
+        if not np.all(np.isfinite(states)):
             raise NumericalError(
                 f"the multibody state is not finite; lower the timestep (now {self.model.opt.timestep:g} s)"
             )
-        return state[0], harvest
 
 
     def _step_switched(self, motion: GroundMotion, n_steps: int, data: mujoco.MjData):
@@ -187,6 +191,7 @@ class Multibody:
             m = min(chunk, n_steps - k)
             out, _ = rollout.rollout(model, data, state, controls[k:k + m][None])
             out = out[0]
+            self._check(data, out)
             changed = np.flatnonzero(np.any(self.gating(out[:, vel]) != on, axis=1))
             j = int(changed[0]) + 1 if changed.size else m
             states[k:k + j] = out[:j]

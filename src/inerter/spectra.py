@@ -15,10 +15,13 @@ import math
 import numpy as np
 from tqdm import tqdm
 
-from inerter.design import STANDARD_GRAVITY, design
-from inerter.hardware import Hardware
+from inerter.design import DEFAULT_BRAKING_RATIO, STANDARD_GRAVITY, design
+from inerter.hardware import GeneratorMode, Hardware
+from inerter.mjcf import choose_settings
+from inerter.multibody import simulate_mujoco
 from inerter.motions import AntisymmetricRickerPulse, GroundMotion, RickerPulse, SinePulse
 from inerter.reduced import ReducedModel, simulate_reduced
+from inerter.response import Engine
 
 __all__ = ["DesignFamily", "PulseSpectrum", "pulse_spectrum"]
 
@@ -36,6 +39,9 @@ class DesignFamily:
         model: the reduced model; None for the one that describes the hardware.
         zeta_d: added damping of the comparison damper models [-].
         frame_sigma: sigma of the inerter whose frame a Maxwell damper shares (eq 46).
+        generator: generator mode of the chains (`inerter.design`, rule 6).
+        braking_ratio: braking time of a free chain per T0 [-].
+        engine: the paper's reduced model, or the multibody model with real masses.
         label: legend text.
     """
 
@@ -47,6 +53,9 @@ class DesignFamily:
     model: ReducedModel | None = None
     zeta_d: float | None = None
     frame_sigma: float | None = None
+    generator: GeneratorMode = GeneratorMode.NONE
+    braking_ratio: float = DEFAULT_BRAKING_RATIO
+    engine: Engine = Engine.REDUCED
     label: str = ""
 
     def hardware(self, period: float, *, mass: float = 1.0e5) -> Hardware:
@@ -54,7 +63,7 @@ class DesignFamily:
         sigma = self.frame_sigma if self.model is ReducedModel.MAXWELL else self.sigma
         return design(
             period, sigma, mass=mass, zeta=self.zeta, lambda_ratio=self.lambda_ratio,
-            tau_ratio=self.tau_ratio, pair=self.pair,
+            tau_ratio=self.tau_ratio, pair=self.pair, generator=self.generator, braking_ratio=self.braking_ratio,
         )
 
 
@@ -119,7 +128,12 @@ def _peaks(family: DesignFamily, pulse: str, ap: float, Tp: float, mass: float, 
     hardware = family.hardware(period, mass=mass)
     motion = _pulse(pulse, ap, Tp)
     dt = min(period, Tp) / 400.0
-    response = simulate_reduced(hardware, motion, family.model, zeta_d=family.zeta_d, dt=dt)
+    if family.engine is Engine.MUJOCO:
+        settings = choose_settings(hardware, max_step=motion.max_step)
+        dt = settings.timestep * max(1, round(dt / settings.timestep))
+        response = simulate_mujoco(hardware, motion, dt=dt, settings=settings)
+    else:
+        response = simulate_reduced(hardware, motion, family.model, zeta_d=family.zeta_d, dt=dt)
     peaks = response.peaks()
     return peaks["peak_u"], peaks["peak_total_acc"], peaks["peak_frame_force"]
 
