@@ -128,6 +128,19 @@ class Multibody:
         """Switches each idle generator by `idle_rule` (see `IdleRule`)."""
         self._apply(self.gating(qvel))
 
+    @staticmethod
+    def _next_chunk(pinion_speeds: np.ndarray, *, h: float) -> int:
+        """Steps until a pinion may next reverse (where a DIRECTION switch falls), from the
+        last two states' speeds (2, n): run to just past it, so little is run twice."""
+        if len(pinion_speeds) < 2:
+            return 64
+        speed, rate = pinion_speeds[-1], np.diff(pinion_speeds, axis=0)[0]
+        closing = speed * rate < 0.0
+        if not closing.any():
+            return 512
+        steps = np.min(np.abs(speed[closing] / rate[closing]))
+        return int(np.clip(steps * 1.1 + 4, 16, 512))
+
     def _apply(self, on: np.ndarray) -> None:
         for flag, (_, _, _, dofs, damping) in zip(on, self.idle_generators):
             self.model.dof_damping[dofs] = damping if flag else 0.0
@@ -185,7 +198,8 @@ class Multibody:
         on = self.gating(state[vel])
         gates = np.empty((n_steps, len(on)), dtype=bool)  # the generators during each step
         k = 0
-        chunk = 128
+        chunk = 64
+        pinions = [g[0] for g in self.idle_generators]
         while k < n_steps:
             self._apply(on)
             m = min(chunk, n_steps - k)
@@ -199,6 +213,7 @@ class Multibody:
             state = out[j - 1]
             on = self.gating(state[vel])
             k += j
+            chunk = self._next_chunk(out[max(j - 2, 0):j, vel][:, pinions], h=model.opt.timestep)
         # Harvest per step: c (w_start^2 + w_end^2) h / 2 with that step's generators.
         h = model.opt.timestep
         start = np.vstack([self.initial_state()[None, vel], states[:-1, vel]])
@@ -279,23 +294,27 @@ def _outputs(body: Multibody, motion: GroundMotion, states: np.ndarray, stride: 
     qpos = samples[:, 1:1 + model.nq]
     qvel = samples[:, 1 + model.nq:1 + model.nq + model.nv]
     acc = np.empty((n, model.nv))
-    f1 = np.empty(n)
+    qfrc = np.empty((n, model.nv))
     clutch_force = np.empty((n, model.nu))
     damping_used = np.empty((n, model.nv))
-    violation = 0.0
-    equality_rows = mujoco.mjtConstraint.mjCNSTR_EQUALITY
+    ctrl = np.asarray(motion.acceleration(t), dtype=float)
+    gates = body.gating(qvel)  # the idle generators at each sample, as during the steps
+    n_eq = model.neq  # every equality here is one row, and MuJoCo puts equality rows first
+    positions = np.zeros((n, n_eq))
     for k in range(n):
         mujoco.mj_setState(model, data, samples[k], _STATE)
-        data.ctrl[0] = float(motion.acceleration(t[k]))
-        body.gate(data.qvel)
+        data.ctrl[0] = ctrl[k]
+        body._apply(gates[k])
         damping_used[k] = model.dof_damping
         mujoco.mj_forward(model, data)
         acc[k] = data.qacc
+        qfrc[k] = data.qfrc_constraint
         clutch_force[k] = data.actuator_force
-        f1[k] = -data.qfrc_constraint[u]  # eq 24/35: the mesh force the storey pushes into the chains
-        rows = data.efc_type[: data.nefc] == equality_rows
-        if rows.any():
-            violation = max(violation, float(np.max(np.abs(data.efc_pos[: data.nefc][rows]))))
+        positions[k] = data.efc_pos[:n_eq]
+        if k == 0 and not np.all(data.efc_type[:n_eq] == mujoco.mjtConstraint.mjCNSTR_EQUALITY):
+            raise NumericalError("the constraint rows are not the meshes' equalities first; report this as a bug")
+    f1 = -qfrc[:, u]  # eq 24/35: the mesh force the storey pushes into the chains
+    violation = float(np.max(np.abs(positions))) if n_eq else 0.0
     hardware = body.hardware
     u_pos = qpos[:, body.qpos("u")]
     extra: dict[str, np.ndarray] = {}
