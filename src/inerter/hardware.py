@@ -104,7 +104,11 @@ class Sense(enum.Enum):
 
 
 class GeneratorMode(enum.Enum):
-    """When the generators on a chain's shafts brake it."""
+    """When the generators on a chain's shafts brake it.
+
+    IDLE: only while the chain's clutch is free and the storey moves against the chain's
+    sense (see `inerter.multibody.IdleRule` for why the direction matters).
+    """
 
     NONE = "none"
     ALWAYS = "always"
