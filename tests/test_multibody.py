@@ -150,7 +150,10 @@ def test_output_step_must_be_a_multiple_of_the_timestep():
 
 # ---------------------------------------------------------------- generated models
 
-@pytest.mark.parametrize("name", ["fig4-single", "fig8-single-lambda0p02"])
+COMMITTED_MJCF = ["fig4-single", "fig8-single-lambda0p02", "fig4-pair", "fig4-pair-idle"]
+
+
+@pytest.mark.parametrize("name", COMMITTED_MJCF)
 def test_committed_mjcf_equals_regenerated(name, tmp_path, capsys):
     from inerter.cli import main
 
@@ -161,7 +164,7 @@ def test_committed_mjcf_equals_regenerated(name, tmp_path, capsys):
     assert out.read_text().splitlines()[1:] == committed[1:], f"models/{name}.xml drifted: regenerate it"
 
 
-@pytest.mark.parametrize("name", ["fig4-single", "fig8-single-lambda0p02"])
+@pytest.mark.parametrize("name", COMMITTED_MJCF)
 def test_committed_mjcf_loads_and_steps_without_warnings(name):
     from inerter.hardware import load_hardware
 
@@ -175,7 +178,7 @@ def test_committed_mjcf_loads_and_steps_without_warnings(name):
     hardware = load_hardware(MODELS / f"{name}.toml")
     body = Multibody(hardware, choose_settings(hardware), Idealisation.HARDWARE, model)
     mujoco.mj_forward(model, data)
-    assert body.dof("u") == 1 and len(body.shaft_joints) == len(hardware.chains[0].stages)
+    assert body.dof("u") == 1 and len(body.shaft_joints) == sum(len(c.stages) for c in hardware.chains)
 
 
 def test_mujoco_warning_during_a_run_is_an_error_with_advice(tmp_path, monkeypatch):
