@@ -129,7 +129,7 @@ class Multibody:
         self._apply(self.gating(qvel))
 
     @staticmethod
-    def _next_chunk(pinion_speeds: np.ndarray, *, h: float) -> int:
+    def _next_chunk(pinion_speeds: np.ndarray) -> int:
         """Steps until a pinion may next reverse (where a DIRECTION switch falls), from the
         last two states' speeds (2, n): run to just past it, so little is run twice."""
         if len(pinion_speeds) < 2:
@@ -181,7 +181,6 @@ class Multibody:
                 f"the multibody state is not finite; lower the timestep (now {self.model.opt.timestep:g} s)"
             )
 
-
     def _step_switched(self, motion: GroundMotion, n_steps: int, data: mujoco.MjData):
         """Steps with each idle generator decided on the state at the start of every step.
 
@@ -213,7 +212,7 @@ class Multibody:
             state = out[j - 1]
             on = self.gating(state[vel])
             k += j
-            chunk = self._next_chunk(out[max(j - 2, 0):j, vel][:, pinions], h=model.opt.timestep)
+            chunk = self._next_chunk(out[max(j - 2, 0):j, vel][:, pinions])
         # Harvest per step: c (w_start^2 + w_end^2) h / 2 with that step's generators.
         h = model.opt.timestep
         start = np.vstack([self.initial_state()[None, vel], states[:-1, vel]])
