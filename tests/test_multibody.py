@@ -343,7 +343,26 @@ def test_energy_balance_of_the_braked_pair_closes():
     assert harvested[-1] > 0.1 * w_in[-1]
 
 
-def test_one_way_clutch_on_a_flexible_frame_is_refused_until_it_converges():
+def test_one_way_clutch_on_a_massless_flexible_frame_is_refused():
     hardware = design(1.0, 1.0, pair=True, lambda_ratio=0.02, tau_ratio=0.01)
-    with pytest.raises(InputError, match="flexible frame is not modelled yet"):
-        build_spec(hardware, choose_settings(hardware))
+    with pytest.raises(InputError, match="massless flexible frame"):
+        build_spec(hardware, choose_settings(hardware), idealisation=Idealisation.PAPER)
+
+
+def test_flexible_pair_with_real_masses_converges_to_eqs_52_53_as_the_step_shrinks():
+    # The hardware (shafts' real masses on the frame, idle generators) approaches the literal
+    # reading of eqs 52-53 (restart from a relaxed frame), not eqs 26-27.
+    motion = RickerPulse(0.5 * G, 0.5, 1.0)
+    hardware = design(1.0, 1.0, zeta=0.02, pair=True, generator="idle", lambda_ratio=0.02, tau_ratio=0.01)
+    flexible = simulate_reduced(hardware, motion, duration=3.0, dt=5e-3)
+    rigid = simulate_reduced(design(1.0, 1.0, zeta=0.02, pair=True), motion, duration=3.0, dt=5e-3)
+    settings = choose_settings(hardware, max_step=motion.max_step)
+    errors = []
+    for s in (settings, settings.halved()):
+        r = simulate_mujoco(hardware, motion, duration=3.0, dt=5e-3, settings=s)
+        n = min(len(r.t), len(flexible.t))
+        errors.append(np.max(np.abs(r.u[:n] - flexible.u[:n])) / np.max(np.abs(flexible.u)))
+    assert errors[1] < 0.8 * errors[0]
+    assert errors[0] < 2e-2
+    to_rigid = np.max(np.abs(r.u[:n] - rigid.u[:n])) / np.max(np.abs(rigid.u))
+    assert to_rigid > 2 * errors[1]

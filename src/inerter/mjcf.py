@@ -112,13 +112,17 @@ def choose_settings(hardware: Hardware, *, max_step: float | None = None) -> Sol
     MuJoCo's RK4 integrator, which on this model is accurate to ~1e-5 of the peak where the
     first-order `implicitfast` gives ~1e-3 at the same cost (measured: `tests/test_multibody.py`).
     The step resolves the storey period T0 with 2000 steps, the frame's retardation time
-    lambda (the frame mode has a period of about 2 pi lambda) with 20 and, if given,
+    lambda (the frame mode has a period of about 2 pi lambda) with 20 (80 under one-way
+    clutches, whose slip falls with the step) and, if given,
     `max_step` (the ground motion's own step) with 5. The mesh constraints get the stiffest
     softness MuJoCo allows, a time constant of two steps, critically damped.
     """
     candidates = [hardware.T0 / 2000.0]
     if hardware.frame.kind is FrameKind.FLEXIBLE and hardware.chains:
         candidates.append(hardware.lambda_ / 20.0)
+        if any(c.clutch is ClutchKind.ONE_WAY for c in hardware.chains):
+            # the clutch's slip falls with h; on a frame it needs the finer step (tested)
+            candidates.append(hardware.lambda_ / 80.0)
     if max_step is not None:
         candidates.append(max_step / 5.0)
     return SolverSettings(timestep=min(candidates), integrator=Integrator.RK4)
@@ -184,11 +188,12 @@ def _add_clutch(spec: mujoco.MjSpec, hardware: Hardware, chain, timestep: float,
 def build_spec(hardware: Hardware, settings: SolverSettings, *, idealisation: Idealisation = Idealisation.HARDWARE) -> mujoco.MjSpec:
     """The MjSpec of `hardware` (see the module docstring for its bodies and joints)."""
     for chain in hardware.chains:
-        if chain.clutch is ClutchKind.ONE_WAY and hardware.frame.kind is FrameKind.FLEXIBLE:
+        if (chain.clutch is ClutchKind.ONE_WAY and hardware.frame.kind is FrameKind.FLEXIBLE
+                and idealisation is Idealisation.PAPER):
             raise InputError(
-                f"chain '{chain.name}': a one-way clutch on a flexible frame is not modelled yet (the "
-                "viscous clutch's slip does not vanish there as the step shrinks); use a rigid frame, "
-                "or --engine reduced for eqs 52-53"
+                f"chain '{chain.name}': a one-way clutch on a massless flexible frame (idealisation "
+                "'paper') has nothing to lock against: its pinion side weighs only the frame's floor "
+                "mass, so the clutch's slip grows as the step shrinks; use idealisation 'hardware'"
             )
         if chain.generator is GeneratorMode.IDLE and chain.clutch is not ClutchKind.ONE_WAY:
             raise InputError(
@@ -258,6 +263,9 @@ def build_spec(hardware: Hardware, settings: SolverSettings, *, idealisation: Id
     shaker.set_to_motor()
     shaker.ctrllimited = False
     carried = m + frame_mass
+    # What rides on the frame: the pinion side of a clutch is only as heavy as that.
+    riding = frame_mass + sum(
+        (tiny if paper else s.pinion_mass + s.wheel_mass) for c in hardware.chains for s in c.stages)
     solref = list(settings.solref)
     solimp = list(settings.solimp)
     for c, chain in enumerate(hardware.chains):
@@ -317,7 +325,7 @@ def build_spec(hardware: Hardware, settings: SolverSettings, *, idealisation: Id
             spec.add_equality(name=f"{chain.name}_mesh1", type=mujoco.mjtEq.mjEQ_JOINT,
                               name1=input_joint, name2="u", data=data, solref=solref, solimp=solimp)
         if one_way:
-            _add_clutch(spec, hardware, chain, settings.timestep, frame_mass if flexible else math.inf)
+            _add_clutch(spec, hardware, chain, settings.timestep, riding if flexible else math.inf)
         for j in range(1, len(chain.stages)):
             data = np.zeros(12)
             data[1] = -chain.stages[j - 1].gear_radius / chain.stages[j].pinion_radius
