@@ -4,6 +4,7 @@ physics (massless frame and shaft translation), and what the real masses change.
 from __future__ import annotations
 
 import dataclasses
+import math
 import pathlib
 
 import mujoco
@@ -285,6 +286,13 @@ def test_pair_with_idle_braking_converges_to_eqs_26_27(motion):
     assert _u_difference(hardware, r, motion) < 2e-2
 
 
+def test_pair_with_idle_braking_converges_to_eqs_26_27_for_sigma_half():
+    motion = RickerPulse(0.5 * G, 0.5, 1.0)
+    hardware = design(1.0, 0.5, pair=True, generator="idle")
+    r = simulate_mujoco(hardware, motion, duration=4.0, idealisation=Idealisation.PAPER)
+    assert _u_difference(hardware, r, motion) < 2e-2
+
+
 def test_pair_departs_from_eq27_when_a_short_pulse_reaccelerates_the_storey():
     # A finding: at T0/Tp = 6 the storey is pushed again in the direction it already moves.
     # Eq 27 re-engages the released chain at once (turning with the rack, by fiat); a real
@@ -366,3 +374,47 @@ def test_flexible_pair_with_real_masses_converges_to_eqs_52_53_as_the_step_shrin
     assert errors[0] < 2e-2
     to_rigid = np.max(np.abs(r.u[:n] - rigid.u[:n])) / np.max(np.abs(rigid.u))
     assert to_rigid > 2 * errors[1]
+
+
+# ------------------------------------------------------------------------- ratchets
+
+def _with_teeth(hardware, teeth):
+    return dataclasses.replace(hardware, chains=tuple(dataclasses.replace(c, ratchet_teeth=teeth)
+                                                      for c in hardware.chains))
+
+
+def test_ratchet_with_fine_teeth_converges_to_the_sprag():
+    hardware = design(1.0, 1.0, pair=True, generator="idle")
+    sprag = simulate_mujoco(hardware, FIG4, duration=3.0, idealisation=Idealisation.PAPER)
+    differences = []
+    for teeth in (1000, 100_000):
+        r = simulate_mujoco(_with_teeth(hardware, teeth), FIG4, duration=3.0, idealisation=Idealisation.PAPER)
+        differences.append(np.max(np.abs(r.u - sprag.u)) / np.max(np.abs(sprag.u)))
+    assert differences[1] < 1e-3
+    assert differences[1] < 0.1 * differences[0]
+
+
+def test_ratchet_engages_up_to_one_tooth_after_the_pinion_turns_back():
+    teeth = 48
+    pitch = 2 * math.pi / teeth
+    hardware = _with_teeth(design(1.0, 1.0, pair=True, generator="idle"), teeth)
+    settings = choose_settings(hardware, max_step=FIG4.max_step)
+    r = simulate_mujoco(hardware, FIG4, duration=3.0, dt=settings.timestep, settings=settings,
+                        idealisation=Idealisation.PAPER)
+    lags = []
+    for chain in hardware.chains:
+        sense = 1.0 if chain.sense is Sense.POSITIVE else -1.0
+        c = sense * (r.extra[f"{chain.name}_pinion [rad]"] - r.extra[f"{chain.name}_theta1 [rad]"])
+        torque = r.extra[f"{chain.name}_clutch_torque [N m]"]
+        engaged = torque > 0.0
+        releases = np.flatnonzero(engaged[:-1] & ~engaged[1:])
+        onsets = np.flatnonzero(~engaged[:-1] & engaged[1:])
+        for onset in onsets:
+            before = releases[releases < onset]
+            if not before.size:
+                continue
+            lowest = np.min(c[before[-1]:onset + 1])
+            lags.append(c[onset + 1] - lowest)
+    assert lags
+    assert all(-1e-6 <= lag <= pitch * 1.02 for lag in lags)  # never more than one tooth
+    assert max(lags) > 0.2 * pitch  # and not at once, as a sprag would

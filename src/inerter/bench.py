@@ -40,8 +40,8 @@ def engine_overhead(hardware, *, repeats: int = 3, duration: float = 10.0) -> di
         rollout.rollout(body.model, data, state0, controls)
 
     def engine():
-        states, harvest = body.step_with_harvest(motion, n_steps)
-        _outputs(body, motion, states, stride, harvest)
+        states, switching = body.step_with_harvest(motion, n_steps)
+        _outputs(body, motion, states, stride, switching)
 
     raw()  # warm up
     t_raw = _best(raw, repeats)

@@ -23,6 +23,7 @@ A hardware file looks like this (the `[[chain]]` table repeats for a ratcheted p
     [[chain]]
     name = "front"
     clutch = "none"          # or "one-way", then sense = "positive" | "negative"
+                             # (and ratchet_teeth = 24 for a ratchet; else a sprag)
     generator = "none"       # or "always" | "idle"
     [[chain.stage]]
     pinion_radius = 0.32     # m, pitch radius
@@ -299,6 +300,7 @@ class Chain:
     clutch: ClutchKind = ClutchKind.NONE
     sense: Sense | None = None
     generator: GeneratorMode = GeneratorMode.NONE
+    ratchet_teeth: int | None = None  # a ratchet of that many teeth; None: a sprag (continuous)
 
     def __post_init__(self) -> None:
         self._validate(f"chain '{self.name}'")
@@ -310,6 +312,11 @@ class Chain:
             raise InputError(f"{where}.sense: a one-way clutch needs sense = 'positive' or 'negative'")
         if self.clutch is ClutchKind.NONE and self.sense is not None:
             raise InputError(f"{where}.sense = '{self.sense.value}': only a one-way clutch has a sense")
+        if self.ratchet_teeth is not None:
+            if self.clutch is not ClutchKind.ONE_WAY:
+                raise InputError(f"{where}.ratchet_teeth = {self.ratchet_teeth!r}: only a one-way clutch has teeth")
+            if isinstance(self.ratchet_teeth, bool) or not isinstance(self.ratchet_teeth, int) or self.ratchet_teeth < 2:
+                raise InputError(f"{where}.ratchet_teeth = {self.ratchet_teeth!r}: allowed a whole number >= 2")
         for j, stage in enumerate(self.stages):
             stage._validate(f"{where}.stage[{j}]")
             _check_teeth(f"{where}.stage[{j}].pinion_radius", stage.pinion_radius, stage.module)
@@ -477,7 +484,7 @@ class Hardware:
 _TOP_KEYS = {"name", "storey", "frame", "chain"}
 _STOREY_KEYS = {"mass", "stiffness", "period", "damping_ratio"}
 _FRAME_KEYS = {"kind", "stiffness", "damping", "mass"}
-_CHAIN_KEYS = {"name", "clutch", "sense", "generator", "stage"}
+_CHAIN_KEYS = {"name", "clutch", "sense", "generator", "stage", "ratchet_teeth"}
 _STAGE_KEYS = {f.name for f in dataclasses.fields(Stage)} | {"material"}
 
 
@@ -597,6 +604,7 @@ def _hardware_from_dict(data: dict[str, Any], default_name: str) -> Hardware:
             clutch=clutch,
             sense=sense,
             generator=_enum(GeneratorMode, f"{where}.generator", chain_t.get("generator", "none")),
+            ratchet_teeth=chain_t.get("ratchet_teeth"),
         )
         chains.append(chain)
     names = [c.name for c in chains]
@@ -666,6 +674,8 @@ def to_toml(hardware: Hardware, *, header: str = "") -> str:
         if chain.sense is not None:
             lines.append(f'sense = "{chain.sense.value}"')
         lines.append(f'generator = "{chain.generator.value}"')
+        if chain.ratchet_teeth is not None:
+            lines.append(f"ratchet_teeth = {chain.ratchet_teeth}")
         for stage in chain.stages:
             lines += ["", "[[chain.stage]]"]
             for field in dataclasses.fields(Stage):

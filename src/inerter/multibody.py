@@ -155,18 +155,35 @@ class Multibody:
         return self.step_with_harvest(motion, n_steps, data)[0]
 
     def step_with_harvest(self, motion: GroundMotion, n_steps: int, data: mujoco.MjData | None = None):
-        """`step`, and for idle generators the energy they have harvested after each step,
-        (n_chains, n_steps) [J], summed step by step with each step's own switching (None
-        without idle generators)."""
+        """`step`, and the record of what was switched (`Switching`, None without idle
+        generators or ratchets)."""
         data = mujoco.MjData(self.model) if data is None else data
-        harvest = None
-        if self.idle_generators:
-            states, harvest = self._step_switched(motion, n_steps, data)
+        switching = None
+        if self.idle_generators or self.ratchets:
+            states, switching = self._step_switched(motion, n_steps, data)
             state = states[None]
         else:
             state, _ = rollout.rollout(self.model, data, self.initial_state(), self.controls(motion, n_steps)[None])
         self._check(data, state)
-        return state[0], harvest
+        return state[0], switching
+
+    @functools.cached_property
+    def ratchets(self) -> list[tuple[int, int, int, float, float, float]]:
+        """Per ratchet clutch: (actuator id, pinion qpos, gearwheel-1 qpos, sense, tooth
+        pitch [rad], clutch rate b [N m s/rad])."""
+        out = []
+        for chain in self.clutches:
+            if chain.ratchet_teeth is not None:
+                act = self.model.actuator(f"{chain.name}_clutch").id
+                sense = 1.0 if chain.sense is Sense.POSITIVE else -1.0
+                out.append((act, self.qpos(f"{chain.name}_pinion"), self.qpos(f"{chain.name}_theta1"), sense,
+                            2.0 * math.pi / chain.ratchet_teeth, float(self.model.actuator_biasprm[act, 2])))
+        return out
+
+    def _seat(self, seated: list[bool]) -> None:
+        """Lets each ratchet's clutch act only while its pawl sits on a tooth."""
+        for flag, (act, _, _, _, _, rate) in zip(seated, self.ratchets):
+            self.model.actuator_biasprm[act, 2] = rate if flag else 0.0
 
     def _check(self, data: mujoco.MjData, states: np.ndarray) -> None:
         """Raises NumericalError if MuJoCo warned or the states are not finite."""
@@ -182,37 +199,58 @@ class Multibody:
             )
 
     def _step_switched(self, motion: GroundMotion, n_steps: int, data: mujoco.MjData):
-        """Steps with each idle generator decided on the state at the start of every step.
+        """Steps with idle generators and ratchet pawls decided on the state at the start of
+        every step.
 
-        The switching is rare (twice a cycle per chain), so the model runs in chunks of
-        `mujoco.rollout` with the generators fixed; where a chunk's states call for a
-        switch, the chunk is cut after that state and the next one starts switched. This
-        gives the same steps as deciding before every step, without Python in the loop.
+        Switching is rare (a few times a cycle), so the model runs in chunks of
+        `mujoco.rollout` with everything switched held fixed; where a chunk's states call
+        for a switch, the chunk is cut after that state and the next one starts switched.
+        This gives the same steps as deciding before every step, without Python in the loop.
+
+        A ratchet's pawl (relative angle c = s (theta_pinion - theta_1), teeth every `pitch`)
+        sits on the tooth at `lock` while the pinion drives, following it as the clutch slips
+        forward. When the chain overruns (c < lock) the pawl lifts and clicks back over the
+        teeth down to the lowest c reached; when the pinion catches up it drops on the first
+        tooth above that, so engagement lags by up to one tooth.
         """
         model = self.model
         controls = self.controls(motion, n_steps)
         states = np.empty((n_steps, mujoco.mj_stateSize(model, _STATE)))
         state = self.initial_state()
+        pos = slice(1, 1 + model.nq)
         vel = slice(1 + model.nq, 1 + model.nq + model.nv)
         on = self.gating(state[vel])
-        gates = np.empty((n_steps, len(on)), dtype=bool)  # the generators during each step
+        gates = np.empty((n_steps, len(on)), dtype=bool)  # the idle generators during each step
+        pawls = [[True, 0.0, 0.0] for _ in self.ratchets]  # seated, lock, lowest c while lifted
+        seated_log = np.empty((n_steps, len(pawls)), dtype=bool)
         k = 0
         chunk = 64
         pinions = [g[0] for g in self.idle_generators]
         while k < n_steps:
             self._apply(on)
+            self._seat([p[0] for p in pawls])
             m = min(chunk, n_steps - k)
             out, _ = rollout.rollout(model, data, state, controls[k:k + m][None])
             out = out[0]
             self._check(data, out)
-            changed = np.flatnonzero(np.any(self.gating(out[:, vel]) != on, axis=1))
+            wanted = self.gating(out[:, vel])
+            change = np.any(wanted != on, axis=1)
+            tracks = [self._pawl_track(out[:, pos], ratchet, pawl) for ratchet, pawl in zip(self.ratchets, pawls)]
+            if tracks:
+                change |= self._pawl_changes(tracks, pawls)
+            changed = np.flatnonzero(change)
             j = int(changed[0]) + 1 if changed.size else m
             states[k:k + j] = out[:j]
             gates[k:k + j] = on
+            seated_log[k:k + j] = [p[0] for p in pawls]
             state = out[j - 1]
-            on = self.gating(state[vel])
+            on = wanted[j - 1]
+            for pawl, (seated, memory) in zip(pawls, tracks):
+                pawl[:] = [bool(seated[j - 1]), *memory(j - 1)]
             k += j
-            chunk = self._next_chunk(out[max(j - 2, 0):j, vel][:, pinions])
+            chunk = self._next_chunk(out[max(j - 2, 0):j, vel][:, pinions]) if not self.ratchets else 64
+        self._apply(on)
+        self._seat([p[0] for p in pawls])
         # Harvest per step: c (w_start^2 + w_end^2) h / 2 with that step's generators.
         h = model.opt.timestep
         start = np.vstack([self.initial_state()[None, vel], states[:-1, vel]])
@@ -221,8 +259,39 @@ class Multibody:
         for i, (_, _, _, dofs, damping) in enumerate(self.idle_generators):
             piece = 0.5 * h * ((start[:, dofs] ** 2 + end[:, dofs] ** 2) @ damping)
             harvest.append(np.cumsum(np.where(gates[:, i], piece, 0.0)))
-        self._apply(on)
-        return states, np.array(harvest)
+        return states, Switching(np.array(harvest), gates, seated_log)
+
+    @staticmethod
+    def _pawl_changes(tracks, pawls) -> np.ndarray:
+        """Rows where a pawl would seat or lift, (m,) bool."""
+        return np.any([seated != pawl[0] for (seated, _), pawl in zip(tracks, pawls)], axis=0)
+
+    @staticmethod
+    def _pawl_track(qpos: np.ndarray, ratchet, pawl):
+        """For the chunk's states (m, nq): whether the pawl would sit on a tooth after each,
+        with its state held from the chunk's start, and the (lock, lowest) after row r."""
+        _, pinion, gear, sense, pitch, _ = ratchet
+        seated, lock, low = pawl
+        c = sense * (qpos[:, pinion] - qpos[:, gear])
+        tolerance = 1e-9 * pitch
+        if seated:
+            locks = np.maximum.accumulate(np.maximum(c, lock))
+            stays = c >= locks - tolerance
+            return stays, lambda r: (float(locks[r]), float(c[r]))
+        lows = np.minimum.accumulate(np.minimum(c, low))
+        tooth = lock + pitch * (np.floor((lows - lock) / pitch) + 1.0)
+        seats = c >= tooth
+        return seats, lambda r: (float(tooth[r]) if seats[r] else lock, float(lows[r]))
+
+
+@dataclasses.dataclass(frozen=True)
+class Switching:
+    """What the engine switched, per step: idle generators' harvest (n_idle, n_steps) [J],
+    cumulative; idle generators on (n_steps, n_idle); ratchet pawls seated (n_steps, n_ratchet)."""
+
+    harvest: np.ndarray
+    generators_on: np.ndarray
+    pawls_seated: np.ndarray
 
 
 def _time_grid(duration: float, dt: float, h: float) -> tuple[int, int]:
@@ -277,12 +346,12 @@ def simulate_mujoco(
     n_steps, stride = _time_grid(duration, dt, h)
     if n_steps == 0:
         raise InputError(f"dt = {dt:g} s: longer than the duration {duration:g} s")
-    states, harvest = body.step_with_harvest(motion, n_steps)
-    return _outputs(body, motion, states, stride, harvest)
+    states, switching = body.step_with_harvest(motion, n_steps)
+    return _outputs(body, motion, states, stride, switching)
 
 
 def _outputs(body: Multibody, motion: GroundMotion, states: np.ndarray, stride: int,
-             harvest: np.ndarray | None = None) -> Response:
+             switching: "Switching | None" = None) -> Response:
     """Measures the outputs at every `stride`-th state (and at t = 0)."""
     model = body.model
     data = mujoco.MjData(model)
@@ -298,12 +367,18 @@ def _outputs(body: Multibody, motion: GroundMotion, states: np.ndarray, stride: 
     damping_used = np.empty((n, model.nv))
     ctrl = np.asarray(motion.acceleration(t), dtype=float)
     gates = body.gating(qvel)  # the idle generators at each sample, as during the steps
+    if body.ratchets:
+        # the pawls in force for the step that starts at each sample
+        following = np.minimum(np.r_[0, np.arange(1, n) * stride], len(states) - 1)
+        seated = switching.pawls_seated[following]
     n_eq = model.neq  # every equality here is one row, and MuJoCo puts equality rows first
     positions = np.zeros((n, n_eq))
     for k in range(n):
         mujoco.mj_setState(model, data, samples[k], _STATE)
         data.ctrl[0] = ctrl[k]
         body._apply(gates[k])
+        if body.ratchets:
+            body._seat(seated[k])
         damping_used[k] = model.dof_damping
         mujoco.mj_forward(model, data)
         acc[k] = data.qacc
@@ -331,6 +406,7 @@ def _outputs(body: Multibody, motion: GroundMotion, states: np.ndarray, stride: 
         sense = 1.0 if chain.sense is Sense.POSITIVE else -1.0
         # Torque the pinion passes to gearwheel 1, positive in the chain's sense (>= 0).
         torque = -sense * clutch_force[:, model.actuator(f"{chain.name}_clutch").id]
+        extra[f"{chain.name}_pinion [rad]"] = qpos[:, body.qpos(f"{chain.name}_pinion")]
         extra[f"{chain.name}_pinion_omega [rad/s]"] = qvel[:, body.dof(f"{chain.name}_pinion")]
         extra[f"{chain.name}_clutch_torque [N m]"] = torque
         extra[f"{chain.name}_engaged [-]"] = (torque > 0.0).astype(float)
@@ -341,7 +417,7 @@ def _outputs(body: Multibody, motion: GroundMotion, states: np.ndarray, stride: 
             extra[f"{chain.name}_generator_power [W]"] = power
             if chain.generator is GeneratorMode.IDLE:
                 i = [c for c in body.clutches if c.generator is GeneratorMode.IDLE].index(chain)
-                energy = np.r_[0.0, harvest[i][stride - 1::stride]]
+                energy = np.r_[0.0, switching.harvest[i][stride - 1::stride]]
             else:
                 energy = _cumulative_trapezoid(power, t)
             extra[f"{chain.name}_harvested_energy [J]"] = energy
