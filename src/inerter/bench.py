@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import time
 
 import mujoco
@@ -57,14 +58,26 @@ CASES = {
         dict(period=1.0, sigma=1.0, zeta=0.02, pair=True),
     "ratcheted pair, clutches, idle generators (chunked rollout, switched between chunks)":
         dict(period=1.0, sigma=1.0, zeta=0.02, pair=True, generator="idle"),
+    "ratcheted pair, 1000-tooth ratchets, idle generators (chunked rollout)":
+        dict(period=1.0, sigma=1.0, zeta=0.02, pair=True, generator="idle", ratchet_teeth=1000),
 }
+
+
+def _hardware(kwargs: dict):
+    kwargs = dict(kwargs)
+    teeth = kwargs.pop("ratchet_teeth", None)
+    hardware = design(**kwargs)
+    if teeth is None:
+        return hardware
+    return dataclasses.replace(hardware, chains=tuple(dataclasses.replace(c, ratchet_teeth=teeth)
+                                                      for c in hardware.chains))
 
 
 def run_benchmarks(*, repeats: int = 3) -> list[str]:
     """Runs every benchmark; returns the report lines."""
     lines = ["multibody engine against raw mujoco.rollout of the same model (real masses, RK4, 10 s):"]
     for label, kwargs in CASES.items():
-        e = engine_overhead(design(**kwargs), repeats=repeats)
+        e = engine_overhead(_hardware(kwargs), repeats=repeats)
         lines += [
             f"  {label}:",
             f"    raw mujoco.rollout   {e['raw_steps_per_s']:>12,.0f} steps/s ({e['steps']} steps)",

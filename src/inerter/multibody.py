@@ -168,27 +168,28 @@ class Multibody:
         return state[0], switching
 
     @functools.cached_property
-    def ratchets(self) -> list[tuple[int, int, int, float, float, float]]:
+    def ratchets(self) -> list[tuple[int, int, int, float, float, float, int, int]]:
         """Per ratchet clutch: (actuator id, pinion qpos, gearwheel-1 qpos, sense, tooth
-        pitch [rad], clutch rate b [N m s/rad])."""
+        pitch [rad], clutch rate b [N m s/rad], pinion dof, gearwheel-1 dof)."""
         out = []
         for chain in self.clutches:
             if chain.ratchet_teeth is not None:
                 act = self.model.actuator(f"{chain.name}_clutch").id
                 sense = 1.0 if chain.sense is Sense.POSITIVE else -1.0
                 out.append((act, self.qpos(f"{chain.name}_pinion"), self.qpos(f"{chain.name}_theta1"), sense,
-                            2.0 * math.pi / chain.ratchet_teeth, float(self.model.actuator_biasprm[act, 2])))
+                            2.0 * math.pi / chain.ratchet_teeth, float(self.model.actuator_biasprm[act, 2]),
+                            self.dof(f"{chain.name}_pinion"), self.dof(f"{chain.name}_theta1")))
         return out
 
     def _seat(self, seated: list[bool]) -> None:
         """Lets each ratchet's clutch act only while its pawl sits on a tooth."""
-        for flag, (act, _, _, _, _, rate) in zip(seated, self.ratchets):
+        for flag, (act, _, _, _, _, rate, _, _) in zip(seated, self.ratchets):
             self.model.actuator_biasprm[act, 2] = rate if flag else 0.0
 
     def _check(self, data: mujoco.MjData, states: np.ndarray) -> None:
         """Raises NumericalError if MuJoCo warned or the states are not finite."""
-        warnings = {mujoco.mjtWarning(i).name: int(w.number) for i, w in enumerate(data.warning) if w.number}
-        if warnings:
+        if any(w.number for w in data.warning):
+            warnings = {mujoco.mjtWarning(i).name: int(w.number) for i, w in enumerate(data.warning) if w.number}
             raise NumericalError(
                 f"MuJoCo warned during the run ({warnings}); the model diverged or hit a limit: "
                 f"lower the timestep (now {self.model.opt.timestep:g} s)"
@@ -226,11 +227,12 @@ class Multibody:
         k = 0
         chunk = 64
         pinions = [g[0] for g in self.idle_generators]
+        runner = rollout.Rollout(nthread=0)  # one for all chunks
         while k < n_steps:
             self._apply(on)
             self._seat([p[0] for p in pawls])
             m = min(chunk, n_steps - k)
-            out, _ = rollout.rollout(model, data, state, controls[k:k + m][None])
+            out, _ = runner.rollout(model, data, state, controls[k:k + m][None])
             out = out[0]
             self._check(data, out)
             wanted = self.gating(out[:, vel])
@@ -248,7 +250,12 @@ class Multibody:
             for pawl, (seated, memory) in zip(pawls, tracks):
                 pawl[:] = [bool(seated[j - 1]), *memory(j - 1)]
             k += j
-            chunk = self._next_chunk(out[max(j - 2, 0):j, vel][:, pinions]) if not self.ratchets else 64
+            # run to just past the next pinion reversal (an idle switch); pawls switch where
+            # chains overrun, so with ratchets the chunk also restarts short after a switch
+            chunk = self._next_chunk(out[max(j - 2, 0):j, vel][:, pinions]) if pinions else 512
+            if self.ratchets:  # a call costs little, a cut chunk is run twice: keep them short
+                chunk = min(chunk, self._next_pawl_chunk(out[max(j - 2, 0):j], pawls, h=model.opt.timestep))
+        runner.close()
         self._apply(on)
         self._seat([p[0] for p in pawls])
         # Harvest per step: c (w_start^2 + w_end^2) h / 2 with that step's generators.
@@ -261,6 +268,27 @@ class Multibody:
             harvest.append(np.cumsum(np.where(gates[:, i], piece, 0.0)))
         return states, Switching(np.array(harvest), gates, seated_log)
 
+    def _next_pawl_chunk(self, last: np.ndarray, pawls, *, h: float) -> int:
+        """Steps until a pawl may next lift or seat, from the last two states (2, nstate):
+        a seated pawl lifts where the slip s (w_pinion - w_1) crosses zero, a lifted one
+        seats where c reaches the next tooth."""
+        if len(last) < 2:
+            return 32
+        nq, nv = self.model.nq, self.model.nv
+        steps = [512.0]
+        for (_, pinion, gear, sense, pitch, _, p_dof, g_dof), (seated, lock, low) in zip(self.ratchets, pawls):
+            slip = sense * (last[:, 1 + nq + p_dof] - last[:, 1 + nq + g_dof])
+            if seated:
+                rate = slip[1] - slip[0]
+                if slip[1] * rate < 0.0:
+                    steps.append(abs(slip[1] / rate))
+            else:
+                c = sense * (last[1, 1 + pinion] - last[1, 1 + gear])
+                tooth = lock + pitch * (np.floor((min(low, c) - lock) / pitch) + 1.0)
+                if slip[1] > 0.0:
+                    steps.append((tooth - c) / (slip[1] * h))
+        return int(np.clip(min(steps) * 1.1 + 4, 16, 128))
+
     @staticmethod
     def _pawl_changes(tracks, pawls) -> np.ndarray:
         """Rows where a pawl would seat or lift, (m,) bool."""
@@ -270,7 +298,7 @@ class Multibody:
     def _pawl_track(qpos: np.ndarray, ratchet, pawl):
         """For the chunk's states (m, nq): whether the pawl would sit on a tooth after each,
         with its state held from the chunk's start, and the (lock, lowest) after row r."""
-        _, pinion, gear, sense, pitch, _ = ratchet
+        _, pinion, gear, sense, pitch, _, _, _ = ratchet
         seated, lock, low = pawl
         c = sense * (qpos[:, pinion] - qpos[:, gear])
         tolerance = 1e-9 * pitch
