@@ -12,7 +12,7 @@ from scipy.integrate import cumulative_simpson, solve_ivp
 from inerter.design import STANDARD_GRAVITY as G
 from inerter.design import design
 from inerter.errors import InputError
-from inerter.hardware import Frame, FrameKind, Hardware
+from inerter.hardware import Hardware
 from inerter.motions import AntisymmetricRickerPulse, RickerPulse, SinePulse, load_at2
 from inerter.reduced import (
     ReducedModel,

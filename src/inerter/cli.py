@@ -216,13 +216,13 @@ def _cmd_paper(args: argparse.Namespace) -> int:
     start = time.perf_counter()
     print(f"Reproducing Makris & Kampas (2016) from the reduced models into {out}/ ...", flush=True)
     figures.fig4(out)
-    print(f"  fig4.png, fig4.csv  (one-sine pulse, single inerter and pair)", flush=True)
+    print("  fig4.png, fig4.csv  (one-sine pulse, single inerter and pair)", flush=True)
     fig6 = figures.fig6(out, ratios, jobs=args.jobs, progress=True)
     print(f"  fig6.png, fig6.csv  (rigid frame spectra, {len(ratios)} periods)", flush=True)
     fig8 = None
     if not args.skip_fig8:
         fig8 = figures.fig8(out, ratios, jobs=args.jobs, progress=True)
-        print(f"  fig8.png, fig8.csv  (flexible frame spectra)", flush=True)
+        print("  fig8.png, fig8.csv  (flexible frame spectra)", flush=True)
     figures.fig6_hardware(out, ratios[::2], jobs=args.jobs, progress=True)
     print("  fig6_hardware.png, .csv  (Fig. 6 right: eqs 26-27 beside the multibody pair)", flush=True)
     rows = figures.findings(fig6, fig8)

@@ -101,7 +101,7 @@ def _spectra(families: dict[str, DesignFamily], ratios: np.ndarray, jobs: int, p
 def _plot_spectra(path: pathlib.Path, title: str, panels: dict[str, dict[str, PulseSpectrum]]) -> None:
     fig, axes = plt.subplots(3, len(panels), figsize=(5.2 * len(panels), 9.5), sharex=True, squeeze=False)
     for col, (panel_title, spectra) in enumerate(panels.items()):
-        for key, spectrum in spectra.items():
+        for spectrum in spectra.values():
             data = spectrum.normalized()
             family = spectrum.family
             if family.model in (ReducedModel.DAMPER, ReducedModel.MAXWELL):

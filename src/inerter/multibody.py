@@ -274,7 +274,7 @@ class Multibody:
         seats where c reaches the next tooth."""
         if len(last) < 2:
             return 32
-        nq, nv = self.model.nq, self.model.nv
+        nq = self.model.nq
         steps = [512.0]
         for (_, pinion, gear, sense, pitch, _, p_dof, g_dof), (seated, lock, low) in zip(self.ratchets, pawls):
             slip = sense * (last[:, 1 + nq + p_dof] - last[:, 1 + nq + g_dof])

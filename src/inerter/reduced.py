@@ -33,7 +33,7 @@ from collections.abc import Callable
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from inerter.errors import InputError, NumericalError, check_nonnegative, check_positive
+from inerter.errors import InputError, NumericalError, check_positive
 from inerter.hardware import Configuration, FrameKind, Hardware
 from inerter.motions import GroundMotion, Record
 from inerter.response import Engine, Response
@@ -83,7 +83,7 @@ def default_model(hardware: Hardware) -> ReducedModel:
         return ReducedModel.FLEXIBLE_PAIR if flexible else ReducedModel.PAIR
     if configuration in (Configuration.SINGLE, Configuration.BARE):
         return ReducedModel.FLEXIBLE if flexible and configuration is Configuration.SINGLE else ReducedModel.SINGLE
-    hardware.rotational_mass  # raises the InputError that says why no model fits
+    _ = hardware.rotational_mass  # raises the InputError that says why no model fits
     raise AssertionError("unreachable")
 
 
