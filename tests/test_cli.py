@@ -407,3 +407,21 @@ def test_bench_reports_overhead_ratio(capsys):
     assert status == 0, err
     line = next(line for line in stdout.splitlines() if "overhead" in line)
     assert float(line.split()[1]) > 0.0
+
+
+def test_simulate_writes_a_rerun_recording_and_meshes_export(designed, tmp_path, capsys):
+    rec = tmp_path / "run.rrd"
+    status, stdout, err = run(capsys, "simulate", designed, "--motion", RICKER, "--engine", "mujoco",
+                              "--duration", "1", "--rerun", rec)
+    assert status == 0, err
+    assert rec.stat().st_size > 10_000 and f"rerun {rec}" in stdout
+    status, stdout, err = run(capsys, "meshes", designed, "-o", tmp_path / "meshes")
+    assert status == 0, err
+    assert sorted(p.name for p in (tmp_path / "meshes").iterdir()) == [
+        "chain_pinion1.stl", "chain_pinion2.stl", "chain_rack.stl", "chain_wheel1.stl", "chain_wheel2.stl"]
+
+
+def test_rerun_with_the_reduced_engine_is_refused(designed, tmp_path, capsys):
+    rec = tmp_path / "run.rrd"
+    status, _, err = run(capsys, "simulate", designed, "--motion", RICKER, "--rerun", rec)
+    assert status == 2 and "--rerun" in err and not rec.exists()

@@ -73,6 +73,31 @@ def _hardware(kwargs: dict):
                                                       for c in hardware.chains))
 
 
+def recording_overhead(*, repeats: int = 3, duration: float = 10.0) -> dict[str, float]:
+    """A simulation with a Rerun recording at the default frame rate against the same
+    simulation without it (the ratcheted pair with idle generators)."""
+    import tempfile
+
+    from inerter.multibody import simulate_mujoco
+    from inerter.record import record
+
+    hardware = design(1.0, 1.0, zeta=0.02, pair=True, generator="idle")
+    motion = RickerPulse(0.5 * STANDARD_GRAVITY, 0.5, 1.5)
+    with tempfile.TemporaryDirectory() as folder:
+        path = f"{folder}/bench.rrd"
+
+        def plain():
+            simulate_mujoco(hardware, motion, duration=duration)
+
+        def recorded():
+            record(simulate_mujoco(hardware, motion, duration=duration), hardware, path)
+
+        plain()
+        t_plain = _best(plain, repeats)
+        t_recorded = _best(recorded, repeats)
+    return {"plain_s": t_plain, "recorded_s": t_recorded, "overhead": t_recorded / t_plain - 1.0}
+
+
 def run_benchmarks(*, repeats: int = 3) -> list[str]:
     """Runs every benchmark; returns the report lines."""
     lines = ["multibody engine against raw mujoco.rollout of the same model (real masses, RK4, 10 s):"]
@@ -84,4 +109,11 @@ def run_benchmarks(*, repeats: int = 3) -> list[str]:
             f"    inerter engine       {e['engine_steps_per_s']:>12,.0f} steps/s (controls, stepping, checks, outputs)",
             f"    overhead             {e['overhead']:>12.3f} x  (target <= 1.5)",
         ]
+    r = recording_overhead(repeats=repeats)
+    lines += [
+        "Rerun recording at 60 frames per simulated second (pair with idle generators, 10 s):",
+        f"    simulation alone     {r['plain_s']:>12.3f} s",
+        f"    with the recording   {r['recorded_s']:>12.3f} s",
+        f"    slowdown             {r['overhead']:>12.1%}  (target <= 20 %)",
+    ]
     return lines

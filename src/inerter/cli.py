@@ -99,9 +99,13 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         response = simulate_mujoco(hardware, motion, duration=args.duration, dt=args.dt,
                                    settings=_settings(args, hardware, motion),
                                    idealisation=Idealisation(args.idealisation))
+        if args.rerun is not None:
+            from inerter.record import record
+
+            record(response, hardware, args.rerun, fps=args.fps)
     else:
-        if args.idealisation != "hardware" or args.timestep is not None:
-            raise InputError("--idealisation/--timestep: only the mujoco engine takes them")
+        if args.idealisation != "hardware" or args.timestep is not None or args.rerun is not None:
+            raise InputError("--idealisation/--timestep/--rerun: only the mujoco engine takes them")
         model = ReducedModel(args.model) if args.model else None
         options = dict(zeta_d=args.zeta_d, duration=args.duration, dt=args.dt)
         if args.domain == "frequency":
@@ -122,6 +126,8 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
             print(f"  switches        {response.switches}")
         if args.output is not None:
             print(f"wrote {args.output}")
+        if getattr(args, "rerun", None) is not None:
+            print(f"wrote {args.rerun}; open it with: rerun {args.rerun}")
     return 0
 
 
@@ -200,12 +206,38 @@ def _cmd_braking(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_meshes(args: argparse.Namespace) -> int:
+    from inerter.geometry import export_meshes
+    from inerter.hardware import load_hardware
+
+    paths = export_meshes(load_hardware(args.hardware), args.output, file_type=args.format)
+    print(f"wrote {len(paths)} meshes to {args.output}/ ({', '.join(p.name for p in paths)})")
+    return 0
+
+
 def _cmd_bench(args: argparse.Namespace) -> int:
     from inerter.bench import run_benchmarks
 
     for line in run_benchmarks(repeats=args.repeats):
         print(line)
     return 0
+
+
+def _paper_recordings(folder: pathlib.Path) -> list[pathlib.Path]:
+    """The Fig. 4 set-ups in full mechanics, as Rerun recordings."""
+    from inerter.design import design
+    from inerter.motions import SinePulse
+    from inerter.multibody import simulate_mujoco
+    from inerter.record import record
+
+    motion = SinePulse(0.5 * 9.80665, 0.5)
+    out = []
+    for name, hardware in (("fig4-single", design(1.0, 1.0, name="fig4-single")),
+                           ("fig4-pair-idle", design(1.0, 1.0, pair=True, generator="idle", name="fig4-pair-idle"))):
+        path = folder / f"{name}.rrd"
+        record(simulate_mujoco(hardware, motion, duration=4.0), hardware, path)
+        out.append(path)
+    return out
 
 
 def _cmd_paper(args: argparse.Namespace) -> int:
@@ -225,6 +257,8 @@ def _cmd_paper(args: argparse.Namespace) -> int:
         print("  fig8.png, fig8.csv  (flexible frame spectra)", flush=True)
     figures.fig6_hardware(out, ratios[::2], jobs=args.jobs, progress=True)
     print("  fig6_hardware.png, .csv  (Fig. 6 right: eqs 26-27 beside the multibody pair)", flush=True)
+    recordings = _paper_recordings(pathlib.Path(args.recordings))
+    print(f"  {', '.join(str(r) for r in recordings)}  (Rerun recordings of the Fig. 4 set-ups)", flush=True)
     rows = figures.findings(fig6, fig8)
     figures.write_findings(out / "findings.csv", rows)
     print()
@@ -247,6 +281,7 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--points", type=_positive_int, default=60, help="T0/Tp points per spectrum (default 60)")
     p.add_argument("--jobs", type=_positive_int, default=2, help="processes for the spectra (default 2)")
     p.add_argument("--skip-fig8", action="store_true", help="leave out the flexible-frame spectra")
+    p.add_argument("--recordings", default="recordings", help="folder for the Rerun recordings (default recordings)")
     p.set_defaults(run=_cmd_paper)
 
     p = sub.add_parser("design", help="hardware file from the paper's nondimensional parameters")
@@ -282,6 +317,8 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--idealisation", choices=["hardware", "paper"], default="hardware",
                    help="mujoco: real masses on the frame, or the paper's massless frame")
     p.add_argument("--timestep", type=_number, help="mujoco: integration step [s] (default: from the hardware)")
+    p.add_argument("--rerun", type=pathlib.Path, help="mujoco: write a Rerun recording (.rrd) of the run")
+    p.add_argument("--fps", type=_number, default=60.0, help="frames per simulated second in the recording")
     p.add_argument("--model", choices=["single", "pair", "damper", "flexible", "flexible-pair", "maxwell"],
                    help="reduced model (default: the one that describes the hardware)")
     p.add_argument("--zeta-d", type=_number, help="added damping ratio of the damper models [-]")
@@ -317,6 +354,12 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--ratios", type=_number, nargs="+", default=[0.5, 0.2, 0.1, 0.05, 0.02, 0.01],
                    help="braking times tau_g/T0")
     p.set_defaults(run=_cmd_braking)
+
+    p = sub.add_parser("meshes", help="export the gear, rack and flywheel meshes for CAD")
+    p.add_argument("hardware", type=pathlib.Path)
+    p.add_argument("-o", "--output", type=pathlib.Path, required=True, help="folder to write")
+    p.add_argument("--format", choices=["stl", "glb"], default="stl")
+    p.set_defaults(run=_cmd_meshes)
 
     p = sub.add_parser("bench", help="speed of the engines, as ratios measured in one run")
     p.add_argument("--repeats", type=_positive_int, default=3)

@@ -1,0 +1,104 @@
+"""Rerun recordings, read back with Rerun's own Python API (`rerun.chunk.RrdReader`)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pyarrow as pa
+import pytest
+from rerun.chunk import RrdReader
+
+from inerter.design import STANDARD_GRAVITY as G
+from inerter.design import design
+from inerter.geometry import gear_outline, hardware_meshes
+from inerter.mjcf import Idealisation
+from inerter.motions import SinePulse
+from inerter.multibody import simulate_mujoco
+from inerter.record import record
+
+
+def _read(path) -> dict[str, dict[str, list]]:
+    """entity -> column -> values, in time order; `sim_time` in seconds."""
+    out: dict[str, dict[str, list]] = {}
+    for chunk in RrdReader(str(path)).stream():
+        batch = chunk.to_record_batch()
+        entity = out.setdefault(str(chunk.entity_path), {})
+        for name in batch.schema.names:
+            column = batch.column(name)
+            if name == "sim_time":
+                values = (column.cast(pa.int64()).to_numpy() * 1e-9).tolist()
+            elif ":" in name:
+                values = column.to_pylist()
+            else:
+                continue
+            entity.setdefault(name, []).extend(values)
+    return out
+
+
+@pytest.fixture(scope="module")
+def recorded(tmp_path_factory):
+    hardware = design(1.0, 1.0, pair=True, generator="idle")
+    response = simulate_mujoco(hardware, SinePulse(0.5 * G, 0.5), duration=2.0, idealisation=Idealisation.PAPER)
+    path = tmp_path_factory.mktemp("rec") / "pair.rrd"
+    record(response, hardware, path, fps=60.0)
+    return hardware, response, path, _read(path)
+
+
+def test_recording_holds_the_mechanism_and_the_plots(recorded):
+    hardware, _, _, data = recorded
+    for name in ("/world/storey", "/world/frame", "/world/storey/front_rack/mesh", "/plots/u",
+                 "/plots/total_acc", "/plots/frame_force", "/plots/clutch_torque/front_clutch_torque",
+                 "/plots/harvested_energy/back_harvested_energy", "/world/frame/front_input"):
+        assert name in data, name
+    for chain in hardware.chains:
+        for j in range(len(chain.stages)):
+            assert f"/world/frame/{chain.name}_shaft{j + 1}" in data
+            assert f"/world/frame/{chain.name}_shaft{j + 1}/wheel/mesh" in data
+
+
+@pytest.mark.parametrize("when", [0.25, 0.6, 1.5])
+def test_logged_u_and_shaft_angle_equal_the_simulation_at_given_times(recorded, when):
+    _, response, _, data = recorded
+    u = data["/plots/u"]
+    i = int(np.argmin(np.abs(np.array(u["sim_time"]) - when)))
+    t = u["sim_time"][i]
+    k = int(np.argmin(np.abs(response.t - t)))
+    assert abs(response.t[k] - t) < 1e-9
+    assert u["Scalars:scalars"][i][0] == pytest.approx(response.u[k], rel=1e-12, abs=1e-15)
+    shaft = data["/world/frame/front_shaft2"]
+    j = shaft["sim_time"].index(t)
+    x, y, z, w = shaft["Transform3D:quaternion"][j][0]
+    angle = 2 * math.atan2(y, w)  # a rotation about +y
+    expected = response.extra["front_theta2 [rad]"][k]
+    assert math.remainder(angle - expected, 2 * math.pi) == pytest.approx(0.0, abs=1e-6)
+    assert x == 0 and z == 0
+
+
+def test_recording_samples_about_the_requested_frame_rate(recorded):
+    _, response, _, data = recorded
+    t = np.array(data["/plots/u"]["sim_time"])
+    dt = response.t[1] - response.t[0]
+    # the frame interval is the multiple of the output step closest to 1/60 s
+    assert abs(np.mean(np.diff(t)) - 1 / 60.0) <= dt / 2 + 1e-12
+    assert len(t) < len(response.t) / 2
+
+
+def test_gear_outline_has_its_teeth_tip_and_root_circles():
+    teeth, module = 20, 0.01
+    outline = gear_outline(teeth, module, 20.0)
+    radius = np.hypot(outline[:, 0], outline[:, 1])
+    pitch = module * teeth / 2
+    assert radius.max() == pytest.approx(pitch + module, rel=1e-9)
+    assert radius.min() == pytest.approx(pitch - 1.25 * module, rel=1e-9)
+    tips = np.sum((radius[1:] > pitch + 0.999 * module) & (radius[:-1] <= pitch + 0.999 * module))
+    assert tips == teeth
+
+
+def test_gear_meshes_have_the_volume_of_their_pitch_disk_to_a_few_percent():
+    hardware = design(1.0, 1.0)
+    meshes = hardware_meshes(hardware)
+    stage = hardware.chains[0].stages[0]
+    pinion = meshes["chain_pinion1"]
+    disk = math.pi * stage.pinion_radius**2 * stage.face_width
+    assert pinion.volume == pytest.approx(disk, rel=0.05)
