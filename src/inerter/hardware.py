@@ -533,10 +533,6 @@ def _enum(kind: type[enum.Enum], field: str, value: Any) -> Any:
 
 def check_name(field: str, value: Any) -> str:
     """A hardware or chain name: letters, digits, '-' and '_' (safe in TOML and paths)."""
-    return _name(field, value)
-
-
-def _name(field: str, value: Any) -> str:
     if not isinstance(value, str) or not value.strip() or not value.replace("-", "").replace("_", "").isalnum():
         raise InputError(f"{field} = {value!r}: expected a name of letters, digits, '-' and '_'")
     return value
@@ -544,7 +540,7 @@ def _name(field: str, value: Any) -> str:
 
 def _hardware_from_dict(data: dict[str, Any], default_name: str) -> Hardware:
     _known(data, "top level", _TOP_KEYS)
-    name = _name("name", data.get("name", default_name))
+    name = check_name("name", data.get("name", default_name))
     if "storey" not in data:
         raise InputError("[storey]: missing; the storey's mass and stiffness or period are required")
     storey_t = _known(data["storey"], "[storey]", _STOREY_KEYS)
@@ -600,7 +596,7 @@ def _hardware_from_dict(data: dict[str, Any], default_name: str) -> Hardware:
             Chain,
             where,
             stages=tuple(stages),
-            name=_name(f"{where}.name", chain_t.get("name", f"chain{i}")),
+            name=check_name(f"{where}.name", chain_t.get("name", f"chain{i}")),
             clutch=clutch,
             sense=sense,
             generator=_enum(GeneratorMode, f"{where}.generator", chain_t.get("generator", "none")),

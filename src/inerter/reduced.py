@@ -71,6 +71,16 @@ class ReducedModel(enum.Enum):
         }[self]
 
     @property
+    def frequency_equations(self) -> str:
+        """The paper's frequency-domain form of the model (linear models only)."""
+        return {
+            ReducedModel.SINGLE: "eqs 49-50 (rigid)",
+            ReducedModel.DAMPER: "eq 28 (frequency domain)",
+            ReducedModel.FLEXIBLE: "eqs 49-50",
+            ReducedModel.MAXWELL: "eq 51",
+        }[self]
+
+    @property
     def is_damper(self) -> bool:
         return self in (ReducedModel.DAMPER, ReducedModel.MAXWELL)
 
@@ -552,8 +562,7 @@ def simulate_frequency_domain(
     f = np.fft.irfft(force_h * spectrum, n_fft)[:n]
     return Response(
         t=t, u=u, v=v, a=a, ag=ag_full[:n], frame_force=f,
-        model=model.equations.replace("eqs 38-43", "eqs 49-50").replace("eq 15", "eqs 49-50 (rigid)")
-        .replace("eqs 44-46", "eq 51"),
+        model=model.frequency_equations,
         engine=Engine.REDUCED, hardware=hardware.name, motion=motion.label,
         damper_force=f if model.is_damper else None,
     )
