@@ -795,6 +795,156 @@ def _linear_case_4(i, phi, g0, g1, C, D, seg_off, seg_len, seg_stride, seg_skip,
             peaks[i, q] = pk[q]
 
 
+@numba.njit(cache=True)
+def _pairable(i, j, seg_len, seg_off, seg_stride, seg_skip, seg_step, seg_first, seg_sub, case_seg):
+    """Whether cases i and j run through the same samples, one map per sample and a peak at
+    each (a record's spectrum), so that `_linear_pair_2` / `_linear_pair_4` can run them together."""
+    if case_seg[i + 1] - case_seg[i] != case_seg[j + 1] - case_seg[j]:
+        return False
+    for k in range(case_seg[i + 1] - case_seg[i]):
+        s, r = case_seg[i] + k, case_seg[j] + k
+        if (seg_off[s] != seg_off[r] or seg_len[s] != seg_len[r] or seg_first[s] != seg_first[r]
+                or seg_step[s] != seg_step[r] or seg_skip[s] != seg_skip[r] or seg_sub[s] != 1 or seg_sub[r] != 1
+                or seg_stride[s] != 1 or seg_stride[r] != 1):
+            return False
+    return True
+
+
+@numba.njit(cache=True)
+def _raise_peaks(peaks, i, q0, q1, q2):
+    """peaks[i, :p] = max(peaks[i, :p], (q0, q1, q2)[:p])."""
+    p = peaks.shape[1]
+    if p > 0 and q0 > peaks[i, 0]:
+        peaks[i, 0] = q0
+    if p > 1 and q1 > peaks[i, 1]:
+        peaks[i, 1] = q1
+    if p > 2 and q2 > peaks[i, 2]:
+        peaks[i, 2] = q2
+
+
+@numba.njit(cache=True)
+def _row(C, D, i, q, n):
+    """Output row q of case i as n + 1 scalars (C[i, q, :n], D[i, q]); zeros past the rows."""
+    if q < C.shape[1]:
+        if n == 2:
+            return C[i, q, 0], C[i, q, 1], 0.0, 0.0, D[i, q]
+        return C[i, q, 0], C[i, q, 1], C[i, q, 2], C[i, q, 3], D[i, q]
+    return 0.0, 0.0, 0.0, 0.0, 0.0
+
+
+@numba.njit(cache=True)
+def _linear_pair_2(i, j, phi, g0, g1, C, D, seg_off, seg_len, seg_skip, seg_step, seg_first, case_seg, ag_all,
+                   peaks):  # pragma: no cover (compiled)
+    """Cases i and j of two states (`_pairable`) through their samples together, up to 3
+    outputs: the recurrence is bound by the latency of its multiplications, so two
+    independent ones in one loop take the time of one (1.9x, measured on El Centro)."""
+    x0, x1, z0, z1 = 0.0, 0.0, 0.0, 0.0
+    q0, q1, q2, r0, r1, r2 = 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+    c00, c01, _, _, d0 = _row(C, D, i, 0, 2)
+    c10, c11, _, _, d1 = _row(C, D, i, 1, 2)
+    c20, c21, _, _, d2 = _row(C, D, i, 2, 2)
+    e00, e01, _, _, f0 = _row(C, D, j, 0, 2)
+    e10, e11, _, _, f1 = _row(C, D, j, 1, 2)
+    e20, e21, _, _, f2 = _row(C, D, j, 2, 2)
+    for k in range(case_seg[i + 1] - case_seg[i]):
+        s, r = case_seg[i] + k, case_seg[j] + k
+        a00, a01, a10, a11 = phi[s, 0, 0], phi[s, 0, 1], phi[s, 1, 0], phi[s, 1, 1]
+        b00, b01, h00, h01 = g0[s, 0], g0[s, 1], g1[s, 0], g1[s, 1]
+        m00, m01, m10, m11 = phi[r, 0, 0], phi[r, 0, 1], phi[r, 1, 0], phi[r, 1, 1]
+        n00, n01, o00, o01 = g0[r, 0], g0[r, 1], g1[r, 0], g1[r, 1]
+        off, m, first, step = seg_off[s], seg_len[s], seg_first[s], seg_step[s]
+        for t in range(min(first + 1, m)):  # at rest (or carried over) up to sample `first`
+            if t == 0 and seg_skip[s]:
+                continue
+            g = ag_all[off + t]
+            q0, q1, q2 = (max(q0, abs(c00 * x0 + c01 * x1 + d0 * g)), max(q1, abs(c10 * x0 + c11 * x1 + d1 * g)),
+                          max(q2, abs(c20 * x0 + c21 * x1 + d2 * g)))
+            r0, r1, r2 = (max(r0, abs(e00 * z0 + e01 * z1 + f0 * g)), max(r1, abs(e10 * z0 + e11 * z1 + f1 * g)),
+                          max(r2, abs(e20 * z0 + e21 * z1 + f2 * g)))
+        prev = ag_all[off + first] if first < m else 0.0
+        for t in range(first + 1, m):
+            g = ag_all[off + t]
+            a = 0.0 if t - 1 == step else prev
+            y = (b00 * a + h00 * g) + (a00 * x0 + a01 * x1)
+            x1 = (b01 * a + h01 * g) + (a10 * x0 + a11 * x1)
+            x0 = y
+            w = (n00 * a + o00 * g) + (m00 * z0 + m01 * z1)
+            z1 = (n01 * a + o01 * g) + (m10 * z0 + m11 * z1)
+            z0 = w
+            q0 = max(q0, abs(c00 * x0 + c01 * x1 + d0 * g))
+            q1 = max(q1, abs(c10 * x0 + c11 * x1 + d1 * g))
+            q2 = max(q2, abs(c20 * x0 + c21 * x1 + d2 * g))
+            r0 = max(r0, abs(e00 * z0 + e01 * z1 + f0 * g))
+            r1 = max(r1, abs(e10 * z0 + e11 * z1 + f1 * g))
+            r2 = max(r2, abs(e20 * z0 + e21 * z1 + f2 * g))
+            prev = g
+    _raise_peaks(peaks, i, q0, q1, q2)
+    _raise_peaks(peaks, j, r0, r1, r2)
+
+
+@numba.njit(cache=True)
+def _linear_pair_4(i, j, phi, g0, g1, C, D, seg_off, seg_len, seg_skip, seg_step, seg_first, case_seg, ag_all,
+                   peaks):  # pragma: no cover (compiled)
+    """`_linear_pair_2` for four states (the frame, eqs 38-43)."""
+    q0, q1, q2, r0, r1, r2 = 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+    c00, c01, c02, c03, d0 = _row(C, D, i, 0, 4)
+    c10, c11, c12, c13, d1 = _row(C, D, i, 1, 4)
+    c20, c21, c22, c23, d2 = _row(C, D, i, 2, 4)
+    e00, e01, e02, e03, f0 = _row(C, D, j, 0, 4)
+    e10, e11, e12, e13, f1 = _row(C, D, j, 1, 4)
+    e20, e21, e22, e23, f2 = _row(C, D, j, 2, 4)
+    x0, x1, x2, x3, z0, z1, z2, z3 = 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+    for k in range(case_seg[i + 1] - case_seg[i]):
+        s, r = case_seg[i] + k, case_seg[j] + k
+        P, Q = phi[s], phi[r]
+        off, m, first, step = seg_off[s], seg_len[s], seg_first[s], seg_step[s]
+        for t in range(min(first + 1, m)):
+            if t == 0 and seg_skip[s]:
+                continue
+            g = ag_all[off + t]
+            q0 = max(q0, abs(c00 * x0 + c01 * x1 + c02 * x2 + c03 * x3 + d0 * g))
+            q1 = max(q1, abs(c10 * x0 + c11 * x1 + c12 * x2 + c13 * x3 + d1 * g))
+            q2 = max(q2, abs(c20 * x0 + c21 * x1 + c22 * x2 + c23 * x3 + d2 * g))
+            r0 = max(r0, abs(e00 * z0 + e01 * z1 + e02 * z2 + e03 * z3 + f0 * g))
+            r1 = max(r1, abs(e10 * z0 + e11 * z1 + e12 * z2 + e13 * z3 + f1 * g))
+            r2 = max(r2, abs(e20 * z0 + e21 * z1 + e22 * z2 + e23 * z3 + f2 * g))
+        p00, p01, p02, p03 = P[0, 0], P[0, 1], P[0, 2], P[0, 3]
+        p10, p11, p12, p13 = P[1, 0], P[1, 1], P[1, 2], P[1, 3]
+        p20, p21, p22, p23 = P[2, 0], P[2, 1], P[2, 2], P[2, 3]
+        p30, p31, p32, p33 = P[3, 0], P[3, 1], P[3, 2], P[3, 3]
+        m00, m01, m02, m03 = Q[0, 0], Q[0, 1], Q[0, 2], Q[0, 3]
+        m10, m11, m12, m13 = Q[1, 0], Q[1, 1], Q[1, 2], Q[1, 3]
+        m20, m21, m22, m23 = Q[2, 0], Q[2, 1], Q[2, 2], Q[2, 3]
+        m30, m31, m32, m33 = Q[3, 0], Q[3, 1], Q[3, 2], Q[3, 3]
+        a0_, a1_, a2_, a3_ = g0[s, 0], g0[s, 1], g0[s, 2], g0[s, 3]
+        b0_, b1_, b2_, b3_ = g1[s, 0], g1[s, 1], g1[s, 2], g1[s, 3]
+        n0_, n1_, n2_, n3_ = g0[r, 0], g0[r, 1], g0[r, 2], g0[r, 3]
+        o0_, o1_, o2_, o3_ = g1[r, 0], g1[r, 1], g1[r, 2], g1[r, 3]
+        prev = ag_all[off + first] if first < m else 0.0
+        for t in range(first + 1, m):
+            g = ag_all[off + t]
+            a = 0.0 if t - 1 == step else prev
+            y0 = (a0_ * a + b0_ * g) + ((p00 * x0 + p01 * x1) + (p02 * x2 + p03 * x3))
+            y1 = (a1_ * a + b1_ * g) + ((p10 * x0 + p11 * x1) + (p12 * x2 + p13 * x3))
+            y2 = (a2_ * a + b2_ * g) + ((p20 * x0 + p21 * x1) + (p22 * x2 + p23 * x3))
+            x3 = (a3_ * a + b3_ * g) + ((p30 * x0 + p31 * x1) + (p32 * x2 + p33 * x3))
+            x0, x1, x2 = y0, y1, y2
+            w0 = (n0_ * a + o0_ * g) + ((m00 * z0 + m01 * z1) + (m02 * z2 + m03 * z3))
+            w1 = (n1_ * a + o1_ * g) + ((m10 * z0 + m11 * z1) + (m12 * z2 + m13 * z3))
+            w2 = (n2_ * a + o2_ * g) + ((m20 * z0 + m21 * z1) + (m22 * z2 + m23 * z3))
+            z3 = (n3_ * a + o3_ * g) + ((m30 * z0 + m31 * z1) + (m32 * z2 + m33 * z3))
+            z0, z1, z2 = w0, w1, w2
+            q0 = max(q0, abs(c00 * x0 + c01 * x1 + c02 * x2 + c03 * x3 + d0 * g))
+            q1 = max(q1, abs(c10 * x0 + c11 * x1 + c12 * x2 + c13 * x3 + d1 * g))
+            q2 = max(q2, abs(c20 * x0 + c21 * x1 + c22 * x2 + c23 * x3 + d2 * g))
+            r0 = max(r0, abs(e00 * z0 + e01 * z1 + e02 * z2 + e03 * z3 + f0 * g))
+            r1 = max(r1, abs(e10 * z0 + e11 * z1 + e12 * z2 + e13 * z3 + f1 * g))
+            r2 = max(r2, abs(e20 * z0 + e21 * z1 + e22 * z2 + e23 * z3 + f2 * g))
+            prev = g
+    _raise_peaks(peaks, i, q0, q1, q2)
+    _raise_peaks(peaks, j, r0, r1, r2)
+
+
 @numba.njit(cache=True, parallel=True)
 def _linear_cases(phi, g0, g1, C, D, seg_off, seg_len, seg_stride, seg_skip, seg_step, seg_first, seg_sub, case_seg,
                   ag_all, peaks):  # pragma: no cover (compiled)
@@ -804,14 +954,29 @@ def _linear_cases(phi, g0, g1, C, D, seg_off, seg_len, seg_stride, seg_skip, seg
     `StateSpace.padded`). The state stays at rest
     up to sample seg_first[s]; just after sample seg_step[s], ag steps to zero. With
     seg_sub[s] > 1 the maps are for a sub-step h / seg_sub[s] and peaks are taken at every
-    sub-step (continuous peaks), else at every stride-th sample."""
-    for i in numba.prange(C.shape[0]):
-        if phi.shape[1] == 2:
-            _linear_case_2(i, phi, g0, g1, C, D, seg_off, seg_len, seg_stride, seg_skip, seg_step, seg_first,
-                           seg_sub, case_seg, ag_all, peaks)
-        else:
-            _linear_case_4(i, phi, g0, g1, C, D, seg_off, seg_len, seg_stride, seg_skip, seg_step, seg_first,
-                           seg_sub, case_seg, ag_all, peaks)
+    sub-step (continuous peaks), else at every stride-th sample. Cases go in pairs, run
+    together where they share their samples (`_pairable`)."""
+    N = C.shape[0]
+    n = phi.shape[1]
+    for b in numba.prange((N + 1) // 2):
+        i = 2 * b
+        j = min(i + 1, N - 1)  # an odd last case runs as its own pair: its peaks are the same
+        if C.shape[1] <= 3 and _pairable(i, j, seg_len, seg_off, seg_stride, seg_skip, seg_step, seg_first, seg_sub,
+                                         case_seg):
+            if n == 2:
+                _linear_pair_2(i, j, phi, g0, g1, C, D, seg_off, seg_len, seg_skip, seg_step, seg_first, case_seg,
+                               ag_all, peaks)
+            else:
+                _linear_pair_4(i, j, phi, g0, g1, C, D, seg_off, seg_len, seg_skip, seg_step, seg_first, case_seg,
+                               ag_all, peaks)
+            continue
+        for c in range(i, j + 1):
+            if n == 2:
+                _linear_case_2(c, phi, g0, g1, C, D, seg_off, seg_len, seg_stride, seg_skip, seg_step, seg_first,
+                               seg_sub, case_seg, ag_all, peaks)
+            else:
+                _linear_case_4(c, phi, g0, g1, C, D, seg_off, seg_len, seg_stride, seg_skip, seg_step, seg_first,
+                               seg_sub, case_seg, ag_all, peaks)
 
 
 @numba.njit(cache=True, parallel=True)
