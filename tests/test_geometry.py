@@ -42,13 +42,13 @@ PULSE = RickerPulse(0.5 * G, 0.5, 1.0)
 
 @pytest.fixture(scope="module", params=NAMES)
 def case(request):
-    hardware = load_hardware(MODELS / f"{request.param}.toml")
+    hardware = load_hardware(MODELS / request.param / f"{request.param}.toml")
     return hardware, simulate_mujoco(hardware, PULSE, duration=2.0)
 
 
 @pytest.fixture(scope="module")
 def single():
-    hardware = load_hardware(MODELS / "fig4-single.toml")
+    hardware = load_hardware(MODELS / "fig4-single" / "fig4-single.toml")
     return hardware, simulate_mujoco(hardware, PULSE, duration=2.0)
 
 
@@ -105,7 +105,7 @@ def _reduced_mass(model, hardware):
 
 @pytest.mark.parametrize("name", NAMES)
 def test_attached_meshes_leave_masses_mass_matrix_and_trajectory_bit_for_bit_unchanged(name):
-    hardware = load_hardware(MODELS / f"{name}.toml")
+    hardware = load_hardware(MODELS / name / f"{name}.toml")
     plain, meshed = _models(hardware)
     assert meshed.nmesh == len(hardware_meshes(hardware)) and plain.nmesh == 0
     for field in ("body_mass", "body_inertia", "body_ipos", "body_iquat", "dof_armature"):
@@ -127,7 +127,7 @@ def test_attached_meshes_leave_masses_mass_matrix_and_trajectory_bit_for_bit_unc
 
 @pytest.mark.parametrize("name", NAMES[:2])
 def test_mesh_geoms_are_visual_and_sit_where_the_primitives_were(name):
-    hardware = load_hardware(MODELS / f"{name}.toml")
+    hardware = load_hardware(MODELS / name / f"{name}.toml")
     plain, meshed = _models(hardware)
     rest_plain, rest_meshed = _rest(plain), _rest(meshed)
     meshes = hardware_meshes(hardware)
@@ -146,7 +146,7 @@ def test_mesh_geoms_are_visual_and_sit_where_the_primitives_were(name):
 
 @pytest.mark.parametrize("name", NAMES[:2])
 def test_each_gear_mesh_reaches_module_times_half_the_teeth_plus_one_from_its_hinge(name):
-    hardware = load_hardware(MODELS / f"{name}.toml")
+    hardware = load_hardware(MODELS / name / f"{name}.toml")
     _, meshed = _models(hardware)
     data = _rest(meshed)
     for part, tip in _gear_parts(hardware):
@@ -160,7 +160,7 @@ def test_each_gear_mesh_reaches_module_times_half_the_teeth_plus_one_from_its_hi
 
 @pytest.mark.parametrize("name", NAMES[:2])
 def test_rack_mesh_pitch_line_lies_on_pinion1_pitch_circle_and_the_rack_box_top(name):
-    hardware = load_hardware(MODELS / f"{name}.toml")
+    hardware = load_hardware(MODELS / name / f"{name}.toml")
     plain, meshed = _models(hardware)
     rest_plain, rest_meshed = _rest(plain), _rest(meshed)
     for chain in hardware.chains:
@@ -181,7 +181,7 @@ def test_rack_mesh_pitch_line_lies_on_pinion1_pitch_circle_and_the_rack_box_top(
 
 
 def test_attach_meshes_refuses_a_spec_meshed_already_or_inferring_inertia_from_geoms():
-    hardware = load_hardware(MODELS / "fig4-single.toml")
+    hardware = load_hardware(MODELS / "fig4-single" / "fig4-single.toml")
     spec = build_spec(hardware, choose_settings(hardware))
     attach_meshes(spec, hardware)
     with pytest.raises(InputError, match="is a mesh already"):
@@ -211,13 +211,13 @@ def _toothed_by_geometry(hardware):
 
 
 def test_mass_properties_weighs_only_the_wheels_the_hardware_gives_by_geometry():
-    hardware = load_hardware(MODELS / "fig4-single.toml")
+    hardware = load_hardware(MODELS / "fig4-single" / "fig4-single.toml")
     assert list(mass_properties(hardware)) == ["chain_wheel2"]  # wheel 1 is given by its mass
     assert list(mass_properties(_toothed_by_geometry(hardware))) == ["chain_wheel1", "chain_wheel2"]
 
 
 def test_flywheel_mesh_inertia_is_the_uniform_disk_less_the_inscribed_polygon_deficit():
-    hardware = load_hardware(MODELS / "fig4-single.toml")
+    hardware = load_hardware(MODELS / "fig4-single" / "fig4-single.toml")
     stage = hardware.chains[0].stages[1]
     mass, inertia = mass_properties(hardware)["chain_wheel2"]
     n = FLYWHEEL_SECTIONS
@@ -231,7 +231,7 @@ def test_flywheel_mesh_inertia_is_the_uniform_disk_less_the_inscribed_polygon_de
 
 
 def test_toothed_wheel_inertia_is_its_outline_polar_moment_and_within_half_the_root_and_tip_annuli():
-    hardware = _toothed_by_geometry(load_hardware(MODELS / "fig4-single.toml"))
+    hardware = _toothed_by_geometry(load_hardware(MODELS / "fig4-single" / "fig4-single.toml"))
     first, second = hardware.chains[0].stages
     mass, inertia = mass_properties(hardware)["chain_wheel1"]
     teeth = round(2 * first.gear_radius / second.module)
@@ -307,7 +307,7 @@ def _modules(hardware):
 
 @pytest.mark.parametrize("points_per_flank", [8, 128])
 def test_teeth_of_every_mesh_touch_at_rest_without_overlap(points_per_flank):
-    hardware = load_hardware(MODELS / "fig4-pair.toml")
+    hardware = load_hardware(MODELS / "fig4-pair" / "fig4-pair.toml")
     depth = mesh_penetration(hardware, _kinematic(hardware, np.zeros(1)), points_per_flank=points_per_flank)
     assert set(depth) == set(_modules(hardware))
     # the chords of every flank lie inside its involute: the outlines only touch
@@ -315,7 +315,7 @@ def test_teeth_of_every_mesh_touch_at_rest_without_overlap(points_per_flank):
 
 
 def test_kinematic_sweep_through_several_tooth_pitches_never_overlaps():
-    hardware = load_hardware(MODELS / "fig4-single.toml")
+    hardware = load_hardware(MODELS / "fig4-single" / "fig4-single.toml")
     sweep = _kinematic(hardware, np.linspace(-0.16, 0.16, 321))  # the rack's pitch is 0.1 m
     for name, depth in mesh_penetration(hardware, sweep).items():
         assert depth.max() <= 1e-12, name  # coordinates of ~1 m round off at 2e-16 m

@@ -69,13 +69,13 @@ def _stage_balance(hardware: Hardware, loads) -> float:
 @pytest.mark.parametrize("gear_mesh", list(GearMesh), ids=lambda g: g.value)
 @pytest.mark.parametrize("model", ["fig4-single", "fig4-pair-idle", "fig8-single-lambda0p02"])
 def test_each_stage_inertia_times_angular_acceleration_equals_its_torque_difference(model, gear_mesh):
-    hardware = load_hardware(MODELS / f"{model}.toml")
+    hardware = load_hardware(MODELS / model / f"{model}.toml")
     _, loads = _run(hardware, FIG4 if "pair" in model else RICKER, gear_mesh=gear_mesh)
     assert _stage_balance(hardware, loads) < 1e-6
 
 
 def test_rigid_chain_rack_force_is_sigma_m_times_relative_acceleration_eq24():
-    hardware = load_hardware(MODELS / "fig4-single.toml")
+    hardware = load_hardware(MODELS / "fig4-single" / "fig4-single.toml")
     _, loads = _run(hardware, idealisation=Idealisation.PAPER)
     rack = loads.meshes[0].tangential
     eq24 = hardware.sigma * hardware.storey.mass * loads.response.a
@@ -83,7 +83,7 @@ def test_rigid_chain_rack_force_is_sigma_m_times_relative_acceleration_eq24():
 
 
 def test_rigid_chain_rack_force_approaches_eq24_as_the_timestep_halves():
-    hardware = load_hardware(MODELS / "fig4-single.toml")
+    hardware = load_hardware(MODELS / "fig4-single" / "fig4-single.toml")
     settings = choose_settings(hardware)
     errors = []
     for s in (settings, settings.halved()):
@@ -95,7 +95,7 @@ def test_rigid_chain_rack_force_approaches_eq24_as_the_timestep_halves():
 
 
 def test_rigid_chain_rack_force_equals_the_reduced_models_frame_force():
-    hardware = load_hardware(MODELS / "fig4-single.toml")
+    hardware = load_hardware(MODELS / "fig4-single" / "fig4-single.toml")
     _, loads = _run(hardware, idealisation=Idealisation.PAPER)
     reduced = simulate_reduced(hardware, RICKER, duration=2.5, dt=float(loads.response.t[1]))
     rack = loads.meshes[0].tangential
@@ -105,7 +105,7 @@ def test_rigid_chain_rack_force_equals_the_reduced_models_frame_force():
 
 @pytest.mark.parametrize("gear_mesh", list(GearMesh), ids=lambda g: g.value)
 def test_flexible_frame_force_from_the_bearings_equals_kf_uf_plus_cf_uf_rate(gear_mesh):
-    hardware = load_hardware(MODELS / "fig8-single-lambda0p02.toml")
+    hardware = load_hardware(MODELS / "fig8-single-lambda0p02" / "fig8-single-lambda0p02.toml")
     body, loads = _run(hardware, gear_mesh=gear_mesh)
     extra = loads.response.extra
     spring = hardware.frame.stiffness * extra["uf [m]"] + hardware.frame.damping * extra["uf_rate [m/s]"]
@@ -119,7 +119,7 @@ def test_flexible_frame_force_from_the_bearings_equals_kf_uf_plus_cf_uf_rate(gea
 def test_massless_shafts_carry_the_normal_tooth_force_in_their_bearings():
     # The last shaft has one mesh: with negligible translational mass its bearings hold
     # exactly that mesh's force, tangential and radial, i.e. the normal force W_t / cos phi.
-    hardware = load_hardware(MODELS / "fig4-single.toml")
+    hardware = load_hardware(MODELS / "fig4-single" / "fig4-single.toml")
     _, loads = _run(hardware, idealisation=Idealisation.PAPER)
     last, mesh = loads.shafts[-1], loads.meshes[-1]
     reaction = np.hypot(last.reaction_x, last.reaction_z)
@@ -131,7 +131,7 @@ def test_massless_shafts_carry_the_normal_tooth_force_in_their_bearings():
 def test_rigid_frame_carries_the_rack_force_less_the_inertia_force_of_the_shafts():
     # The shafts' bearings push the frame with the rack force, less what it takes to
     # shake the shafts' real masses with the ground.
-    hardware = load_hardware(MODELS / "fig4-single.toml")
+    hardware = load_hardware(MODELS / "fig4-single" / "fig4-single.toml")
     body, loads = _run(hardware)
     shafts_mass = sum(s.pinion_mass + s.wheel_mass for s in hardware.chains[0].stages)
     expected = loads.meshes[0].tangential - shafts_mass * loads.response.ag
@@ -139,7 +139,7 @@ def test_rigid_frame_carries_the_rack_force_less_the_inertia_force_of_the_shafts
 
 
 def test_first_shaft_torque_of_a_pair_is_the_torque_its_clutch_transmits():
-    hardware = load_hardware(MODELS / "fig4-pair-idle.toml")
+    hardware = load_hardware(MODELS / "fig4-pair-idle" / "fig4-pair-idle.toml")
     _, loads = _run(hardware, FIG4)
     clutch = {c.name: c.torque for c in loads.clutches}
     assert np.all(clutch["front_clutch"] >= 0.0) and np.all(clutch["back_clutch"] >= 0.0)
@@ -147,12 +147,12 @@ def test_first_shaft_torque_of_a_pair_is_the_torque_its_clutch_transmits():
     np.testing.assert_array_equal(front.torque, clutch["front_clutch"])
     # a one-way chain loads one flank only; a chain without clutch both
     assert not any(m.reversing for m in loads.meshes)
-    _, single = _run(load_hardware(MODELS / "fig4-single.toml"))
+    _, single = _run(load_hardware(MODELS / "fig4-single" / "fig4-single.toml"))
     assert all(m.reversing for m in single.meshes)
 
 
 def test_compliant_meshes_approach_rigid_ones_as_the_mesh_stiffness_grows():
-    base = load_hardware(MODELS / "fig4-single.toml")
+    base = load_hardware(MODELS / "fig4-single" / "fig4-single.toml")
     _, rigid = _run(base)
     differences = []
     for factor in (1.0, 16.0):
@@ -167,20 +167,20 @@ def test_compliant_meshes_approach_rigid_ones_as_the_mesh_stiffness_grows():
 
 
 def test_mesh_stiffness_is_c_gamma_times_face_width_and_vibrates_at_hundreds_of_hertz():
-    hardware = load_hardware(MODELS / "fig4-single.toml")
+    hardware = load_hardware(MODELS / "fig4-single" / "fig4-single.toml")
     modes = {m.name: m for m in mesh_modes(hardware)}
     assert modes["chain_mesh1"].stiffness == pytest.approx(2.0e10 * hardware.chains[0].stages[0].face_width)
     assert 1e-3 < modes["chain_mesh1"].period < 1e-2  # hundreds of Hz, far above T0 = 1 s
 
 
 def test_compliant_meshes_refused_on_a_massless_flexible_frame():
-    hardware = load_hardware(MODELS / "fig8-single-lambda0p02.toml")
+    hardware = load_hardware(MODELS / "fig8-single-lambda0p02" / "fig8-single-lambda0p02.toml")
     with pytest.raises(InputError, match="idealisation 'hardware'"):
         simulate_loads(hardware, RICKER, gear_mesh=GearMesh.COMPLIANT, idealisation=Idealisation.PAPER)
 
 
 def test_safety_factors_are_allowables_over_peak_stresses():
-    hardware = dataclasses.replace(load_hardware(MODELS / "fig4-single.toml"),
+    hardware = dataclasses.replace(load_hardware(MODELS / "fig4-single" / "fig4-single.toml"),
                                    gear_material=GearMaterial(allowable_bending_stress=200e6,
                                                               allowable_contact_stress=866e6))
     _, loads = _run(hardware)
@@ -194,7 +194,7 @@ def test_safety_factors_are_allowables_over_peak_stresses():
 
 def test_loads_command_prints_a_table_and_writes_json_and_csv(tmp_path, capsys):
     out, csv = tmp_path / "loads.json", tmp_path / "h.csv"
-    code = main(["loads", str(MODELS / "fig4-pair-idle.toml"), "--motion", "sine:ap=0.5g,Tp=0.5", "--duration", "2",
+    code = main(["loads", str(MODELS / "fig4-pair-idle" / "fig4-pair-idle.toml"), "--motion", "sine:ap=0.5g,Tp=0.5", "--duration", "2",
                  "-o", str(out), "--csv", str(csv)])
     assert code == 0
     text = capsys.readouterr().out
@@ -206,7 +206,7 @@ def test_loads_command_prints_a_table_and_writes_json_and_csv(tmp_path, capsys):
 
 
 def test_loads_command_refuses_a_pressure_angle_without_lewis_factors(tmp_path, capsys):
-    text = (MODELS / "fig4-single.toml").read_text().replace("pressure_angle_deg = 20.0", "pressure_angle_deg = 25.0")
+    text = (MODELS / "fig4-single" / "fig4-single.toml").read_text().replace("pressure_angle_deg = 20.0", "pressure_angle_deg = 25.0")
     path = tmp_path / "p25.toml"
     path.write_text(text)
     out = tmp_path / "loads.json"
@@ -253,7 +253,7 @@ def test_designed_meshes_carry_at_most_m_r_times_the_racks_acceleration_on_the_f
 def test_loads_command_sets_rigid_beside_compliant_meshes(tmp_path, capsys):
     out = tmp_path / "both.json"
     plot = tmp_path / "teeth.png"
-    code = main(["loads", str(MODELS / "fig4-single.toml"), "--motion", "ricker:ap=0.3g,Tp=0.5,t0=1", "--duration", "2",
+    code = main(["loads", str(MODELS / "fig4-single" / "fig4-single.toml"), "--motion", "ricker:ap=0.3g,Tp=0.5,t0=1", "--duration", "2",
                  "--meshes", "both", "-o", str(out), "--plot", str(plot)])
     assert code == 0
     assert plot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
@@ -267,13 +267,13 @@ def test_loads_command_sets_rigid_beside_compliant_meshes(tmp_path, capsys):
 
 def test_loads_command_refuses_csv_for_both_kinds_of_mesh(tmp_path, capsys):
     csv = tmp_path / "h.csv"
-    code = main(["loads", str(MODELS / "fig4-single.toml"), "--motion", "sine:ap=0.5g,Tp=0.5", "--meshes", "both",
+    code = main(["loads", str(MODELS / "fig4-single" / "fig4-single.toml"), "--motion", "sine:ap=0.5g,Tp=0.5", "--meshes", "both",
                  "--csv", str(csv)])
     assert code == 2 and "--csv" in capsys.readouterr().err and not csv.exists()
 
 
 def test_compliant_meshes_with_a_coarse_timestep_are_an_error_with_advice(capsys):
-    code = main(["loads", str(MODELS / "fig4-single.toml"), "--motion", "sine:ap=0.5g,Tp=0.5", "--meshes", "compliant",
+    code = main(["loads", str(MODELS / "fig4-single" / "fig4-single.toml"), "--motion", "sine:ap=0.5g,Tp=0.5", "--meshes", "compliant",
                  "--timestep", "0.0005"])
     err = capsys.readouterr().err
     assert code == 1 and "fastest mesh vibration" in err and "lower the timestep" in err
@@ -282,7 +282,7 @@ def test_compliant_meshes_with_a_coarse_timestep_are_an_error_with_advice(capsys
 def test_flexible_frame_rack_force_is_m_r_times_the_racks_acceleration_on_the_frame_eq35():
     # F1 = M_R (u'' - uf''). What is left is the mesh constraint's impedance d: MuJoCo caps
     # it at 0.9999, and the residual scales with 1 - d (not with the step).
-    hardware = load_hardware(MODELS / "fig8-single-lambda0p02.toml")
+    hardware = load_hardware(MODELS / "fig8-single-lambda0p02" / "fig8-single-lambda0p02.toml")
     settings = choose_settings(hardware)
     errors = []
     for d in (settings.solimp[0], 0.999):
