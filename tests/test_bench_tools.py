@@ -17,7 +17,8 @@ import numpy as np
 import pytest
 
 from inerter import bench_tools
-from inerter.motions import G, Record, load_at2
+from inerter.constants import G
+from inerter.motions import Record, load_at2
 
 DATA = Path(__file__).parent / "data"
 PUBLISHED = Path("/work/shared/data/records/peer_published_RSN8883.json")

@@ -25,7 +25,7 @@ from inerter.cli import main
 DATA = Path(__file__).parent / "data"
 HARDWARE = DATA / "hardware"
 PACOIMA = DATA / "RSN77_SFERN_PUL164-hor1.AT2"
-G = 9.80665  # m/s^2
+from inerter.constants import G  # noqa: E402
 RICKER = "ricker:ap=0.5g,Tp=0.5,t0=1.5"
 AP, TP, T0_PULSE = 0.5 * G, 0.5, 1.5
 

@@ -5,6 +5,7 @@ import pytest
 
 from inerter import figures
 from inerter.figures import Verdict
+from inerter.io import read_table
 
 
 @pytest.fixture(scope="module")
@@ -22,8 +23,8 @@ def fig8(tmp_path_factory):
 def test_fig6_writes_png_and_csv_with_every_curve(fig6):
     out, spectra = fig6
     assert (out / "fig6.png").stat().st_size > 10_000
-    header = (out / "fig6.csv").read_text().splitlines()[1].split(",")
-    assert len(header) == 1 + 3 * len(spectra)
+    table = read_table(out / "fig6.csv")
+    assert len(table.columns) == 1 + 3 * len(spectra) and list(table.columns)[0] == "T0/Tp"
 
 
 def test_fig6_findings_of_the_paper_hold(fig6):

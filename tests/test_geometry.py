@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 import scipy.linalg
 
-from inerter.design import STANDARD_GRAVITY as G
+from inerter.constants import G
 from inerter.errors import InputError
 from inerter.geometry import (
     FLYWHEEL_SECTIONS,
@@ -29,7 +29,7 @@ from inerter.hardware import ClutchKind, load_hardware
 from inerter.mjcf import build_spec, choose_settings
 from inerter.motions import RickerPulse
 from inerter.multibody import simulate_mujoco
-from inerter.response import Engine, Response
+from inerter.response import Channel, Engine, Response
 
 MODELS = pathlib.Path(__file__).parent.parent / "models"
 # rigid frame; one-way clutches (pinion 1 on its own hinge); flexible frame (the rack moves by u - uf)
@@ -274,31 +274,32 @@ def test_flank_chord_error_falls_as_the_square_of_the_roll_step():
 
 
 def _shifted(response, key, angle):
-    extra = dict(response.extra)
-    extra[key] = extra[key] + angle
+    assert key in response, key
+    extra = tuple(dataclasses.replace(c, values=c.values + angle) if c.name == key else c for c in response.extra)
     return dataclasses.replace(response, extra=extra)
 
 
 def _at(response, index):
     """The response at the samples `index` only."""
     pick = {f: getattr(response, f)[index] for f in ("t", "u", "v", "a", "ag", "frame_force")}
-    return dataclasses.replace(response, extra={k: v[index] for k, v in response.extra.items()}, **pick)
+    return dataclasses.replace(response, extra=tuple(dataclasses.replace(c, values=c.values[index])
+                                                     for c in response.extra), **pick)
 
 
 def _kinematic(hardware, u):
     """A response that follows the meshes exactly: theta_1 = u / rho_1, theta_{j+1} = -(R_j / rho_{j+1}) theta_j."""
     zero = np.zeros_like(u)
-    extra = {}
+    extra = []
     for chain in hardware.chains:
         theta = u / chain.stages[0].pinion_radius
         if chain.clutch is ClutchKind.ONE_WAY:
-            extra[f"{chain.name}_pinion [rad]"] = theta
+            extra.append(Channel(f"{chain.name}_pinion", "rad", "clutch pinion angle", theta))
         for j, stage in enumerate(chain.stages):
             if j:
                 theta = -chain.stages[j - 1].gear_radius / stage.pinion_radius * theta
-            extra[f"{chain.name}_theta{j + 1} [rad]"] = theta
+            extra.append(Channel(f"{chain.name}_theta{j + 1}", "rad", "shaft angle", theta))
     return Response(t=np.arange(len(u), dtype=float), u=u, v=zero, a=zero, ag=zero, frame_force=zero,
-                    model="kinematic", engine=Engine.MUJOCO, hardware=hardware.name, motion="sweep", extra=extra)
+                    model="kinematic", engine=Engine.MUJOCO, hardware=hardware, motion="sweep", extra=tuple(extra))
 
 
 def _modules(hardware):
@@ -325,7 +326,7 @@ def test_simulated_ricker_run_keeps_every_mesh_within_1e_3_module(case):
     hardware, response = case
     chain = hardware.chains[0]
     # the run turns pinion 2 through more than one tooth pitch
-    turn = np.ptp(response.extra[f"{chain.name}_theta2 [rad]"]) * chain.stages[1].pinion_teeth / (2 * math.pi)
+    turn = np.ptp(response[f"{chain.name}_theta2"]) * chain.stages[1].pinion_teeth / (2 * math.pi)
     assert turn > 1.0
     depth = mesh_penetration(hardware, response)
     for name, module in _modules(hardware).items():
@@ -341,7 +342,7 @@ def test_quarter_pitch_turn_of_a_shaft_overlaps_its_teeth_by_base_radius_times_t
     stage = (first, second)[shaft - 1]
     delta = math.pi / (2 * round(stage.pinion_teeth))  # a quarter of the pinion's tooth pitch
     every = slice(None, None, 8)  # 51 samples through the pulse: overlapping teeth cost more
-    depth = mesh_penetration(hardware, _at(_shifted(response, f"chain_theta{shaft} [rad]", delta), every))
+    depth = mesh_penetration(hardware, _at(_shifted(response, f"chain_theta{shaft}", delta), every))
     # turning an involute flank by delta moves it along its normal by r_base delta, at every
     # point; the depth found falls short by at most the samples' spacing (m / 20) in the
     # flanks' curvature, (m / 40)^2 / (2 * 0.5 m) = 6e-4 m at the least active radius of curvature
@@ -387,7 +388,7 @@ def test_mesh_penetration_equals_the_overlap_of_the_mesh_sections_mujoco_places(
     chain = hardware.chains[0]
     delta = math.pi / (2 * round(chain.stages[1].pinion_teeth))
     peak = int(np.argmax(np.abs(response.u)))
-    states = [_at(response, [0, peak]), _at(_shifted(response, f"{chain.name}_theta2 [rad]", delta), [peak])]
+    states = [_at(response, [0, peak]), _at(_shifted(response, f"{chain.name}_theta2", delta), [peak])]
     modules = _modules(hardware)
     found = 0
     for state in states:
@@ -395,10 +396,9 @@ def test_mesh_penetration_equals_the_overlap_of_the_mesh_sections_mujoco_places(
         for k in range(len(state.t)):
             data = mujoco.MjData(meshed)
             data.qpos[meshed.joint("u").qposadr[0]] = state.u[k]
-            for key, values in state.extra.items():
-                joint = key.split(" [")[0]
-                if key.endswith("[rad]") or joint == "uf":
-                    data.qpos[meshed.joint(joint).qposadr[0]] = values[k]
+            for channel in state.extra:
+                if channel.unit == "rad" or channel.name == "uf":
+                    data.qpos[meshed.joint(channel.name).qposadr[0]] = channel.values[k]
             mujoco.mj_kinematics(meshed, data)
             for name, (first, second) in _mujoco_sections(meshed, data, hardware).items():
                 overlap = outline_overlap(first, second, spacing=modules[name] / 20)
@@ -410,4 +410,4 @@ def test_mesh_penetration_equals_the_overlap_of_the_mesh_sections_mujoco_places(
 def test_mesh_penetration_needs_the_shaft_angles_of_a_multibody_response(single):
     hardware, response = single
     with pytest.raises(InputError, match="chain_theta1"):
-        mesh_penetration(hardware, dataclasses.replace(response, extra={}))
+        mesh_penetration(hardware, dataclasses.replace(response, extra=()))

@@ -13,6 +13,7 @@ import pytest
 from inerter.cli import main
 from inerter.design import design
 from inerter.errors import InputError
+from inerter.io import read_table
 from inerter.hardware import ClutchKind, GearMaterial, Hardware, load_hardware
 from inerter.loads import compute_loads, simulate_loads
 from inerter.mjcf import GearMesh, Idealisation, choose_settings, mesh_modes
@@ -37,26 +38,27 @@ def _run(hardware, motion=RICKER, *, duration=2.5, gear_mesh=GearMesh.RIGID, ide
 def _stage_balance(hardware: Hardware, loads) -> float:
     """Largest |I alpha - (torque in - torque out - generator)| per stage, over the peak
     input torque of that stage, every stage of every chain (forward senses)."""
-    extra = loads.response.extra
+    extra = loads.response
     worst = 0.0
     meshes = {m.name: m for m in loads.meshes}
     for chain in hardware.chains:
         one_way = chain.clutch is ClutchKind.ONE_WAY
         for j, stage in enumerate(chain.stages):
             s = 1.0 if j % 2 == 0 else -1.0
-            alpha = s * extra[f"{chain.name}_alpha{j + 1} [rad/s^2]"]
-            omega = s * extra[f"{chain.name}_omega{j + 1} [rad/s]"]
+            alpha = s * extra[f"{chain.name}_alpha{j + 1}"]
+            omega = s * extra[f"{chain.name}_omega{j + 1}"]
             w_in = meshes[f"{chain.name}_mesh{j + 1}"].tangential
             out = meshes[f"{chain.name}_mesh{j + 2}"].tangential * stage.gear_radius if j + 1 < len(chain.stages) else 0.0
-            on = extra.get(f"{chain.name}_generator_on [-]", np.zeros_like(alpha))
+            key = f"{chain.name}_generator_on"
+            on = extra[key] if key in extra else np.zeros_like(alpha)
             braking = stage.generator_damping * omega * on
             inertia = stage.shaft_total_inertia
             torque_in = w_in * stage.pinion_radius
             if j == 0 and one_way:
                 # the pinion on its own hinge, and the clutch between it and gearwheel 1
                 sense = 1.0 if chain.sense.value == "positive" else -1.0
-                clutch = sense * extra[f"{chain.name}_clutch_torque [N m]"]
-                pinion_alpha = extra[f"{chain.name}_pinion_alpha [rad/s^2]"]
+                clutch = sense * extra[f"{chain.name}_clutch_torque"]
+                pinion_alpha = extra[f"{chain.name}_pinion_alpha"]
                 residual = stage.pinion_inertia * pinion_alpha - (torque_in - clutch)
                 worst = max(worst, np.max(np.abs(residual)) / np.max(np.abs(torque_in)))
                 inertia -= stage.pinion_inertia
@@ -107,13 +109,13 @@ def test_rigid_chain_rack_force_equals_the_reduced_models_frame_force():
 def test_flexible_frame_force_from_the_bearings_equals_kf_uf_plus_cf_uf_rate(gear_mesh):
     hardware = load_hardware(MODELS / "fig8-single-lambda0p02" / "fig8-single-lambda0p02.toml")
     body, loads = _run(hardware, gear_mesh=gear_mesh)
-    extra = loads.response.extra
-    spring = hardware.frame.stiffness * extra["uf [m]"] + hardware.frame.damping * extra["uf_rate [m/s]"]
+    extra = loads.response
+    spring = hardware.frame.stiffness * extra["uf"] + hardware.frame.damping * extra["uf_rate"]
     frame_mass = float(body.model.body("frame").mass[0])
-    frame_acc = loads.response.ag + extra["uf_acc [m/s^2]"]
+    frame_acc = loads.response.ag + extra["uf_acc"]
     # the frame's own equation: m_f a_f = (what the bearings put on it) - (kf uf + cf uf')
     assert np.max(np.abs(loads.frame_load - frame_mass * frame_acc - spring)) / np.max(np.abs(spring)) < 1e-6
-    assert np.array_equal(loads.support_force, extra["support_force [N]"])
+    assert np.array_equal(loads.support_force, extra["support_force"])
 
 
 def test_massless_shafts_carry_the_normal_tooth_force_in_their_bearings():
@@ -201,8 +203,9 @@ def test_loads_command_prints_a_table_and_writes_json_and_csv(tmp_path, capsys):
     assert "front_mesh1" in text and "back_clutch" in text and "frame load" in text
     peaks = json.loads(out.read_text())
     assert set(peaks["meshes"]) == {"front_mesh1", "front_mesh2", "back_mesh1", "back_mesh2"}
-    header = csv.read_text().splitlines()[0].split(",")
-    assert header[0] == "t [s]" and "front_mesh1_tangential [N]" in header
+    table = read_table(csv)  # the project's CSV convention: units in the line above the names
+    assert list(table.columns)[0] == "t" and table.units["t"] == "s"
+    assert table.units["front_mesh1_tangential"] == "N" and table.units["front_shaft1_torque"] == "N m"
 
 
 def test_loads_command_refuses_a_pressure_angle_without_lewis_factors(tmp_path, capsys):
@@ -243,7 +246,7 @@ def test_designed_meshes_carry_at_most_m_r_times_the_racks_acceleration_on_the_f
     hardware = design(1.0, 1.0, stages=3, zeta=0.02, lambda_ratio=0.02, tau_ratio=0.01, name="study")
     _, loads = _run(hardware, RickerPulse(0.5 * G, 0.5, 1.0), duration=3.0)
     chain = hardware.chains[0]
-    relative = loads.response.a - loads.response.extra["uf_acc [m/s^2]"]
+    relative = loads.response.a - loads.response["uf_acc"]
     for stage, speed, mesh in zip(chain.stages, chain.shaft_speed_ratios, loads.meshes):
         bound = hardware.rotational_mass * np.max(np.abs(relative)) / (stage.pinion_radius * speed)
         assert np.max(np.abs(mesh.tangential)) <= bound * (1 + 1e-6), mesh.name
@@ -290,7 +293,7 @@ def test_flexible_frame_rack_force_is_m_r_times_the_racks_acceleration_on_the_fr
         _, loads = _run(hardware, idealisation=Idealisation.PAPER, settings=dataclasses.replace(settings, solimp=solimp))
         r = loads.response
         rack = loads.meshes[0].tangential
-        eq35 = hardware.rotational_mass * (r.a - r.extra["uf_acc [m/s^2]"])
+        eq35 = hardware.rotational_mass * (r.a - r["uf_acc"])
         errors.append(np.max(np.abs(rack - eq35)) / np.max(np.abs(rack)))
     assert errors[0] < 1e-4
     assert errors[1] == pytest.approx(10.0 * errors[0], rel=0.05)

@@ -14,7 +14,7 @@ import pytest
 from mujoco import rollout
 
 from inerter.cli import main
-from inerter.design import STANDARD_GRAVITY as G
+from inerter.constants import G
 from inerter.errors import InputError
 from inerter.hardware import GeneratorMode, load_hardware
 from inerter.mjcf import choose_settings

@@ -12,10 +12,10 @@ import pytest
 from scipy.integrate import quad
 from scipy.optimize import brentq
 
+from inerter.constants import G
 from inerter.errors import InputError
 from inerter.motions import (
     ANTISYMMETRIC_RICKER_BETA,
-    G,
     AntisymmetricRickerPulse,
     GroundMotion,
     Record,
@@ -63,10 +63,6 @@ def raises_one_line(match: str):
 # --------------------------------------------------------------------------------------------
 # Pulses
 # --------------------------------------------------------------------------------------------
-
-
-def test_standard_gravity_is_9_80665():
-    assert G == 9.80665
 
 
 @pytest.mark.parametrize("pulse", PULSES, ids=lambda p: type(p).__name__)

@@ -7,12 +7,11 @@ import dataclasses
 import math
 import pathlib
 
-import mujoco
 import numpy as np
 import pytest
 
 from inerter.crosscheck import compare, convergence, departure, fig8_pulse
-from inerter.design import STANDARD_GRAVITY as G
+from inerter.constants import G
 from inerter.design import design
 from inerter.errors import InputError, NumericalError
 from inerter.mjcf import Idealisation, Integrator, SolverSettings, build_spec, choose_settings
@@ -84,12 +83,12 @@ def test_frame_force_is_measured_from_the_mesh_not_copied():
 def test_flexible_frame_support_force_is_rack_force_less_frame_inertia(idealisation):
     hardware, motion = CASES["fig8-ricker-lambda0.01"]
     r = simulate_mujoco(hardware, motion, duration=4.0, idealisation=idealisation)
-    support = hardware.frame.stiffness * r.extra["uf [m]"] + hardware.frame.damping * r.extra["uf_rate [m/s]"]
-    np.testing.assert_array_equal(r.extra["support_force [N]"], support)
+    support = hardware.frame.stiffness * r["uf"] + hardware.frame.damping * r["uf_rate"]
+    np.testing.assert_array_equal(r["support_force"], support)
     # Newton on the frame and what rides on it: F1 - (kf uf + cf uf') = m_ride * (uf'' + ag).
     body = Multibody.build(hardware, choose_settings(hardware, max_step=motion.max_step), idealisation)
     riding = body.model.body_subtreemass[body.model.body("frame").id]
-    inertia = riding * (r.extra["uf_acc [m/s^2]"] + r.ag)
+    inertia = riding * (r["uf_acc"] + r.ag)
     np.testing.assert_allclose(r.frame_force - support, inertia, atol=1e-6 * np.max(np.abs(r.frame_force)))
     if idealisation is Idealisation.PAPER:
         # what rides is only the floor mass that keeps the frame mode resolvable
@@ -101,7 +100,7 @@ def test_shaft_speeds_follow_the_gear_ratios():
     r = simulate_mujoco(hardware, motion, duration=3.0)
     ratios = hardware.chains[0].shaft_speed_ratios
     for j, ratio in enumerate(ratios, start=1):
-        omega = r.extra[f"chain_omega{j} [rad/s]"]
+        omega = r[f"chain_omega{j}"]
         sign = (-1) ** (j - 1)  # each external mesh reverses the sense
         np.testing.assert_allclose(omega, sign * ratio * r.v, atol=1e-6 * ratio * np.max(np.abs(r.v)))
 
@@ -178,13 +177,13 @@ def _pair_run(generator="idle", braking_ratio=0.05, motion=FIG4, rule=IdleRule.D
 def _slip(hardware, r, chain):
     """s (omega_pinion - omega_gear1): > 0 when the pinion drives, < 0 when the chain overruns."""
     sense = 1.0 if chain.sense is Sense.POSITIVE else -1.0
-    return sense * (r.extra[f"{chain.name}_pinion_omega [rad/s]"] - r.extra[f"{chain.name}_omega1 [rad/s]"])
+    return sense * (r[f"{chain.name}_pinion_omega"] - r[f"{chain.name}_omega1"])
 
 
 def test_clutch_never_transmits_torque_in_its_free_sense():
     hardware, r = _pair_run(generator="none")
     for chain in hardware.chains:
-        torque = r.extra[f"{chain.name}_clutch_torque [N m]"]
+        torque = r[f"{chain.name}_clutch_torque"]
         slip = _slip(hardware, r, chain)
         assert np.min(torque) >= 0.0
         assert np.all(torque[slip < 0.0] == 0.0)  # overrunning: no torque at all
@@ -200,8 +199,8 @@ def test_clutch_slip_while_driving_vanishes_as_the_timestep_shrinks():
             settings = settings.halved()
         r = simulate_mujoco(hardware, FIG4, duration=0.5, dt=2e-3, settings=settings, idealisation=Idealisation.PAPER)
         chain = hardware.chains[0]
-        locked = r.extra[f"{chain.name}_clutch_torque [N m]"] > 0.0
-        slips.append(np.max(np.abs(_slip(hardware, r, chain)[locked])) / np.max(np.abs(r.extra["front_pinion_omega [rad/s]"])))
+        locked = r[f"{chain.name}_clutch_torque"] > 0.0
+        slips.append(np.max(np.abs(_slip(hardware, r, chain)[locked])) / np.max(np.abs(r["front_pinion_omega"])))
     assert slips[0] < 2e-2
     assert slips[1] < 0.6 * slips[0]
 
@@ -210,8 +209,8 @@ def test_idle_flywheel_speed_decays_at_the_rate_its_braking_predicts():
     hardware, r = _pair_run(generator="always", braking_ratio=0.2, duration=3.0)
     chain = hardware.chains[0]
     n = len(chain.stages)
-    omega = r.extra[f"{chain.name}_omega{n} [rad/s]"]
-    free = (r.extra[f"{chain.name}_clutch_torque [N m]"] == 0.0) & (r.t > 0.6) & (np.abs(omega) > 1e-3 * np.max(np.abs(omega)))
+    omega = r[f"{chain.name}_omega{n}"]
+    free = (r[f"{chain.name}_clutch_torque"] == 0.0) & (r.t > 0.6) & (np.abs(omega) > 1e-3 * np.max(np.abs(omega)))
     # the longest free stretch
     edges = np.flatnonzero(np.diff(np.r_[0, free.astype(int), 0]))
     start, stop = max(zip(edges[::2], edges[1::2]), key=lambda p: p[1] - p[0])
@@ -227,10 +226,10 @@ def test_idle_flywheel_speed_decays_at_the_rate_its_braking_predicts():
 
 def test_clutch_engages_only_when_the_pinion_catches_up_with_the_chain():
     hardware, r = _pair_run(generator="none", motion=RickerPulse(0.5 * G, 0.5, 1.5))
-    scale = np.max(np.abs(r.extra["front_pinion_omega [rad/s]"]))
+    scale = np.max(np.abs(r["front_pinion_omega"]))
     onsets = 0
     for chain in hardware.chains:
-        engaged = r.extra[f"{chain.name}_clutch_torque [N m]"] > 0.0
+        engaged = r[f"{chain.name}_clutch_torque"] > 0.0
         slip = _slip(hardware, r, chain)
         for k in np.flatnonzero(~engaged[:-1] & engaged[1:]):
             onsets += 1
@@ -303,12 +302,12 @@ def test_energy_balance_of_the_braked_pair_closes():
     harvested = np.zeros_like(r.t)
     for chain in hardware.chains:
         first = chain.stages[0]
-        kinetic += 0.5 * first.pinion_inertia * r.extra[f"{chain.name}_pinion_omega [rad/s]"] ** 2
+        kinetic += 0.5 * first.pinion_inertia * r[f"{chain.name}_pinion_omega"] ** 2
         for j, s in enumerate(chain.stages):
             wheel = s.shaft_total_inertia - (first.pinion_inertia if j == 0 else 0.0)
-            kinetic += 0.5 * wheel * r.extra[f"{chain.name}_omega{j + 1} [rad/s]"] ** 2
-        slip_power += r.extra[f"{chain.name}_clutch_torque [N m]"] * _slip(hardware, r, chain)
-        harvested += r.extra[f"{chain.name}_harvested_energy [J]"]
+            kinetic += 0.5 * wheel * r[f"{chain.name}_omega{j + 1}"] ** 2
+        slip_power += r[f"{chain.name}_clutch_torque"] * _slip(hardware, r, chain)
+        harvested += r[f"{chain.name}_harvested_energy"]
     strain = 0.5 * k * r.u**2
     integral = lambda p: np.r_[0.0, np.cumsum(0.5 * (p[1:] + p[:-1]) * np.diff(r.t))]  # noqa: E731
     w_in = integral(p_in)
@@ -371,8 +370,8 @@ def test_ratchet_engages_up_to_one_tooth_after_the_pinion_turns_back():
     lags = []
     for chain in hardware.chains:
         sense = 1.0 if chain.sense is Sense.POSITIVE else -1.0
-        c = sense * (r.extra[f"{chain.name}_pinion [rad]"] - r.extra[f"{chain.name}_theta1 [rad]"])
-        torque = r.extra[f"{chain.name}_clutch_torque [N m]"]
+        c = sense * (r[f"{chain.name}_pinion"] - r[f"{chain.name}_theta1"])
+        torque = r[f"{chain.name}_clutch_torque"]
         engaged = torque > 0.0
         releases = np.flatnonzero(engaged[:-1] & ~engaged[1:])
         onsets = np.flatnonzero(~engaged[:-1] & engaged[1:])
@@ -385,3 +384,48 @@ def test_ratchet_engages_up_to_one_tooth_after_the_pinion_turns_back():
     assert lags
     assert all(-1e-6 <= lag <= pitch * 1.02 for lag in lags)  # never more than one tooth
     assert max(lags) > 0.2 * pitch  # and not at once, as a sprag would
+
+
+# ------------------------------------------------------------------ re-entrant engine
+
+
+def _switched_pair():
+    """A pair whose runs switch both idle generators and ratchet pawls."""
+    return _with_teeth(design(1.0, 1.0, pair=True, generator="idle"), 24)
+
+
+def _run(hardware, motion):
+    return simulate_mujoco(hardware, motion, duration=2.0)
+
+
+def _same_bytes(a, b):
+    return all(x.name == y.name and x.values.tobytes() == y.values.tobytes() for x, y in zip(a.channels, b.channels))
+
+
+def test_two_runs_of_one_model_in_threads_give_the_bytes_of_the_runs_one_after_the_other():
+    import concurrent.futures
+
+    hardware = _switched_pair()
+    body = Multibody.build(hardware, choose_settings(hardware), Idealisation.HARDWARE)
+    assert body.idle_generators and body.ratchets
+    motions = (RickerPulse(0.5 * G, 0.5, 0.8), SinePulse(0.3 * G, 0.4))
+    pristine = (body.model.dof_damping.copy(), body.model.actuator_biasprm.copy())
+    serial = [body.simulate(m, duration=2.0) for m in motions]
+    with concurrent.futures.ThreadPoolExecutor(2) as pool:
+        threaded = list(pool.map(lambda m: body.simulate(m, duration=2.0), motions))
+    assert all(_same_bytes(a, b) for a, b in zip(serial, threaded))
+    # the compiled model is never switched: every run switched a copy of its own
+    assert np.array_equal(body.model.dof_damping, pristine[0])
+    assert np.array_equal(body.model.actuator_biasprm, pristine[1])
+
+
+def test_two_runs_in_processes_give_the_bytes_of_the_runs_one_after_the_other():
+    import concurrent.futures
+    import multiprocessing
+
+    hardware = _switched_pair()
+    motions = (RickerPulse(0.5 * G, 0.5, 0.8), SinePulse(0.3 * G, 0.4))
+    serial = [_run(hardware, m) for m in motions]
+    with concurrent.futures.ProcessPoolExecutor(2, mp_context=multiprocessing.get_context("spawn")) as pool:
+        parallel = list(pool.map(_run, [hardware] * 2, motions))
+    assert all(_same_bytes(a, b) for a, b in zip(serial, parallel))

@@ -11,7 +11,6 @@ checked at 1 % noise, where 1 % is at least 5 times the bound.
 
 from __future__ import annotations
 
-import csv
 import subprocess
 import sys
 from pathlib import Path
@@ -20,7 +19,9 @@ import numpy as np
 import pytest
 
 from inerter.errors import InputError
-from inerter.motions import G, AntisymmetricRickerPulse, Record, RickerPulse, load_at2
+from inerter.io import read_table
+from inerter.constants import G
+from inerter.motions import AntisymmetricRickerPulse, Record, RickerPulse, load_at2
 from inerter.pulsefit import (
     SAN_FERNANDO_1971_FAULT_NORMAL_DEG,
     PulseFit,
@@ -281,15 +282,14 @@ def test_fig5_writes_png_and_csv_with_one_row_per_record(tmp_path, pacoima):
     fits = fig5(tmp_path, records)
     assert set(fits) == set(records)
     assert (tmp_path / "fig5.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
-    lines = (tmp_path / "fig5.csv").read_text().splitlines()
-    assert lines[0].startswith("#") and "ap [m/s^2]" in lines[0] and "Tp [s]" in lines[0]
-    rows = list(csv.DictReader(lines[1:]))
-    assert [row["record"] for row in rows] == list(records)
-    for row in rows:
-        fit = fits[row["record"]]
-        assert row["kind"] == fit.kind.value and int(row["polarity"]) == fit.polarity
+    table = read_table(tmp_path / "fig5.csv")
+    assert table.units["ap"] == "m/s^2" and table.units["Tp"] == "s" and table.units["t0"] == "s"
+    assert table.columns["record"] == list(records)
+    for k, name in enumerate(table.columns["record"]):
+        fit = fits[name]
+        assert table.columns["kind"][k] == fit.kind.value and table.columns["polarity"][k] == fit.polarity
         for key in ("ap", "Tp", "t0", "residual"):
-            assert float(row[key]) == pytest.approx(getattr(fit, key), rel=1e-5)
+            assert table.columns[key][k] == getattr(fit, key)  # to the bit
     assert not list(tmp_path.glob(".*.tmp"))
 
 

@@ -9,7 +9,7 @@ import pyarrow as pa
 import pytest
 from rerun.chunk import RrdReader
 
-from inerter.design import STANDARD_GRAVITY as G
+from inerter.constants import G
 from inerter.design import design
 from inerter.geometry import gear_outline, hardware_meshes
 from inerter.mjcf import Idealisation
@@ -41,7 +41,7 @@ def recorded(tmp_path_factory):
     hardware = design(1.0, 1.0, pair=True, generator="idle")
     response = simulate_mujoco(hardware, SinePulse(0.5 * G, 0.5), duration=2.0, idealisation=Idealisation.PAPER)
     path = tmp_path_factory.mktemp("rec") / "pair.rrd"
-    record(response, hardware, path, fps=60.0)
+    record(response, path, fps=60.0)
     return hardware, response, path, _read(path)
 
 
@@ -70,7 +70,7 @@ def test_logged_u_and_shaft_angle_equal_the_simulation_at_given_times(recorded, 
     j = shaft["sim_time"].index(t)
     x, y, z, w = shaft["Transform3D:quaternion"][j][0]
     angle = 2 * math.atan2(y, w)  # a rotation about +y
-    expected = response.extra["front_theta2 [rad]"][k]
+    expected = response["front_theta2"][k]
     assert math.remainder(angle - expected, 2 * math.pi) == pytest.approx(0.0, abs=1e-6)
     assert x == 0 and z == 0
 

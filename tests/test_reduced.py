@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from scipy.integrate import cumulative_simpson, solve_ivp
 
-from inerter.design import STANDARD_GRAVITY as G
+from inerter.constants import G
 from inerter.design import design
 from inerter.errors import InputError
 from inerter.hardware import Hardware
@@ -209,7 +209,7 @@ def test_flexible_frame_undamped_conserves_energy():
     r = simulate_reduced(hw, RickerPulse(0.5 * G, 0.5, 1.5), duration=5.0, dt=2e-4)
     m, kf = hw.storey.mass, hw.frame.stiffness
     uf = r.frame_force / kf
-    uf_rate = r.extra["F1_rate [N/s]"] / kf
+    uf_rate = r["F1_rate"] / kf
     stored = 0.5 * r.v**2 + 0.5 * hw.storey.omega0**2 * r.u**2 + (
         0.5 * hw.rotational_mass * (r.v - uf_rate) ** 2 + 0.5 * kf * uf**2) / m
     w_in = _input_energy(r)
@@ -226,9 +226,9 @@ def test_ratcheted_pair_energy_balance_closes_with_harvest(lam):
         chain = np.where(r.engaged, 0.5 * hw.sigma * r.v**2, 0.0)
     else:
         kf = hw.frame.stiffness
-        uf, uf_rate = r.frame_force / kf, r.extra["F1_rate [N/s]"] / kf
+        uf, uf_rate = r.frame_force / kf, r["F1_rate"] / kf
         chain = np.where(r.engaged, 0.5 * hw.rotational_mass * (r.v - uf_rate) ** 2 + 0.5 * kf * uf**2, 0.0) / m
-    harvested = r.extra["harvested_energy [J]"] / m
+    harvested = r["harvested_energy"] / m
     w_in = _input_energy(r)
     # Simpson's rule across the kinks of u' at the switches limits this check to ~1e-6.
     assert np.max(np.abs(structure + chain + harvested - w_in)) < 1e-5 * np.max(np.abs(w_in))
@@ -410,5 +410,5 @@ def test_a_record_starting_and_ending_away_from_zero_agrees_in_both_formulations
     check = simulate_reduced(hw, record, duration=6.0, dt=dt, method=Method.DOP853)
     assert max(_departure(exact, check).values()) < 1e-9
     end = int(round(record.end_time / dt))
-    rate = exact.extra["F1_rate [N/s]"]
+    rate = exact["F1_rate"]
     assert abs(rate[end]) > 0.01 * np.max(np.abs(rate))  # the step is not negligible here

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from inerter.design import STANDARD_GRAVITY as G
+from inerter.constants import G
 from inerter.reduced import ReducedModel
 from inerter.spectra import DesignFamily, pulse_spectrum
 

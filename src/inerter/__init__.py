@@ -1,24 +1,31 @@
 """inerter: seismic protection with supplemental rotational inertia.
 
-The reduced models of Makris & Kampas (2016) derived from one hardware description, and
-response spectra of records::
+The reduced models of Makris & Kampas (2016) and a multibody model of the real hardware,
+both derived from one hardware description; response spectra of records::
 
     import numpy as np
     import inerter
-    from inerter.design import design
-    hw = design(1.0, 1.0, pair=True)                  # T0 = 1 s, sigma = 1
-    r = inerter.simulate_reduced(hw, inerter.parse_motion("ricker:ap=0.5g,Tp=0.5,t0=1.5"))
-    r.peaks()
+    hw = inerter.design(1.0, 1.0, pair=True)                  # T0 = 1 s, sigma = 1
+    r = inerter.simulate(hw, "ricker:ap=0.5g,Tp=0.5,t0=1.5")  # the paper's eqs 26-27, exact
+    m = inerter.simulate(hw, "ricker:ap=0.5g,Tp=0.5,t0=1.5", engine="mujoco")
+    r.peaks(), m["front_clutch_torque"]                        # named channels, SI units
     record = inerter.parse_motion("RSN6_IMPVALL.I_I-ELC180-hor1.AT2")
     s = inerter.response_spectrum(record, np.geomspace(0.05, 10, 100),
                                   [inerter.parse_design("bare"), inerter.parse_design("pair:sigma=1")])
-    s.psa                                             # (records, designs, periods) [m/s^2]
+    s.psa                                                      # (records, designs, periods) [m/s^2]
 """
 
+from inerter.design import at_period as at_period
+from inerter.design import design as design
 from inerter.errors import InputError as InputError
 from inerter.errors import NumericalError as NumericalError
 from inerter.hardware import Hardware as Hardware
 from inerter.hardware import load_hardware as load_hardware
+from inerter.motions import AntisymmetricRickerPulse as AntisymmetricRickerPulse
+from inerter.motions import Record as Record
+from inerter.motions import RickerPulse as RickerPulse
+from inerter.motions import SinePulse as SinePulse
+from inerter.motions import load_at2 as load_at2
 from inerter.motions import parse_motion as parse_motion
 from inerter.reduced import Method as Method
 from inerter.reduced import ReducedModel as ReducedModel
@@ -26,19 +33,33 @@ from inerter.reduced import frequency_response as frequency_response
 from inerter.reduced import peak_responses as peak_responses
 from inerter.reduced import simulate_frequency_domain as simulate_frequency_domain
 from inerter.reduced import simulate_reduced as simulate_reduced
+from inerter.response import Channel as Channel
+from inerter.response import Engine as Engine
 from inerter.response import Response as Response
+from inerter.response import read_response as read_response
 
 __version__ = "0.1.0"
 
-# Imported on first use: they bring in MuJoCo (spectra of the multibody model) and scipy.optimize.
+# Imported on first use: they bring in MuJoCo, Rerun and scipy.optimize.
 _LAZY = {
+    "simulate": "inerter.engines",
+    "Domain": "inerter.engines",
+    "simulate_mujoco": "inerter.multibody",
+    "simulate_loads": "inerter.loads",
+    "compute_loads": "inerter.loads",
+    "Loads": "inerter.loads",
+    "record": "inerter.record",
+    "load_model": "inerter.models",
     "response_spectrum": "inerter.spectra",
     "rotd_spectrum": "inerter.spectra",
+    "pulse_spectrum": "inerter.spectra",
     "pulse_spectra": "inerter.spectra",
     "parse_design": "inerter.spectra",
     "parse_periods": "inerter.spectra",
     "DesignFamily": "inerter.spectra",
+    "HardwareFamily": "inerter.spectra",
     "RecordSpectrum": "inerter.spectra",
+    "PulseSpectrum": "inerter.spectra",
     "fit_pulse": "inerter.pulsefit",
     "PulseKind": "inerter.pulsefit",
 }

@@ -8,7 +8,8 @@ import time
 import mujoco
 from mujoco import rollout
 
-from inerter.design import STANDARD_GRAVITY, design
+from inerter.constants import G
+from inerter.design import design
 from inerter.mjcf import Idealisation, choose_settings
 from inerter.motions import RickerPulse
 from inerter.multibody import Multibody, _outputs
@@ -28,7 +29,7 @@ def _best(fn, repeats: int) -> float:
 def engine_overhead(hardware, *, repeats: int = 3, duration: float = 10.0) -> dict[str, float]:
     """The MuJoCo engine (controls, stepping, checks, measured outputs) against raw
     `mujoco.rollout` of the same compiled model with the same controls."""
-    motion = RickerPulse(0.5 * STANDARD_GRAVITY, 0.5, 1.5)
+    motion = RickerPulse(0.5 * G, 0.5, 1.5)
     settings = choose_settings(hardware, max_step=motion.max_step)
     body = Multibody.build(hardware, settings, Idealisation.HARDWARE)
     n_steps = int(round(duration / settings.timestep))
@@ -82,7 +83,7 @@ def recording_overhead(*, repeats: int = 3, duration: float = 10.0) -> dict[str,
     from inerter.record import record
 
     hardware = design(1.0, 1.0, zeta=0.02, pair=True, generator="idle")
-    motion = RickerPulse(0.5 * STANDARD_GRAVITY, 0.5, 1.5)
+    motion = RickerPulse(0.5 * G, 0.5, 1.5)
     with tempfile.TemporaryDirectory() as folder:
         path = f"{folder}/bench.rrd"
 
@@ -90,7 +91,7 @@ def recording_overhead(*, repeats: int = 3, duration: float = 10.0) -> dict[str,
             simulate_mujoco(hardware, motion, duration=duration)
 
         def recorded():
-            record(simulate_mujoco(hardware, motion, duration=duration), hardware, path)
+            record(simulate_mujoco(hardware, motion, duration=duration), path)
 
         plain()
         t_plain = _best(plain, repeats)
@@ -234,7 +235,7 @@ def multibody_spectrum_benchmark(*, points: int = 60, jobs: int = 2) -> list[str
     start = time.perf_counter()
     pulse_spectra({"idle": family}, ratios, Tp=Tp, jobs=jobs)
     t_engine = time.perf_counter() - start
-    motion = _pulse("ricker", 0.5 * STANDARD_GRAVITY, Tp)
+    motion = _pulse("ricker", 0.5 * G, Tp)
     t_raw = 0.0
     steps = 0
     for ratio in ratios:

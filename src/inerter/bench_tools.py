@@ -37,7 +37,8 @@ from typing import Any, Callable, Sequence
 import numpy as np
 from numpy.typing import ArrayLike
 
-from inerter.motions import G, Record
+from inerter.constants import G
+from inerter.motions import Record
 
 __all__ = [
     "TOOLS",

@@ -16,6 +16,7 @@ import time
 
 import numpy as np
 
+from inerter.constants import G
 from inerter.errors import InputError, NumericalError
 
 __all__ = ["main"]
@@ -41,7 +42,7 @@ def _number(text: str) -> float:
 def _cmd_design(args: argparse.Namespace) -> int:
     from inerter.design import design
     from inerter.hardware import GeneratorMode, to_toml
-    from inerter.response import write_atomically
+    from inerter.io import write_atomically
 
     hardware = design(
         args.period, args.sigma, mass=args.mass, zeta=args.zeta, stages=args.stages,
@@ -96,48 +97,35 @@ def _cmd_info(args: argparse.Namespace) -> int:
 
 
 def _cmd_simulate(args: argparse.Namespace) -> int:
+    from inerter.engines import simulate
     from inerter.hardware import load_hardware
     from inerter.motions import parse_motion
-    from inerter.reduced import Method, ReducedModel, simulate_frequency_domain, simulate_reduced
 
     hardware = load_hardware(args.hardware)
     motion = parse_motion(args.motion)
-    if args.engine == "mujoco":
-        from inerter.mjcf import GearMesh, Idealisation
-        from inerter.multibody import simulate_mujoco
+    if args.rerun is not None and args.engine != "mujoco":
+        raise InputError("--rerun: only the mujoco engine takes it (it records the gears' motion)")
+    try:
+        response = simulate(hardware, motion, engine=args.engine, duration=args.duration, dt=args.dt,
+                            model=args.model, zeta_d=args.zeta_d, method=args.method, domain=args.domain,
+                            timestep=args.timestep, integrator=args.integrator, idealisation=args.idealisation,
+                            gear_mesh=args.meshes)
+    except InputError as error:
+        if error.option is None:
+            raise
+        flag = "--" + error.option.replace("_", "-")  # the library's keyword is the flag's name
+        raise InputError(flag + str(error)[len(error.option):]) from None
+    if args.rerun is not None:
+        from inerter.record import record
 
-        for option in ("model", "zeta_d", "method"):
-            if getattr(args, option) is not None:
-                raise InputError(f"--{option.replace('_', '-')}: only the reduced engine takes it")
-        if args.domain != "time":
-            raise InputError(f"--domain {args.domain}: the mujoco engine runs in the time domain only")
-        gear_mesh = GearMesh(args.meshes)
-        response = simulate_mujoco(hardware, motion, duration=args.duration, dt=args.dt,
-                                   settings=_settings(args, hardware, motion, gear_mesh),
-                                   idealisation=Idealisation(args.idealisation), gear_mesh=gear_mesh)
-        if args.rerun is not None:
-            from inerter.record import record
-
-            record(response, hardware, args.rerun, fps=args.fps)
-    else:
-        if (args.idealisation != "hardware" or args.timestep is not None or args.rerun is not None
-                or args.meshes != "rigid"):
-            raise InputError("--idealisation/--timestep/--rerun/--meshes: only the mujoco engine takes them")
-        model = ReducedModel(args.model) if args.model else None
-        options = dict(zeta_d=args.zeta_d, duration=args.duration, dt=args.dt)
-        if args.domain == "frequency":
-            if args.method is not None:
-                raise InputError(f"--method {args.method}: only the time domain takes it")
-            response = simulate_frequency_domain(hardware, motion, model, **options)
-        else:
-            response = simulate_reduced(hardware, motion, model, method=Method(args.method or "exact"), **options)
+        record(response, args.rerun, fps=args.fps)
     if args.output is not None:
         response.to_csv(args.output)
     if args.json:
         print(response.to_json())
     else:
         peaks = response.peaks()
-        print(f"{response.model} ({args.engine}, {args.domain} domain), {hardware.name}, {motion.label}")
+        print(f"{response.model} ({args.engine}, {args.domain or 'time'} domain), {hardware.name}, {motion.label}")
         print(f"  peak u          {peaks['peak_u']:.6g} m")
         print(f"  peak total acc  {peaks['peak_total_acc']:.6g} m/s^2")
         print(f"  peak F1         {peaks['peak_frame_force']:.6g} N")
@@ -165,7 +153,7 @@ def _settings(args: argparse.Namespace, hardware, motion, gear_mesh=None):
 def _cmd_build(args: argparse.Namespace) -> int:
     from inerter.hardware import load_hardware
     from inerter.mjcf import GearMesh, Idealisation, build_spec
-    from inerter.response import write_atomically
+    from inerter.io import write_atomically
 
     hardware = load_hardware(args.hardware)
     gear_mesh = GearMesh(args.meshes)
@@ -220,7 +208,7 @@ def _cmd_braking(args: argparse.Namespace) -> int:
     from inerter.crosscheck import braking_approach
     from inerter.motions import RickerPulse, SinePulse
 
-    g = 9.80665
+    g = G
     motions = {"Fig. 4 right (one-sine)": SinePulse(0.5 * g, 0.5), "Fig. 6 right, T0/Tp = 2": RickerPulse(0.5 * g, 0.5, 1.0)}
     rows = braking_approach(args.ratios, motions)
     keys = [k for k in rows[0] if k != "braking_ratio"]
@@ -237,7 +225,7 @@ def _cmd_loads(args: argparse.Namespace) -> int:
     from inerter.loads import compare_meshes, simulate_loads
     from inerter.mjcf import GearMesh, Idealisation
     from inerter.motions import parse_motion
-    from inerter.response import write_atomically
+    from inerter.io import write_atomically
 
     hardware = load_hardware(args.hardware)
     motion = parse_motion(args.motion)
@@ -353,7 +341,7 @@ def _cmd_spectrum(args: argparse.Namespace) -> int:
     print(f"{'design':<40} {'peak PSA [g]':>12} {'at T0 [s]':>10} {'peak Sd [m]':>12}")
     for j, design in enumerate(spectrum.designs):
         k = int(np.argmax(stats["psa"][j]))
-        print(f"{design:<40} {stats['psa'][j][k] / 9.80665:>12.4g} {periods[k]:>10.3g} {np.max(stats['sd'][j]):>12.4g}")
+        print(f"{design:<40} {stats['psa'][j][k] / G:>12.4g} {periods[k]:>10.3g} {np.max(stats['sd'][j]):>12.4g}")
     for path in (args.output, args.plot):
         if path is not None:
             print(f"wrote {path}")
@@ -378,7 +366,7 @@ def _cmd_fit_pulse(args: argparse.Namespace) -> int:
                           "Tp_s": fit.Tp, "t0_s": fit.t0, "residual": fit.residual}))
         return 0
     print(f"{fit.kind.value} pulse fitted to {fit.record}:")
-    print(f"  ap        {fit.ap:.6g} m/s^2 ({fit.ap / 9.80665:.4g} g), polarity {fit.polarity:+d}")
+    print(f"  ap        {fit.ap:.6g} m/s^2 ({fit.ap / G:.4g} g), polarity {fit.polarity:+d}")
     print(f"  Tp        {fit.Tp:.6g} s")
     print(f"  t0        {fit.t0:.6g} s")
     print(f"  residual  {fit.residual:.4g}  (||record - wavelet|| / ||record|| over the window)")
@@ -402,12 +390,12 @@ def _paper_recordings(folder: pathlib.Path) -> list[pathlib.Path]:
     from inerter.multibody import simulate_mujoco
     from inerter.record import record
 
-    motion = SinePulse(0.5 * 9.80665, 0.5)
+    motion = SinePulse(0.5 * G, 0.5)
     out = []
     for name, hardware in (("fig4-single", design(1.0, 1.0, name="fig4-single")),
                            ("fig4-pair-idle", design(1.0, 1.0, pair=True, generator="idle", name="fig4-pair-idle"))):
         path = folder / f"{name}.rrd"
-        record(simulate_mujoco(hardware, motion, duration=4.0), hardware, path)
+        record(simulate_mujoco(hardware, motion, duration=4.0), path)
         out.append(path)
     return out
 
@@ -443,7 +431,7 @@ def _cmd_paper(args: argparse.Namespace) -> int:
     fits = _paper_fig5(out)
     fn = fits["Pacoima Dam fault normal (antisymmetric)"]
     print(f"  fig5.png, fig5.csv  (pulses fitted to Pacoima Dam 1971: fault normal Tp = {fn.Tp:.3g} s, "
-          f"ap = {fn.ap / 9.80665:.3g} g)", flush=True)
+          f"ap = {fn.ap / G:.3g} g)", flush=True)
     reduced_time = None
     fig6 = figures.fig6(out, ratios, jobs=args.jobs, progress=True)
     print(f"  fig6.png, fig6.csv  (rigid frame spectra, {len(ratios)} periods)", flush=True)
@@ -468,7 +456,10 @@ def _cmd_paper(args: argparse.Namespace) -> int:
 
 
 def _parser() -> argparse.ArgumentParser:
-    from inerter.reduced import Method
+    from inerter.engines import Domain
+    from inerter.mjcf import GearMesh, Idealisation, Integrator
+    from inerter.reduced import Method, ReducedModel
+    from inerter.response import Engine
 
     parser = argparse.ArgumentParser(
         prog="inerter",
@@ -497,7 +488,7 @@ def _parser() -> argparse.ArgumentParser:
                    help="generator on each flywheel shaft: always on, or only while its clutch is free")
     p.add_argument("--braking-ratio", type=_number, default=0.05,
                    help="braking time of a free chain per T0 [-] (default 0.05)")
-    p.add_argument("--design-acceleration", type=_number, default=0.5 * 9.80665,
+    p.add_argument("--design-acceleration", type=_number, default=0.5 * G,
                    help="relative acceleration that sizes the gears [m/s^2] (default 0.5 g)")
     p.add_argument("--name", help="name written in the file")
     p.add_argument("-o", "--output", type=pathlib.Path, required=True, help="hardware TOML to write")
@@ -512,20 +503,22 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("hardware", type=pathlib.Path)
     p.add_argument("--motion", required=True,
                    help="ricker:ap=0.5g,Tp=0.5,t0=1.5 | ricker-anti:... | sine:ap=..,Tp=.. | FILE.AT2 | FILE.csv")
-    p.add_argument("--engine", choices=["reduced", "mujoco"], default="reduced",
+    p.add_argument("--engine", choices=[e.value for e in Engine], default=Engine.REDUCED.value,
                    help="reduced: the paper's equations; mujoco: the multibody model")
-    p.add_argument("--idealisation", choices=["hardware", "paper"], default="hardware",
-                   help="mujoco: real masses on the frame, or the paper's massless frame")
+    p.add_argument("--idealisation", choices=[e.value for e in Idealisation],
+                   help="mujoco: real masses on the frame (hardware, the default), or the paper's massless frame")
     p.add_argument("--timestep", type=_number, help="mujoco: integration step [s] (default: from the hardware)")
-    p.add_argument("--meshes", choices=["rigid", "compliant"], default="rigid",
-                   help="mujoco: gear meshes as constraints or as springs of the hardware's mesh stiffness")
+    p.add_argument("--integrator", choices=[e.value for e in Integrator], help="mujoco: integrator (default RK4)")
+    p.add_argument("--gear-mesh", "--meshes", dest="meshes", choices=[e.value for e in GearMesh],
+                   help="mujoco: gear meshes as constraints (rigid, the default) or as springs of the hardware's "
+                        "mesh stiffness")
     p.add_argument("--rerun", type=pathlib.Path, help="mujoco: write a Rerun recording (.rrd) of the run")
     p.add_argument("--fps", type=_number, default=60.0, help="frames per simulated second in the recording")
-    p.add_argument("--model", choices=["single", "pair", "damper", "flexible", "flexible-pair", "maxwell"],
+    p.add_argument("--model", choices=[m.value for m in ReducedModel],
                    help="reduced model (default: the one that describes the hardware)")
     p.add_argument("--zeta-d", type=_number, help="added damping ratio of the damper models [-]")
-    p.add_argument("--domain", choices=["time", "frequency"], default="time",
-                   help="frequency: eqs 49-51 by FFT (linear models only)")
+    p.add_argument("--domain", choices=[d.value for d in Domain],
+                   help="reduced: time (the default) or frequency: eqs 49-51 by FFT (linear models only)")
     p.add_argument("--method", choices=[m.value for m in Method],
                    help="reduced, time domain: exact (discrete-time, the default) or dop853 (adaptive, the check)")
     p.add_argument("--duration", type=_number, help="simulated time [s]")

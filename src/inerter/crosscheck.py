@@ -6,6 +6,7 @@ import dataclasses
 
 import numpy as np
 
+from inerter.constants import G
 from inerter.hardware import Hardware
 from inerter.mjcf import Idealisation, SolverSettings, choose_settings
 from inerter.motions import GroundMotion, RickerPulse
@@ -87,7 +88,7 @@ def departure(hardware: Hardware, motion: GroundMotion) -> dict[str, float]:
 def fig8_pulse(period: float, ratio: float) -> RickerPulse:
     """The Fig. 8 pulse for T0/Tp = `ratio`: symmetric Ricker, ap = 0.5 g."""
     Tp = period / ratio
-    return RickerPulse(0.5 * 9.80665, Tp, 2.0 * Tp)
+    return RickerPulse(0.5 * G, Tp, 2.0 * Tp)
 
 
 def braking_approach(braking_ratios, motions: dict[str, GroundMotion]) -> list[dict[str, float]]:

@@ -40,6 +40,7 @@ import math
 
 import numpy as np
 
+from inerter.constants import G
 from inerter.errors import InputError, check_nonnegative, check_positive
 from inerter.gearing import RACK, bending_stress, contact_stress, elastic_coefficient, lewis_form_factor
 from inerter.hardware import (
@@ -59,7 +60,6 @@ from inerter.hardware import (
 
 __all__ = ["ISO_MODULES", "at_period", "design"]
 
-STANDARD_GRAVITY = 9.80665  # m/s^2
 
 # ISO 54 modules [m], series 1 (then series 2 above 50 mm).
 ISO_MODULES = tuple(
@@ -175,7 +175,7 @@ def design(
     pair: bool = False,
     generator: GeneratorMode = GeneratorMode.NONE,
     braking_ratio: float = DEFAULT_BRAKING_RATIO,
-    design_acceleration: float = 0.5 * STANDARD_GRAVITY,
+    design_acceleration: float = 0.5 * G,
     name: str | None = None,
 ) -> Hardware:
     """Hardware realising the paper's parameters.

@@ -10,8 +10,13 @@ __all__ = ["InputError", "NumericalError", "check_positive", "check_finite", "ch
 class InputError(ValueError):
     """Bad user input: the message names the field, the value and what is allowed.
 
-    The CLI prints the message on one line and exits with status 2.
+    The CLI prints the message on one line and exits with status 2. `option` names the
+    keyword argument at fault, where there is one, so that the CLI can name its flag instead.
     """
+
+    def __init__(self, message: str, *, option: str | None = None) -> None:
+        super().__init__(message)
+        self.option = option
 
 
 class NumericalError(RuntimeError):

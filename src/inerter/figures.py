@@ -16,12 +16,14 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from inerter.design import STANDARD_GRAVITY, design  # noqa: E402
+from inerter.constants import G
+from inerter.design import design  # noqa: E402
 from inerter.motions import SinePulse  # noqa: E402
 from inerter.reduced import ReducedModel, simulate_reduced  # noqa: E402
 from inerter.design import DEFAULT_BRAKING_RATIO  # noqa: E402
 from inerter.hardware import GeneratorMode  # noqa: E402
-from inerter.response import Engine, Response, write_atomically  # noqa: E402
+from inerter.io import write_atomically, write_table  # noqa: E402
+from inerter.response import Engine, Response  # noqa: E402
 from inerter.spectra import DesignFamily, PulseSpectrum, pulse_spectra  # noqa: E402
 
 __all__ = ["Finding", "fig4", "fig6", "fig6_hardware", "fig8", "findings", "format_findings", "tooth_forces",
@@ -47,7 +49,7 @@ def _save(fig: plt.Figure, path: pathlib.Path) -> None:
 
 def fig4(out_dir: pathlib.Path, *, sigma: float = 1.0) -> dict[str, Response]:
     """Fig. 4: T0 = 1 s, one-sine pulse ap = 0.5 g, Tp = 0.5 s; single inerter and pair."""
-    motion = SinePulse(0.5 * STANDARD_GRAVITY, 0.5, 0.0)
+    motion = SinePulse(0.5 * G, 0.5, 0.0)
     responses = {
         "single": simulate_reduced(design(1.0, sigma), motion, duration=4.0, dt=1e-3),
         "pair": simulate_reduced(design(1.0, sigma, pair=True), motion, duration=4.0, dt=1e-3),
@@ -58,8 +60,8 @@ def fig4(out_dir: pathlib.Path, *, sigma: float = 1.0) -> dict[str, Response]:
         rows = (
             (r.u * 100, "u [cm]"),
             (r.v, "u' [m/s]"),
-            (r.frame_force / (m * STANDARD_GRAVITY), "$F_1 / (m g)$"),
-            (r.total_acc / STANDARD_GRAVITY, "$\\ddot u + \\ddot u_g$ [g]"),
+            (r.frame_force / (m * G), "$F_1 / (m g)$"),
+            (r.total_acc / G, "$\\ddot u + \\ddot u_g$ [g]"),
         )
         # Shade where the chain drives the storey: its force -F1 acts along u'.
         driving = (r.frame_force * r.v) < 0.0
@@ -78,18 +80,13 @@ def fig4(out_dir: pathlib.Path, *, sigma: float = 1.0) -> dict[str, Response]:
                  "(shaded: the flywheels drive the storey)")
     fig.tight_layout()
     _save(fig, out_dir / "fig4.png")
-    header = []
-    columns = []
+    columns, units = {}, {}
     for key, r in responses.items():
-        for name, values in r.columns().items():
-            if name == "t" and columns:
-                continue
-            header.append(name if name == "t" else f"{key}_{name}")
-            columns.append(values)
-    with write_atomically(out_dir / "fig4.csv") as handle:
-        handle.write("# Fig. 4 time histories, SI units (m, m/s, m/s^2, N); storey m = 1e5 kg\n")
-        handle.write(",".join(header) + "\n")
-        np.savetxt(handle, np.column_stack(columns), delimiter=",", fmt="%.9g")
+        for channel in r.channels:
+            name = channel.name if channel.name == "t" else f"{key}_{channel.name}"
+            if name not in columns:
+                columns[name], units[name] = channel.values, channel.unit
+    write_table(out_dir / "fig4.csv", columns, units, comments=["Fig. 4 time histories; storey m = 1e5 kg"])
     return responses
 
 
@@ -127,18 +124,14 @@ def _plot_spectra(path: pathlib.Path, title: str, panels: dict[str, dict[str, Pu
 
 def _write_spectra_csv(path: pathlib.Path, title: str, spectra: dict[str, PulseSpectrum]) -> None:
     first = next(iter(spectra.values()))
-    header = ["T0/Tp"]
-    columns = [first.period_ratio]
+    columns = {"T0/Tp": first.period_ratio}
     for key, spectrum in spectra.items():
         data = spectrum.normalized()
         for axis in _AXES:
-            header.append(f"{key}:{axis}")
-            columns.append(data[axis])
-    with write_atomically(path) as handle:
-        handle.write(f"# {title}; symmetric Ricker pulse, ap = {first.ap:.6g} m/s^2, Tp = {first.Tp:g} s, "
-                     f"m = {first.mass:g} kg; values are normalised as their headers say\n")
-        handle.write(",".join(header) + "\n")
-        np.savetxt(handle, np.column_stack(columns), delimiter=",", fmt="%.9g")
+            columns[f"{key}:{axis}"] = data[axis]
+    write_table(path, columns, dict.fromkeys(columns, "-"),
+                comments=[f"{title}; symmetric Ricker pulse, ap = {first.ap:.6g} m/s^2, Tp = {first.Tp:g} s, "
+                          f"m = {first.mass:g} kg; values are normalised as their names say"])
 
 
 def fig6(out_dir: pathlib.Path, ratios: np.ndarray, *, jobs: int = 1, progress: bool = False) -> dict[str, PulseSpectrum]:
@@ -352,10 +345,9 @@ def format_findings(rows: list[Finding]) -> str:
 
 
 def write_findings(path: pathlib.Path, rows: list[Finding]) -> None:
-    with write_atomically(path) as handle:
-        handle.write("claim,holds,measured\n")
-        for r in rows:
-            handle.write(f"\"{r.claim}\",{r.verdict.value},\"{r.measured}\"\n")
+    columns = {"claim": [r.claim for r in rows], "holds": [r.verdict.value for r in rows],
+               "measured": [r.measured for r in rows]}
+    write_table(path, columns, dict.fromkeys(columns, "-"), comments=["the paper's findings, checked"])
 
 
 # --------------------------------------------------------------------------- loads
@@ -384,9 +376,9 @@ def tooth_forces(runs: dict, path: pathlib.Path) -> None:
 
 # --------------------------------------------------------------- record spectra
 
-_SPECTRUM_PANELS = (("psa", "PSA = $\\omega_0^2 S_d$ [g]", 1.0 / STANDARD_GRAVITY),
+_SPECTRUM_PANELS = (("psa", "PSA = $\\omega_0^2 S_d$ [g]", 1.0 / G),
                     ("sd", "$S_d$ [cm]", 100.0),
-                    ("sa_total", "$S_a$ (total acceleration) [g]", 1.0 / STANDARD_GRAVITY),
+                    ("sa_total", "$S_a$ (total acceleration) [g]", 1.0 / G),
                     ("frame_force", "frame force / (m g) [-]", None))
 
 
@@ -398,7 +390,7 @@ def record_spectrum(spectrum, path: pathlib.Path) -> None:
     stats = spectrum.statistics() if many else None
     quantities = spectrum.quantities()
     for ax, (key, label, scale) in zip(axes.flat, _SPECTRUM_PANELS):
-        factor = scale if scale is not None else 1.0 / (spectrum.mass * STANDARD_GRAVITY)
+        factor = scale if scale is not None else 1.0 / (spectrum.mass * G)
         for j, design in enumerate(spectrum.designs):
             color = f"C{j % 10}"
             if many:

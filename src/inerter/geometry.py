@@ -219,7 +219,7 @@ def hardware_meshes(hardware: Hardware) -> dict[str, trimesh.Trimesh]:
             thickness = stage.wheel_thickness
             if j + 1 < len(chain.stages):
                 nxt = chain.stages[j + 1]
-                teeth = round(2.0 * stage.gear_radius / nxt.module)
+                teeth = chain.wheel_teeth[j]
                 meshes[f"{chain.name}_wheel{j + 1}"] = gear_mesh(teeth, nxt.module, nxt.pressure_angle_deg, thickness)
             else:
                 disk = trimesh.creation.cylinder(radius=stage.gear_radius, height=thickness,
@@ -438,10 +438,10 @@ def outline_overlap(first: np.ndarray, second: np.ndarray, *, spacing: float) ->
 
 
 def _angle(response: Response, key: str) -> np.ndarray:
-    if key not in response.extra:
-        raise InputError(f"response of '{response.hardware}': has no '{key}'; mesh_penetration needs a "
+    if key not in response:
+        raise InputError(f"response of '{response.hardware.name}': has no '{key}'; mesh_penetration needs a "
                          "multibody response (engine mujoco) of the hardware")
-    return np.asarray(response.extra[key], dtype=float)
+    return np.asarray(response[key], dtype=float)
 
 
 def _mesh_poses(hardware: Hardware, response: Response, points_per_flank: int):
@@ -459,7 +459,7 @@ def _mesh_poses(hardware: Hardware, response: Response, points_per_flank: int):
     def turned(key: str) -> np.ndarray:
         return -_angle(response, key)
 
-    uf = np.asarray(response.extra.get("uf [m]", np.zeros(n)), dtype=float)
+    uf = np.asarray(response["uf"] if "uf" in response else np.zeros(n), dtype=float)
     rack_travel = np.c_[np.asarray(response.u, dtype=float) - uf, np.zeros(n)]
     out = []
     for chain in hardware.chains:
@@ -468,20 +468,20 @@ def _mesh_poses(hardware: Hardware, response: Response, points_per_flank: int):
                      first.module / SAMPLES_PER_MODULE)
         teeth = round(first.pinion_teeth)
         pinion = _gear_part(teeth, first.module, first.pressure_angle_deg, _pinion_phase(0, teeth), points_per_flank)
-        pinion_angle = turned(f"{name}_pinion [rad]" if chain.clutch is ClutchKind.ONE_WAY else f"{name}_theta1 [rad]")
+        pinion_angle = turned(f"{name}_pinion" if chain.clutch is ClutchKind.ONE_WAY else f"{name}_theta1")
         # the rack's origin: a tooth over pinion 1's axis at rest, on its pitch circle's top
         rack_origin = centre(f"{name}_pinion1") + [0.0, first.pinion_radius] + rack_travel
         out.append((f"{name}_mesh1", rack, pinion, (rack_origin, np.zeros(n)),
                     (centre(f"{name}_pinion1"), pinion_angle)))
         for j in range(1, len(chain.stages)):
-            stage, driver = chain.stages[j], chain.stages[j - 1]
-            wheel_teeth, teeth = round(2.0 * driver.gear_radius / stage.module), round(stage.pinion_teeth)
+            stage = chain.stages[j]
+            wheel_teeth, teeth = chain.wheel_teeth[j - 1], round(stage.pinion_teeth)
             wheel = _gear_part(wheel_teeth, stage.module, stage.pressure_angle_deg, 0.0, points_per_flank)
             pinion = _gear_part(teeth, stage.module, stage.pressure_angle_deg, _pinion_phase(j, teeth),
                                 points_per_flank)
             out.append((f"{name}_mesh{j + 1}", wheel, pinion,
-                        (centre(f"{name}_wheel{j}"), turned(f"{name}_theta{j} [rad]")),
-                        (centre(f"{name}_pinion{j + 1}"), turned(f"{name}_theta{j + 1} [rad]"))))
+                        (centre(f"{name}_wheel{j}"), turned(f"{name}_theta{j}")),
+                        (centre(f"{name}_pinion{j + 1}"), turned(f"{name}_theta{j + 1}"))))
     return out
 
 

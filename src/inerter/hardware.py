@@ -123,6 +123,11 @@ class Sense(enum.Enum):
     POSITIVE = "positive"
     NEGATIVE = "negative"
 
+    @property
+    def sign(self) -> float:
+        """+1 for POSITIVE, -1 for NEGATIVE: the sign of u' while the chain is driven."""
+        return 1.0 if self is Sense.POSITIVE else -1.0
+
 
 class GeneratorMode(enum.Enum):
     """When the generators on a chain's shafts brake it.
@@ -314,6 +319,11 @@ class Stage:
         return 0.5 * self.pinion_mass * self.pinion_radius**2
 
     @property
+    def shaft_mass(self) -> float:
+        """What shaft j carries on its bearings: pinion + gearwheel/flywheel [kg]."""
+        return self.pinion_mass + self.wheel_mass
+
+    @property
     def shaft_total_inertia(self) -> float:
         """Everything turning with shaft j: wheel + pinion + shaft [kg m^2]."""
         return self.wheel_inertia + self.pinion_inertia + self.shaft_inertia
@@ -376,6 +386,14 @@ class Chain:
             if j + 1 < len(self.stages):
                 ratio *= stage.gear_radius / self.stages[j + 1].pinion_radius  # eq 10
         return ratios
+
+    @property
+    def wheel_teeth(self) -> tuple[int | None, ...]:
+        """Teeth of each stage's gearwheel, (n_stages,): 2 R_j / m_{j+1}, as it meshes with
+        the next stage's pinion (whole for valid hardware); None for the last stage's
+        wheel, a plain flywheel that meshes with nothing."""
+        return tuple(round(2.0 * stage.gear_radius / nxt.module) for stage, nxt in zip(self.stages, self.stages[1:])
+                     ) + (None,)
 
     @property
     def shaft_senses(self) -> np.ndarray:
@@ -472,6 +490,11 @@ class Hardware:
         ):
             return Configuration.PAIR
         return Configuration.OTHER
+
+    @property
+    def mass_on_frame(self) -> float:
+        """The frame and what rides on it, every shaft with its pinion and wheel [kg]."""
+        return self.frame.mass + sum(s.shaft_mass for c in self.chains for s in c.stages)
 
     @property
     def rotational_mass(self) -> float:

@@ -35,11 +35,13 @@ import numpy as np
 
 from inerter.errors import InputError, NumericalError
 from inerter.gearing import RACK, bending_stress, contact_stress, elastic_coefficient, lewis_form_factor
-from inerter.hardware import ClutchKind, FrameKind, Hardware, Sense
+from inerter.hardware import ClutchKind, FrameKind, Hardware
 from inerter.mjcf import GearMesh, Idealisation, SolverSettings, choose_settings
-from inerter.motions import G, GroundMotion
+from inerter.constants import G
+from inerter.motions import GroundMotion
 from inerter.multibody import IdleRule, Multibody
-from inerter.response import Response, write_atomically
+from inerter.io import write_table
+from inerter.response import Response
 
 __all__ = ["ClutchLoad", "Loads", "MeshLoad", "ShaftLoad", "compare_meshes", "compute_loads", "simulate_loads"]
 
@@ -183,32 +185,34 @@ class Loads:
     def to_json(self) -> str:
         return json.dumps(self.peaks(), indent=2)
 
-    def histories(self) -> dict[str, np.ndarray]:
-        """Every load history by column name (unit in the name), (n,) each."""
-        out = {"t [s]": self.response.t}
+    def histories(self) -> dict[str, tuple[str, np.ndarray]]:
+        """Every load history by column name: (unit, values (n,))."""
+        out = {"t": ("s", self.response.t)}
         for mesh in self.meshes:
-            out[f"{mesh.name}_tangential [N]"] = mesh.tangential
-            out[f"{mesh.name}_radial [N]"] = mesh.radial
-            out[f"{mesh.name}_normal [N]"] = mesh.normal
+            out[f"{mesh.name}_tangential"] = ("N", mesh.tangential)
+            out[f"{mesh.name}_radial"] = ("N", mesh.radial)
+            out[f"{mesh.name}_normal"] = ("N", mesh.normal)
             if mesh.driven_bending is not None:
-                out[f"{mesh.name}_driver_bending [Pa]"] = mesh.driver_bending
-                out[f"{mesh.name}_driven_bending [Pa]"] = mesh.driven_bending
-            out[f"{mesh.name}_contact [Pa]"] = mesh.contact
+                out[f"{mesh.name}_driver_bending"] = ("Pa", mesh.driver_bending)
+                out[f"{mesh.name}_driven_bending"] = ("Pa", mesh.driven_bending)
+            out[f"{mesh.name}_contact"] = ("Pa", mesh.contact)
         for shaft in self.shafts:
-            out[f"{shaft.name}_torque [N m]"] = shaft.torque
-            out[f"{shaft.name}_bearing_x [N]"] = shaft.reaction_x
-            out[f"{shaft.name}_bearing_z [N]"] = shaft.reaction_z
+            out[f"{shaft.name}_torque"] = ("N m", shaft.torque)
+            out[f"{shaft.name}_bearing_x"] = ("N", shaft.reaction_x)
+            out[f"{shaft.name}_bearing_z"] = ("N", shaft.reaction_z)
         for clutch in self.clutches:
-            out[f"{clutch.name}_torque [N m]"] = clutch.torque
-        out["frame_load [N]"] = self.frame_load
-        out["support_force [N]"] = self.support_force
+            out[f"{clutch.name}_torque"] = ("N m", clutch.torque)
+        out["frame_load"] = ("N", self.frame_load)
+        out["support_force"] = ("N", self.support_force)
         return out
 
     def to_csv(self, path) -> None:
+        """Writes the load histories as a CSV table (`inerter.io`: units in the line above
+        the column names)."""
         columns = self.histories()
-        with write_atomically(path) as handle:
-            handle.write(",".join(columns) + "\n")
-            np.savetxt(handle, np.column_stack(list(columns.values())), delimiter=",", fmt="%.9g")
+        r = self.response
+        write_table(path, {k: v for k, (_, v) in columns.items()}, {k: u for k, (u, _) in columns.items()},
+                    comments=[f"inerter loads: {r.model}; hardware {self.hardware.name}; motion {r.motion}"])
 
     def table(self) -> str:
         """The peaks as a readable table (kN, kN m, MPa)."""
@@ -256,9 +260,8 @@ def compute_loads(body: Multibody, response: Response, *, stresses: bool = True)
     """
     hardware = body.hardware
     model = body.model
-    extra = response.extra
     n = len(response.t)
-    frame_acc = response.ag + (extra["uf_acc [m/s^2]"] if body.flexible else 0.0)
+    frame_acc = response.ag + (response["uf_acc"] if body.flexible else 0.0)
     material = hardware.gear_material
     coefficient = elastic_coefficient(material.youngs_modulus, material.poisson_ratio)
     meshes, shafts, clutches = [], [], []
@@ -269,7 +272,7 @@ def compute_loads(body: Multibody, response: Response, *, stresses: bool = True)
         on_shaft = []  # the mesh force on each driven pinion, (n, 2) in (x, z)
         chain_meshes = []
         for j, (stage, sense) in enumerate(zip(chain.stages, chain.shaft_senses)):
-            w = np.asarray(extra[f"{chain.name}_mesh{j + 1}_force [N]"], dtype=float)
+            w = np.asarray(response[f"{chain.name}_mesh{j + 1}_force"], dtype=float)
             phi = math.radians(stage.pressure_angle_deg)
             if j == 0:
                 towards = np.array([0.0, 1.0])  # pinion 1 to the rack's pitch line, above it
@@ -284,7 +287,7 @@ def compute_loads(body: Multibody, response: Response, *, stresses: bool = True)
                         f"{chain.name}_mesh{j + 1}: centre distance {distance:g} m in the model, "
                         f"expected R + rho = {expected:g} m; report this as a bug")
                 driver_radius = chain.stages[j - 1].gear_radius
-                driver_teeth = round(2.0 * driver_radius / stage.module)
+                driver_teeth = chain.wheel_teeth[j - 1]
                 driver = f"{chain.name}_wheel{j}"
             # forward tangent at the contact, s_j (y x e) in (x, z): y x (ex, ez) = (ez, -ex)
             tangent = sense * np.array([towards[1], -towards[0]])
@@ -315,17 +318,17 @@ def compute_loads(body: Multibody, response: Response, *, stresses: bool = True)
             reaction = np.outer(mass * frame_acc, [1.0, 0.0]) - applied  # Newton: m a = applied + reaction
             total_x -= reaction[:, 0]
             if j == 0 and one_way:
-                chain_sense = 1.0 if chain.sense is Sense.POSITIVE else -1.0
-                torque = chain_sense * np.asarray(extra[f"{chain.name}_clutch_torque [N m]"])
+                chain_sense = chain.sense.sign
+                torque = chain_sense * response[f"{chain.name}_clutch_torque"]
             else:
-                alpha = sense * np.asarray(extra[f"{chain.name}_alpha{j + 1} [rad/s^2]"])
+                alpha = sense * response[f"{chain.name}_alpha{j + 1}"]
                 torque = chain_meshes[j].tangential * stage.pinion_radius - stage.pinion_inertia * alpha
             shafts.append(ShaftLoad(f"{chain.name}_shaft{j + 1}", torque, reaction[:, 0], reaction[:, 1],
-                                    (stage.pinion_mass + stage.wheel_mass) * G))
+                                    stage.shaft_mass * G))
         if one_way:
-            clutches.append(ClutchLoad(f"{chain.name}_clutch", np.asarray(extra[f"{chain.name}_clutch_torque [N m]"])))
+            clutches.append(ClutchLoad(f"{chain.name}_clutch", response[f"{chain.name}_clutch_torque"]))
     if hardware.frame.kind is FrameKind.FLEXIBLE:
-        support = np.asarray(extra["support_force [N]"])
+        support = response["support_force"]
     else:
         support = total_x - float(model.body("frame").mass[0]) * frame_acc
     return Loads(response, hardware, body.gear_mesh, tuple(meshes), tuple(shafts), tuple(clutches), total_x, support)

@@ -117,9 +117,7 @@ def mesh_modes(hardware: Hardware) -> list[MeshMode]:
                 driver_inv = 1.0 / hardware.storey.mass
                 if hardware.frame.kind is FrameKind.FLEXIBLE:
                     # the pinion's bearings ride on the frame, which the rack mesh shakes too
-                    riding = hardware.frame.mass + sum(s.pinion_mass + s.wheel_mass for c in hardware.chains
-                                                       for s in c.stages)
-                    driver_inv += 1.0 / riding
+                    driver_inv += 1.0 / hardware.mass_on_frame
             else:
                 previous = chain.stages[j - 1]
                 held = previous.shaft_total_inertia - (previous.pinion_inertia if one_way and j == 1 else 0.0)
@@ -373,8 +371,7 @@ def build_spec(hardware: Hardware, settings: SolverSettings, *, idealisation: Id
     shaker.ctrllimited = False
     carried = m + frame_mass
     # What rides on the frame: the pinion side of a clutch is only as heavy as that.
-    riding = frame_mass + sum(
-        (tiny if paper else s.pinion_mass + s.wheel_mass) for c in hardware.chains for s in c.stages)
+    riding = frame_mass + sum((tiny if paper else s.shaft_mass) for c in hardware.chains for s in c.stages)
     solref = list(settings.solref)
     solimp = list(settings.solimp)
     for c, chain in enumerate(hardware.chains):
@@ -400,7 +397,7 @@ def build_spec(hardware: Hardware, settings: SolverSettings, *, idealisation: Id
                 inertia, mass = wheel_inertia, stage.wheel_mass
             else:
                 inertia = pinion_inertia + wheel_inertia
-                mass = stage.pinion_mass + stage.wheel_mass
+                mass = stage.shaft_mass
             _set_inertial(body, tiny if paper else mass, inertia)
             carried += body.mass
             body.add_joint(name=f"{chain.name}_theta{j + 1}", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0, 1, 0],

@@ -35,10 +35,10 @@ from typing import Callable, ClassVar
 import numpy as np
 from numpy.typing import ArrayLike
 
+from inerter.constants import G
 from inerter.errors import InputError, check_finite, check_positive
 
 __all__ = [
-    "G",
     "ANTISYMMETRIC_RICKER_BETA",
     "TRUNCATION_TOLERANCE",
     "GroundMotion",
@@ -51,8 +51,6 @@ __all__ = [
     "parse_motion",
 ]
 
-G: float = 9.80665
-"""Standard gravity [m/s^2 per g]."""
 
 _X2_PEAK = 3.0 - math.sqrt(6.0)
 ANTISYMMETRIC_RICKER_BETA: float = (

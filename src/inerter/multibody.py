@@ -8,10 +8,12 @@ acceleration, F1 from the constraint force the rack-pinion mesh puts on the stor
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import enum
 import functools
 import math
+from typing import NamedTuple
 
 import mujoco
 import numpy as np
@@ -19,12 +21,12 @@ import scipy.linalg
 from mujoco import rollout
 
 from inerter.errors import InputError, NumericalError
-from inerter.hardware import ClutchKind, FrameKind, GeneratorMode, Hardware, Sense
+from inerter.hardware import ClutchKind, FrameKind, GeneratorMode, Hardware
 from inerter.mjcf import (SAMPLES_PER_MESH_PERIOD, GearMesh, Idealisation, SolverSettings, choose_settings,
                           compile_model, mesh_modes)
 from inerter.motions import GroundMotion
 from inerter.reduced import default_duration
-from inerter.response import Engine, Response
+from inerter.response import Channel, Engine, Response
 
 __all__ = ["IdleRule", "Multibody", "measured_sigma", "simulate_mujoco"]
 
@@ -50,9 +52,37 @@ class IdleRule(enum.Enum):
     CLUTCH_FREE = "clutch-free"
 
 
+class IdleGenerator(NamedTuple):
+    """Where an `idle` generator sits in the model, and what it does when on."""
+
+    pinion_dof: int  # the clutch pinion's hinge
+    gear_dof: int  # gearwheel 1's hinge
+    sense: float  # +1 / -1: the chain's `Sense.sign`
+    dofs: np.ndarray  # the chain's shaft hinges, (n_stages,)
+    damping: np.ndarray  # their generator damping when on, (n_stages,) [N m s/rad]
+
+
+class Ratchet(NamedTuple):
+    """Where a ratchet clutch sits in the model."""
+
+    actuator: int  # the clutch's actuator id
+    pinion_qpos: int
+    gear_qpos: int  # gearwheel 1
+    sense: float  # +1 / -1: the chain's `Sense.sign`
+    pitch: float  # tooth pitch [rad]
+    rate: float  # clutch rate b while the pawl sits on a tooth [N m s/rad]
+    pinion_dof: int
+    gear_dof: int
+
+
 @dataclasses.dataclass(frozen=True, eq=False)
 class Multibody:
-    """A compiled model of one hardware description, with its joint addresses."""
+    """A compiled model of one hardware description, with its joint addresses.
+
+    The compiled `model` is never changed: a run that switches idle generators or ratchet
+    pawls does so on its own copy of it, so runs that share a Multibody (in threads, one
+    after the other) do not interfere.
+    """
 
     hardware: Hardware
     settings: SolverSettings
@@ -122,33 +152,29 @@ class Multibody:
         return controls
 
     @functools.cached_property
-    def idle_generators(self) -> list[tuple[int, int, float, np.ndarray, np.ndarray]]:
-        """Per chain with `idle` generators: (pinion dof, gearwheel-1 dof, sense, shaft dofs,
-        their damping [N m s/rad])."""
+    def idle_generators(self) -> list[IdleGenerator]:
+        """The chains' `idle` generators, in chain order."""
         out = []
         for chain in self.clutches:
             if chain.generator is GeneratorMode.IDLE:
                 dofs = np.array([self.dof(f"{chain.name}_theta{j + 1}") for j in range(len(chain.stages))])
                 damping = np.array([s.generator_damping for s in chain.stages])
-                sense = 1.0 if chain.sense is Sense.POSITIVE else -1.0
-                out.append((self.dof(f"{chain.name}_pinion"), self.dof(f"{chain.name}_theta1"), sense, dofs, damping))
+                sense = chain.sense.sign
+                out.append(IdleGenerator(self.dof(f"{chain.name}_pinion"), self.dof(f"{chain.name}_theta1"), sense,
+                                         dofs, damping))
         return out
 
     def gating(self, qvel: np.ndarray) -> np.ndarray:
         """Whether each idle generator is on for velocities `qvel`, (..., nv) -> (..., n_idle)."""
         on = []
-        for pinion, gear, sense, _, _ in self.idle_generators:
+        for g in self.idle_generators:
             if self.idle_rule is IdleRule.DIRECTION:
-                on.append(sense * qvel[..., pinion] < 0.0)
+                on.append(g.sense * qvel[..., g.pinion_dof] < 0.0)
             else:
-                on.append(sense * (qvel[..., pinion] - qvel[..., gear]) <= 0.0)
+                on.append(g.sense * (qvel[..., g.pinion_dof] - qvel[..., g.gear_dof]) <= 0.0)
         if not on:
             return np.zeros(np.shape(qvel)[:-1] + (0,), dtype=bool)
         return np.stack(on, axis=-1)
-
-    def gate(self, qvel: np.ndarray) -> None:
-        """Switches each idle generator by `idle_rule` (see `IdleRule`)."""
-        self._apply(self.gating(qvel))
 
     @staticmethod
     def _next_chunk(pinion_speeds: np.ndarray) -> int:
@@ -163,9 +189,15 @@ class Multibody:
         steps = np.min(np.abs(speed[closing] / rate[closing]))
         return int(np.clip(steps * 1.1 + 4, 16, 512))
 
-    def _apply(self, on: np.ndarray) -> None:
-        for flag, (_, _, _, dofs, damping) in zip(on, self.idle_generators):
-            self.model.dof_damping[dofs] = damping if flag else 0.0
+    def _apply(self, model: mujoco.MjModel, on: np.ndarray) -> None:
+        """Switches the idle generators of a run's `model` (a copy of `self.model`)."""
+        for flag, g in zip(on, self.idle_generators):
+            model.dof_damping[g.dofs] = g.damping if flag else 0.0
+
+    def run_model(self) -> mujoco.MjModel:
+        """The MjModel a run steps and switches: `self.model` itself where nothing is
+        switched, else a copy of it of its own."""
+        return copy.copy(self.model) if (self.idle_generators or self.ratchets) else self.model
 
     def step(self, motion: GroundMotion, n_steps: int, data: mujoco.MjData | None = None) -> np.ndarray:
         """The states after each of `n_steps` steps from rest, (n_steps, nstate).
@@ -182,7 +214,7 @@ class Multibody:
         data = mujoco.MjData(self.model) if data is None else data
         switching = None
         if self.idle_generators or self.ratchets:
-            states, switching = self._step_switched(motion, n_steps, data)
+            states, switching = self._step_switched(motion, n_steps, data, self.run_model())
             state = states[None]
         else:
             state, _ = rollout.rollout(self.model, data, self.initial_state(), self.controls(motion, n_steps)[None])
@@ -190,23 +222,23 @@ class Multibody:
         return state[0], switching
 
     @functools.cached_property
-    def ratchets(self) -> list[tuple[int, int, int, float, float, float, int, int]]:
-        """Per ratchet clutch: (actuator id, pinion qpos, gearwheel-1 qpos, sense, tooth
-        pitch [rad], clutch rate b [N m s/rad], pinion dof, gearwheel-1 dof)."""
+    def ratchets(self) -> list[Ratchet]:
+        """The chains' ratchet clutches, in chain order."""
         out = []
         for chain in self.clutches:
             if chain.ratchet_teeth is not None:
                 act = self.model.actuator(f"{chain.name}_clutch").id
-                sense = 1.0 if chain.sense is Sense.POSITIVE else -1.0
-                out.append((act, self.qpos(f"{chain.name}_pinion"), self.qpos(f"{chain.name}_theta1"), sense,
-                            2.0 * math.pi / chain.ratchet_teeth, float(self.model.actuator_biasprm[act, 2]),
-                            self.dof(f"{chain.name}_pinion"), self.dof(f"{chain.name}_theta1")))
+                sense = chain.sense.sign
+                out.append(Ratchet(act, self.qpos(f"{chain.name}_pinion"), self.qpos(f"{chain.name}_theta1"), sense,
+                                   2.0 * math.pi / chain.ratchet_teeth, float(self.model.actuator_biasprm[act, 2]),
+                                   self.dof(f"{chain.name}_pinion"), self.dof(f"{chain.name}_theta1")))
         return out
 
-    def _seat(self, seated: list[bool]) -> None:
-        """Lets each ratchet's clutch act only while its pawl sits on a tooth."""
-        for flag, (act, _, _, _, _, rate, _, _) in zip(seated, self.ratchets):
-            self.model.actuator_biasprm[act, 2] = rate if flag else 0.0
+    def _seat(self, model: mujoco.MjModel, seated: list[bool]) -> None:
+        """Lets each ratchet's clutch act only while its pawl sits on a tooth (in a run's
+        `model`, a copy of `self.model`)."""
+        for flag, r in zip(seated, self.ratchets):
+            model.actuator_biasprm[r.actuator, 2] = r.rate if flag else 0.0
 
     def _check(self, data: mujoco.MjData, states: np.ndarray) -> None:
         """Raises NumericalError if MuJoCo warned or the states are not finite."""
@@ -221,7 +253,7 @@ class Multibody:
                 f"the multibody state is not finite; lower the timestep (now {self.model.opt.timestep:g} s)"
             )
 
-    def _step_switched(self, motion: GroundMotion, n_steps: int, data: mujoco.MjData):
+    def _step_switched(self, motion: GroundMotion, n_steps: int, data: mujoco.MjData, model: mujoco.MjModel):
         """Steps with idle generators and ratchet pawls decided on the state at the start of
         every step.
 
@@ -236,7 +268,6 @@ class Multibody:
         teeth down to the lowest c reached; when the pinion catches up it drops on the first
         tooth above that, so engagement lags by up to one tooth.
         """
-        model = self.model
         controls = self.controls(motion, n_steps)
         states = np.empty((n_steps, mujoco.mj_stateSize(model, _STATE)))
         state = self.initial_state()
@@ -248,11 +279,11 @@ class Multibody:
         seated_log = np.empty((n_steps, len(pawls)), dtype=bool)
         k = 0
         chunk = 64
-        pinions = [g[0] for g in self.idle_generators]
+        pinions = [g.pinion_dof for g in self.idle_generators]
         runner = rollout.Rollout(nthread=0)  # one for all chunks
         while k < n_steps:
-            self._apply(on)
-            self._seat([p[0] for p in pawls])
+            self._apply(model, on)
+            self._seat(model, [p[0] for p in pawls])
             m = min(chunk, n_steps - k)
             out, _ = runner.rollout(model, data, state, controls[k:k + m][None])
             out = out[0]
@@ -278,15 +309,13 @@ class Multibody:
             if self.ratchets:  # a call costs little, a cut chunk is run twice: keep them short
                 chunk = min(chunk, self._next_pawl_chunk(out[max(j - 2, 0):j], pawls, h=model.opt.timestep))
         runner.close()
-        self._apply(on)
-        self._seat([p[0] for p in pawls])
         # Harvest per step: c (w_start^2 + w_end^2) h / 2 with that step's generators.
         h = model.opt.timestep
         start = np.vstack([self.initial_state()[None, vel], states[:-1, vel]])
         end = states[:, vel]
         harvest = []
-        for i, (_, _, _, dofs, damping) in enumerate(self.idle_generators):
-            piece = 0.5 * h * ((start[:, dofs] ** 2 + end[:, dofs] ** 2) @ damping)
+        for i, g in enumerate(self.idle_generators):
+            piece = 0.5 * h * ((start[:, g.dofs] ** 2 + end[:, g.dofs] ** 2) @ g.damping)
             harvest.append(np.cumsum(np.where(gates[:, i], piece, 0.0)))
         return states, Switching(np.array(harvest), gates, seated_log)
 
@@ -298,15 +327,15 @@ class Multibody:
             return 32
         nq = self.model.nq
         steps = [512.0]
-        for (_, pinion, gear, sense, pitch, _, p_dof, g_dof), (seated, lock, low) in zip(self.ratchets, pawls):
-            slip = sense * (last[:, 1 + nq + p_dof] - last[:, 1 + nq + g_dof])
+        for r, (seated, lock, low) in zip(self.ratchets, pawls):
+            slip = r.sense * (last[:, 1 + nq + r.pinion_dof] - last[:, 1 + nq + r.gear_dof])
             if seated:
                 rate = slip[1] - slip[0]
                 if slip[1] * rate < 0.0:
                     steps.append(abs(slip[1] / rate))
             else:
-                c = sense * (last[1, 1 + pinion] - last[1, 1 + gear])
-                tooth = lock + pitch * (np.floor((min(low, c) - lock) / pitch) + 1.0)
+                c = r.sense * (last[1, 1 + r.pinion_qpos] - last[1, 1 + r.gear_qpos])
+                tooth = lock + r.pitch * (np.floor((min(low, c) - lock) / r.pitch) + 1.0)
                 if slip[1] > 0.0:
                     steps.append((tooth - c) / (slip[1] * h))
         return int(np.clip(min(steps) * 1.1 + 4, 16, 128))
@@ -320,9 +349,9 @@ class Multibody:
     def _pawl_track(qpos: np.ndarray, ratchet, pawl):
         """For the chunk's states (m, nq): whether the pawl would sit on a tooth after each,
         with its state held from the chunk's start, and the (lock, lowest) after row r."""
-        _, pinion, gear, sense, pitch, _, _, _ = ratchet
+        pitch = ratchet.pitch
         seated, lock, low = pawl
-        c = sense * (qpos[:, pinion] - qpos[:, gear])
+        c = ratchet.sense * (qpos[:, ratchet.pinion_qpos] - qpos[:, ratchet.gear_qpos])
         tolerance = 1e-9 * pitch
         if seated:
             locks = np.maximum.accumulate(np.maximum(c, lock))
@@ -395,7 +424,7 @@ def simulate_mujoco(
 def _outputs(body: Multibody, motion: GroundMotion, states: np.ndarray, stride: int,
              switching: "Switching | None" = None) -> Response:
     """Measures the outputs at every `stride`-th state (and at t = 0)."""
-    model = body.model
+    model = body.run_model()  # switched below, sample by sample, as during the steps
     data = mujoco.MjData(model)
     samples = np.vstack([body.initial_state()[None], states[stride - 1::stride]])
     n = len(samples)
@@ -421,9 +450,9 @@ def _outputs(body: Multibody, motion: GroundMotion, states: np.ndarray, stride: 
     for k in range(n):
         mujoco.mj_setState(model, data, samples[k], _STATE)
         data.ctrl[0] = ctrl[k]
-        body._apply(gates[k])
+        body._apply(model, gates[k])
         if body.ratchets:
-            body._seat(seated[k])
+            body._seat(model, seated[k])
         damping_used[k] = model.dof_damping
         mujoco.mj_forward(model, data)
         acc[k] = data.qacc
@@ -438,45 +467,58 @@ def _outputs(body: Multibody, motion: GroundMotion, states: np.ndarray, stride: 
             raise NumericalError("the constraint rows are not the meshes' equalities first; report this as a bug")
     teeth = _tooth_forces(body, eq_force, ten_length, ten_velocity)
     if body.gear_mesh is GearMesh.COMPLIANT:  # the rack meshes' springs push the storey back
-        f1 = sum(teeth[f"{chain.name}_mesh1_force [N]"] for chain in body.hardware.chains) + np.zeros(n)
+        f1 = sum(teeth[f"{chain.name}_mesh1_force"] for chain in body.hardware.chains) + np.zeros(n)
     else:
         f1 = -qfrc[:, u]  # eq 24/35: the mesh force the storey pushes into the chains
     violation = float(np.max(np.abs(positions))) if n_eq else 0.0
     hardware = body.hardware
     u_pos = qpos[:, body.qpos("u")]
-    extra: dict[str, np.ndarray] = {}
+    extra: list[Channel] = []
+
+    def add(name: str, unit: str, description: str, values: np.ndarray) -> None:
+        extra.append(Channel(name, unit, description, values))
+
     if body.flexible:
         uf = qpos[:, body.qpos("uf")]
         uf_rate = qvel[:, body.dof("uf")]
-        extra["uf [m]"] = uf
-        extra["uf_rate [m/s]"] = uf_rate
-        extra["uf_acc [m/s^2]"] = acc[:, body.dof("uf")]
-        extra["support_force [N]"] = hardware.frame.stiffness * uf + hardware.frame.damping * uf_rate
+        add("uf", "m", "frame deflection (the support's travel relative to the ground)", uf)
+        add("uf_rate", "m/s", "uf', the frame's deflection rate", uf_rate)
+        add("uf_acc", "m/s^2", "uf'', the frame's deflection acceleration", acc[:, body.dof("uf")])
+        add("support_force", "N", "kf uf + cf uf', the force in the frame (eq 33)",
+            hardware.frame.stiffness * uf + hardware.frame.damping * uf_rate)
     for name in body.shaft_joints:
-        extra[f"{name} [rad]"] = qpos[:, body.qpos(name)]
-        extra[f"{name.replace('theta', 'omega')} [rad/s]"] = qvel[:, body.dof(name)]
-        extra[f"{name.replace('theta', 'alpha')} [rad/s^2]"] = acc[:, body.dof(name)]
-    extra.update(teeth)
+        add(name, "rad", f"angle of shaft {name}", qpos[:, body.qpos(name)])
+        add(name.replace("theta", "omega"), "rad/s", f"angular speed of shaft {name}", qvel[:, body.dof(name)])
+        add(name.replace("theta", "alpha"), "rad/s^2", f"angular acceleration of shaft {name}", acc[:, body.dof(name)])
+    for name, force in teeth.items():
+        add(name, "N", "tangential tooth force at the pitch point of mesh " + name.removesuffix("_force")
+            + ", positive when the driver pushes the driven pinion the way it turns for u' > 0", force)
     for chain in body.clutches:
-        sense = 1.0 if chain.sense is Sense.POSITIVE else -1.0
+        sense = chain.sense.sign
         # Torque the pinion passes to gearwheel 1, positive in the chain's sense (>= 0).
         torque = -sense * clutch_force[:, model.actuator(f"{chain.name}_clutch").id]
-        extra[f"{chain.name}_pinion [rad]"] = qpos[:, body.qpos(f"{chain.name}_pinion")]
-        extra[f"{chain.name}_pinion_omega [rad/s]"] = qvel[:, body.dof(f"{chain.name}_pinion")]
-        extra[f"{chain.name}_pinion_alpha [rad/s^2]"] = acc[:, body.dof(f"{chain.name}_pinion")]
-        extra[f"{chain.name}_clutch_torque [N m]"] = torque
-        extra[f"{chain.name}_engaged [-]"] = (torque > 0.0).astype(float)
+        c = chain.name
+        add(f"{c}_pinion", "rad", f"angle of the clutch pinion of chain {c}", qpos[:, body.qpos(f"{c}_pinion")])
+        add(f"{c}_pinion_omega", "rad/s", f"angular speed of the clutch pinion of chain {c}",
+            qvel[:, body.dof(f"{c}_pinion")])
+        add(f"{c}_pinion_alpha", "rad/s^2", f"angular acceleration of the clutch pinion of chain {c}",
+            acc[:, body.dof(f"{c}_pinion")])
+        add(f"{c}_clutch_torque", "N m", f"torque the pinion passes to gearwheel 1 of chain {c}, in its sense",
+            torque)
+        add(f"{c}_engaged", "-", f"1 where the clutch of chain {c} transmits torque, else 0",
+            (torque > 0.0).astype(float))
         if chain.generator is not GeneratorMode.NONE:
-            dofs = [body.dof(f"{chain.name}_theta{j + 1}") for j in range(len(chain.stages))]
+            dofs = [body.dof(f"{c}_theta{j + 1}") for j in range(len(chain.stages))]
             power = np.sum(damping_used[:, dofs] * qvel[:, dofs] ** 2, axis=1)
-            extra[f"{chain.name}_generator_on [-]"] = (damping_used[:, dofs[-1]] > 0.0).astype(float)
-            extra[f"{chain.name}_generator_power [W]"] = power
+            add(f"{c}_generator_on", "-", f"1 where the generator of chain {c} is on, else 0",
+                (damping_used[:, dofs[-1]] > 0.0).astype(float))
+            add(f"{c}_generator_power", "W", f"power the generator of chain {c} takes from its flywheel", power)
             if chain.generator is GeneratorMode.IDLE:
-                i = [c for c in body.clutches if c.generator is GeneratorMode.IDLE].index(chain)
+                i = [x for x in body.clutches if x.generator is GeneratorMode.IDLE].index(chain)
                 energy = np.r_[0.0, switching.harvest[i][stride - 1::stride]]
             else:
                 energy = _cumulative_trapezoid(power, t)
-            extra[f"{chain.name}_harvested_energy [J]"] = energy
+            add(f"{c}_harvested_energy", "J", f"energy the generator of chain {c} has taken", energy)
     scale = max(float(np.max(np.abs(u_pos))), 1e-300)
     radius = min((s.pinion_radius for c in hardware.chains for s in c.stages), default=1.0)
     if violation * radius / scale > MESH_TOLERANCE and violation > 0.0:
@@ -488,13 +530,13 @@ def _outputs(body: Multibody, motion: GroundMotion, states: np.ndarray, stride: 
         t=t, u=u_pos, v=qvel[:, u], a=acc[:, u], ag=acc[:, base], frame_force=f1,
         model=f"multibody ({body.idealisation.value} masses, {body.gear_mesh.value} meshes, {body.settings.integrator.value}, "
               f"h = {model.opt.timestep:g} s)",
-        engine=Engine.MUJOCO, hardware=hardware.name, motion=motion.label, extra=extra,
+        engine=Engine.MUJOCO, hardware=hardware, motion=motion.label, extra=tuple(extra),
     )
 
 
 def _tooth_forces(body: Multibody, eq_force: np.ndarray, ten_length: np.ndarray,
                   ten_velocity: np.ndarray) -> dict[str, np.ndarray]:
-    """`<chain>_mesh<j>_force [N]` per mesh: the tangential tooth force W_t at the pitch
+    """`<chain>_mesh<j>_force` [N] per mesh: the tangential tooth force W_t at the pitch
     point, positive when the driver (the rack, or gearwheel j-1) pushes the driven pinion j
     the way it turns for u' > 0, from the mesh's constraint force f (rigid) or its spring
     (compliant: W_t = k delta + c delta', delta the tendon `<chain>_mesh<j>`).
@@ -521,7 +563,7 @@ def _tooth_forces(body: Multibody, eq_force: np.ndarray, ten_length: np.ndarray,
                     force = -f
                 else:
                     force = f / stage.pinion_radius
-            out[f"{name}_force [N]"] = force
+            out[f"{name}_force"] = force
     return out
 
 

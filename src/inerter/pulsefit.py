@@ -39,8 +39,9 @@ from scipy.optimize import least_squares
 from scipy.signal import fftconvolve
 
 from inerter.errors import InputError
-from inerter.motions import G, AntisymmetricRickerPulse, Record, RickerPulse
-from inerter.response import write_atomically
+from inerter.constants import G
+from inerter.motions import AntisymmetricRickerPulse, Record, RickerPulse
+from inerter.io import write_atomically, write_table
 
 __all__ = [
     "PulseKind",
@@ -515,18 +516,12 @@ def fig5(
     axes[-1].set_xlabel("time [s]")
     _save_png(fig, out / "fig5.png")
 
-    lines = [
-        "# Fig. 5 pulse fits (Makris & Kampas 2016, eq 29/30); units: ap [m/s^2], Tp [s], "
-        "t0 [s], residual [-] = ||a - fit|| / ||a||; fit = polarity * wavelet(ap, Tp, t0)",
-        "record,kind,polarity,ap,Tp,t0,residual",
-    ]
-    for name, fit in fits.items():
-        cell = name.replace('"', '""')
-        cell = f'"{cell}"' if any(ch in cell for ch in ',"\n') else cell
-        lines.append(
-            f"{cell},{fit.kind.value},{fit.polarity:d},{fit.ap:.6g},{fit.Tp:.6g},"
-            f"{fit.t0:.6g},{fit.residual:.6g}"
-        )
-    with write_atomically(out / "fig5.csv") as handle:
-        handle.write("\n".join(lines) + "\n")
+    columns = {"record": list(fits), "kind": [f.kind.value for f in fits.values()],
+               "polarity": [float(f.polarity) for f in fits.values()], "ap": [f.ap for f in fits.values()],
+               "Tp": [f.Tp for f in fits.values()], "t0": [f.t0 for f in fits.values()],
+               "residual": [f.residual for f in fits.values()]}
+    write_table(out / "fig5.csv", columns,
+                dict(record="-", kind="-", polarity="-", ap="m/s^2", Tp="s", t0="s", residual="-"),
+                comments=["Fig. 5 pulse fits (Makris & Kampas 2016, eq 29/30): fit = polarity * wavelet(ap, Tp, t0); "
+                          "residual = ||a - fit|| / ||a||"])
     return fits

@@ -63,8 +63,11 @@ def blueprint(hardware: Hardware) -> rrb.Blueprint:
                                         column_shares=[3, 2]), collapse_panels=True)
 
 
-def record(response: Response, hardware: Hardware, path: str | pathlib.Path, *, fps: float = DEFAULT_FPS) -> None:
-    """Writes `response` (of the mujoco engine, for `hardware`) as a Rerun recording at `path`."""
+def record(response: Response, path: str | pathlib.Path, *, fps: float = DEFAULT_FPS) -> None:
+    """Writes `response` (of the mujoco engine) as a Rerun recording at `path` [.rrd]: the
+    mechanism of its hardware in 3D, turning as it turned, and its channels as plots;
+    `fps` frames per simulated second."""
+    hardware = response.hardware
     if response.engine is not Engine.MUJOCO:
         raise InputError("rerun: recordings show the multibody model; use --engine mujoco")
     if not (math.isfinite(fps) and fps > 0):
@@ -103,11 +106,11 @@ def record(response: Response, hardware: Hardware, path: str | pathlib.Path, *, 
             rec.log(f"{pinion_parent}/pinion", rr.Transform3D(translation=[0, -0.5 * stage.face_width, 0]), static=True)
             rec.log(f"{pinion_parent}/pinion/mesh", _mesh(meshes[f"{chain.name}_pinion{j + 1}"], [0.85, 0.65, 0.25]),
                     static=True)
-            angle = response.extra[f"{chain.name}_theta{j + 1} [rad]"][frames]
+            angle = response[f"{chain.name}_theta{j + 1}"][frames]
             rec.send_columns(shaft, indexes=[times], columns=rr.Transform3D.columns(
                 translation=np.tile(pos, (len(frames), 1)), quaternion=_quaternions(angle)))
             if j == 0 and chain.clutch is ClutchKind.ONE_WAY:
-                angle = response.extra[f"{chain.name}_pinion [rad]"][frames]
+                angle = response[f"{chain.name}_pinion"][frames]
                 rec.send_columns(f"world/frame/{chain.name}_input", indexes=[times], columns=rr.Transform3D.columns(
                     translation=np.tile(pos, (len(frames), 1)), quaternion=_quaternions(angle)))
 
@@ -115,14 +118,14 @@ def record(response: Response, hardware: Hardware, path: str | pathlib.Path, *, 
     storey_z = rest["storey"][2]
     rec.send_columns("world/storey", indexes=[times], columns=rr.Transform3D.columns(
         translation=np.c_[response.u[frames], np.zeros(len(frames)), np.full(len(frames), storey_z)]))
-    uf = response.extra.get("uf [m]", np.zeros(len(response.t)))[frames]
+    uf = (response["uf"] if "uf" in response else np.zeros(len(response.t)))[frames]
     rec.send_columns("world/frame", indexes=[times], columns=rr.Transform3D.columns(
         translation=np.c_[uf, np.zeros(len(frames)), np.full(len(frames), frame_z)]))
 
     # Time series.
     series = {"plots/u": response.u, "plots/total_acc": response.total_acc, "plots/frame_force": response.frame_force}
-    for name, values in response.extra.items():
-        key = name.split(" [")[0]
+    for channel in response.extra:
+        key, values = channel.name, channel.values
         if "_omega" in key:
             series[f"plots/shaft_speed/{key}"] = values
         elif key.endswith("_clutch_torque"):

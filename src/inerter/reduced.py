@@ -39,7 +39,7 @@ from inerter.exact import (StateSpace, Switched, _linear_cases, _switched_cases,
                            modal, peak_substeps, propagate_linear, propagate_switched, start_switched, substeps)
 from inerter.hardware import Configuration, FrameKind, Hardware
 from inerter.motions import GroundMotion, Record
-from inerter.response import Engine, Response
+from inerter.response import Channel, Engine, Response
 
 __all__ = [
     "Case",
@@ -96,6 +96,11 @@ class ReducedModel(enum.Enum):
     @property
     def is_damper(self) -> bool:
         return self in (ReducedModel.DAMPER, ReducedModel.MAXWELL)
+
+    @property
+    def flexible(self) -> bool:
+        """An inerter on the flexible frame (eqs 38-43, 52-53): the states [u, u', uf, w']."""
+        return self in (ReducedModel.FLEXIBLE, ReducedModel.FLEXIBLE_PAIR)
 
 
 def default_model(hardware: Hardware) -> ReducedModel:
@@ -520,6 +525,19 @@ def _after_event(system: _System, t: float, y: np.ndarray, *, zero_v: bool, zero
     return engaged, directions
 
 
+def _channels(model: ReducedModel, f1_rate: np.ndarray | None, harvested: np.ndarray | None) -> tuple[Channel, ...]:
+    """The reduced engine's further channels: F1' [N/s] on a flexible frame, the energy [J]
+    a ratcheted pair's free chains leave behind (harvested by their generators)."""
+    out = []
+    if f1_rate is not None:
+        out.append(Channel("F1_rate", "N/s", "F1', the rate of the frame force (it jumps where ag does, eq 38)",
+                           f1_rate))
+    if harvested is not None:
+        out.append(Channel("harvested_energy", "J", "energy of the chains' flywheels when they disengage, summed",
+                           harvested))
+    return tuple(out)
+
+
 def simulate_reduced(
     hardware: Hardware,
     motion: GroundMotion,
@@ -564,14 +582,10 @@ def simulate_reduced(
     ag = np.asarray(motion.acceleration(t_out), dtype=float)
     if not np.all(np.isfinite(states)):
         raise NumericalError(f"{model.equations}: the response is not finite; check the hardware and motion")
-    extra = {}
-    if model in (ReducedModel.FLEXIBLE, ReducedModel.FLEXIBLE_PAIR):
-        extra["F1_rate [N/s]"] = states[:, 3] * m
-    if system.switching:
-        extra["harvested_energy [J]"] = harvested * m
+    extra = _channels(model, states[:, 3] * m if model.flexible else None, harvested * m if system.switching else None)
     return Response(
         t=t_out, u=u, v=v, a=a, ag=ag, frame_force=f * m,
-        model=model.equations, engine=Engine.REDUCED, hardware=hardware.name, motion=motion.label,
+        model=model.equations, engine=Engine.REDUCED, hardware=hardware, motion=motion.label,
         damper_force=f * m if model.is_damper else None,
         engaged=engaged if system.switching else None,
         switches=switches, extra=extra,
@@ -781,14 +795,10 @@ def _response_exact(hardware: Hardware, motion: GroundMotion, model: ReducedMode
         raise NumericalError(f"{model.equations}: the response is not finite; check the hardware and motion")
     m = hardware.storey.mass
     f = out[:, 4] * m
-    extra = {}
-    if model in (ReducedModel.FLEXIBLE, ReducedModel.FLEXIBLE_PAIR):
-        extra["F1_rate [N/s]"] = out[:, 5] * m
-    if engaged is not None:
-        extra["harvested_energy [J]"] = harvested * m
+    extra = _channels(model, out[:, 5] * m if model.flexible else None, harvested * m if engaged is not None else None)
     return Response(
         t=t_out, u=out[:, 0], v=out[:, 1], a=out[:, 2], ag=np.asarray(motion.acceleration(t_out), dtype=float),
-        frame_force=f, model=model.equations, engine=Engine.REDUCED, hardware=hardware.name, motion=motion.label,
+        frame_force=f, model=model.equations, engine=Engine.REDUCED, hardware=hardware, motion=motion.label,
         damper_force=f if model.is_damper else None, engaged=engaged, switches=switches, extra=extra,
     )
 
@@ -1050,6 +1060,6 @@ def simulate_frequency_domain(
     return Response(
         t=t, u=u, v=v, a=a, ag=ag_full[:n], frame_force=f,
         model=model.frequency_equations,
-        engine=Engine.REDUCED, hardware=hardware.name, motion=motion.label,
+        engine=Engine.REDUCED, hardware=hardware, motion=motion.label,
         damper_force=f if model.is_damper else None,
     )

@@ -1,4 +1,11 @@
-"""One result type for every engine: time histories of a storey with its device."""
+"""One result type for every engine: time histories of a storey with its device.
+
+A `Response` holds named channels with units: `r["u"]`, `r["uf"]`, and `r.channels` lists
+each one's name, unit and description. The hardware it came from travels with it.
+`r.to_csv(path)` writes it in the project's CSV convention (`inerter.io`), with the
+hardware file and the run's description in the comment lines, and `read_response(path)`
+gives back an equal Response, every number to the bit.
+"""
 
 from __future__ import annotations
 
@@ -6,13 +13,14 @@ import dataclasses
 import enum
 import json
 import os
-import pathlib
-import tempfile
-from collections.abc import Mapping
 
 import numpy as np
 
-__all__ = ["Engine", "Response", "write_atomically"]
+from inerter.errors import InputError
+from inerter.hardware import Hardware, parse_hardware, to_toml
+from inerter.io import read_table, write_table
+
+__all__ = ["Channel", "Engine", "Response", "read_response"]
 
 
 class Engine(enum.Enum):
@@ -20,6 +28,40 @@ class Engine(enum.Enum):
 
     REDUCED = "reduced"  # the paper's reduced equations
     MUJOCO = "mujoco"  # the multibody model
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class Channel:
+    """One named time history.
+
+    Attributes:
+        name: its name, as `Response[name]` and the CSV column take it.
+        unit: SI unit ('-' for a dimensionless or 0/1 channel).
+        description: what it is, in words.
+        values: the samples, (n,) in `unit`.
+    """
+
+    name: str
+    unit: str
+    description: str
+    values: np.ndarray
+
+
+# The channels every response has (and two that some have), in CSV order.
+CORE: dict[str, tuple[str, str]] = {
+    "t": ("s", "time"),
+    "u": ("m", "storey displacement relative to the ground"),
+    "v": ("m/s", "u', storey velocity relative to the ground"),
+    "a": ("m/s^2", "u'', storey acceleration relative to the ground"),
+    "ag": ("m/s^2", "ground acceleration"),
+    "total_acc": ("m/s^2", "u'' + ag, absolute storey acceleration"),
+    "frame_force": ("N", "F1, the force the device transfers to its support, positive when it resists "
+                         "positive u'' (eqs 24, 33, 44)"),
+    "damper_force": ("N", "Fd, the force of a damper model"),
+    "engaged": ("-", "1 where a chain of a ratcheted pair is engaged (eps = 1 of eq 26), else 0"),
+}
+_META = "response: "
+_HARDWARE = "hardware | "
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -36,12 +78,12 @@ class Response:
             support, positive when it resists positive u'' (eq 24, 33, 44) [N].
         model: which equations produced it, e.g. "eq 15".
         engine: the engine that computed it.
-        hardware: name of the hardware description.
+        hardware: the hardware it describes.
         motion: label of the ground motion.
         damper_force: Fd of a damper model [N], else None.
         engaged: for a ratcheted pair, True where a chain is engaged (eps = 1), else None.
         switches: number of engagement changes (and force restarts) located as events.
-        extra: further named channels of shape (n,) (unit in the name, e.g. "F1_rate [N/s]").
+        extra: the engine's further channels (e.g. the multibody model's shaft angles).
     """
 
     t: np.ndarray
@@ -52,12 +94,12 @@ class Response:
     frame_force: np.ndarray
     model: str
     engine: Engine
-    hardware: str
+    hardware: Hardware
     motion: str
     damper_force: np.ndarray | None = None
     engaged: np.ndarray | None = None
     switches: int = 0
-    extra: Mapping[str, np.ndarray] = dataclasses.field(default_factory=dict)
+    extra: tuple[Channel, ...] = ()
 
     def __post_init__(self) -> None:
         n = len(self.t)
@@ -65,11 +107,44 @@ class Response:
             value = getattr(self, name)
             if value is not None and np.shape(value) != (n,):
                 raise ValueError(f"Response.{name}: shape {np.shape(value)}, expected ({n},)")
+        seen = set(CORE)
+        for channel in self.extra:
+            if np.shape(channel.values) != (n,):
+                raise ValueError(f"Response channel {channel.name}: shape {np.shape(channel.values)}, expected ({n},)")
+            if channel.name in seen:
+                raise ValueError(f"Response channel {channel.name}: named twice")
+            seen.add(channel.name)
+        object.__setattr__(self, "extra", tuple(self.extra))
 
     @property
     def total_acc(self) -> np.ndarray:
         """Absolute acceleration u'' + ag [m/s^2], (n,)."""
         return self.a + self.ag
+
+    @property
+    def channels(self) -> tuple[Channel, ...]:
+        """Every channel, in CSV order: the core ones, then the engine's `extra`."""
+        core = []
+        for name, (unit, description) in CORE.items():
+            values = getattr(self, name)
+            if values is not None:
+                core.append(Channel(name, unit, description,
+                                    values.astype(float) if name == "engaged" else values))
+        return tuple(core) + self.extra
+
+    def channel(self, name: str) -> Channel:
+        """The channel called `name`; KeyError listing the names if there is none."""
+        for channel in self.channels:
+            if channel.name == name:
+                return channel
+        raise KeyError(f"{name!r}: this response has the channels {', '.join(c.name for c in self.channels)}")
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        """The samples of channel `name`, (n,) in its unit (`channel(name).unit`)."""
+        return self.channel(name).values
+
+    def __contains__(self, name: str) -> bool:
+        return any(channel.name == name for channel in self.channels)
 
     def peaks(self) -> dict[str, float]:
         """Peak absolute values over the samples, in SI units."""
@@ -84,68 +159,44 @@ class Response:
         return out
 
     def columns(self) -> dict[str, np.ndarray]:
-        """The CSV columns by header (SI units)."""
-        cols = {
-            "t": self.t,
-            "u": self.u,
-            "v": self.v,
-            "a": self.a,
-            "ag": self.ag,
-            "total_acc": self.total_acc,
-            "frame_force": self.frame_force,
-        }
-        if self.damper_force is not None:
-            cols["damper_force"] = self.damper_force
-        if self.engaged is not None:
-            cols["engaged"] = self.engaged.astype(float)
-        for name, value in self.extra.items():
-            cols[name.split(" [")[0]] = value
-        return cols
+        """The CSV columns by name (SI units: `channel(name).unit`)."""
+        return {channel.name: channel.values for channel in self.channels}
 
     def to_csv(self, path: str | os.PathLike[str]) -> None:
-        """Writes the columns as CSV (header row; units in the comment line above it)."""
-        cols = self.columns()
-        units = {"t": "s", "u": "m", "v": "m/s", "a": "m/s^2", "ag": "m/s^2", "total_acc": "m/s^2",
-                 "frame_force": "N", "damper_force": "N", "engaged": "-"}
-        for name in self.extra:
-            if " [" in name:
-                units[name.split(" [")[0]] = name.split(" [")[1].rstrip("]")
-        head = (
-            f"# inerter {self.engine.value} engine, {self.model}; hardware {self.hardware}; "
-            f"motion {self.motion}\n# units: " + ", ".join(f"{k} [{units.get(k, '?')}]" for k in cols) + "\n"
-        )
-        table = np.column_stack(list(cols.values()))
-        with write_atomically(path) as handle:
-            handle.write(head + ",".join(cols) + "\n")
-            np.savetxt(handle, table, delimiter=",", fmt="%.10g")
+        """Writes every channel as a CSV table (`inerter.io`), with the run's description
+        and the hardware file in the comment lines: `read_response` reads it back."""
+        channels = self.channels
+        meta = dict(engine=self.engine.value, model=self.model, motion=self.motion, switches=self.switches,
+                    descriptions={c.name: c.description for c in self.extra})
+        comments = [f"inerter {self.engine.value} engine, {self.model}; hardware {self.hardware.name}; "
+                    f"motion {self.motion}", _META + json.dumps(meta)]
+        comments += [_HARDWARE + line for line in to_toml(self.hardware).splitlines()]
+        write_table(path, {c.name: c.values for c in channels}, {c.name: c.unit for c in channels},
+                    comments=comments)
 
     def to_json(self) -> str:
         """The peaks as JSON."""
         return json.dumps(self.peaks())
 
 
-class write_atomically:  # noqa: N801 (used as a context manager, like open)
-    """Opens a temporary file beside `path`; renames it to `path` only on success.
-
-    So a failure half-way leaves no partial output.
-    """
-
-    def __init__(self, path: str | os.PathLike[str], mode: str = "w") -> None:
-        self.path = pathlib.Path(path)
-        self.mode = mode
-
-    def __enter__(self):
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        fd, self.tmp = tempfile.mkstemp(dir=self.path.parent, prefix=f".{self.path.name}.", suffix=".tmp")
-        self.handle = os.fdopen(fd, self.mode)
-        return self.handle
-
-    def __exit__(self, kind, value, traceback) -> None:
-        self.handle.close()
-        if kind is None:
-            umask = os.umask(0)
-            os.umask(umask)
-            os.chmod(self.tmp, 0o666 & ~umask)  # as open() would have made it
-            os.replace(self.tmp, self.path)
-        else:
-            os.unlink(self.tmp)
+def read_response(path: str | os.PathLike[str]) -> Response:
+    """The Response that `Response.to_csv` wrote to `path`, equal to it to the bit."""
+    table = read_table(path)
+    meta = next((c[len(_META):] for c in table.comments if c.startswith(_META)), None)
+    if meta is None:
+        raise InputError(f"{path}: not a response written by inerter (no '# {_META.strip()}' line)")
+    meta = json.loads(meta)
+    toml = "\n".join(c[len(_HARDWARE):] for c in table.comments if c.startswith(_HARDWARE))
+    hardware = parse_hardware(toml + "\n", source=str(path))
+    cols = table.columns
+    missing = [name for name in ("t", "u", "v", "a", "ag", "frame_force") if name not in cols]
+    if missing:
+        raise InputError(f"{path}: the response has no column {missing[0]!r}")
+    extra = tuple(Channel(name, table.units[name], meta["descriptions"].get(name, ""), np.asarray(values))
+                  for name, values in cols.items() if name not in CORE)
+    return Response(
+        t=cols["t"], u=cols["u"], v=cols["v"], a=cols["a"], ag=cols["ag"], frame_force=cols["frame_force"],
+        model=meta["model"], engine=Engine(meta["engine"]), hardware=hardware, motion=meta["motion"],
+        damper_force=cols.get("damper_force"),
+        engaged=cols["engaged"].astype(bool) if "engaged" in cols else None,
+        switches=int(meta["switches"]), extra=extra)

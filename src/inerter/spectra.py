@@ -23,7 +23,8 @@ import numpy as np
 from scipy.spatial import ConvexHull, QhullError
 from tqdm import tqdm
 
-from inerter.design import DEFAULT_BRAKING_RATIO, STANDARD_GRAVITY, at_period, design
+from inerter.constants import G
+from inerter.design import DEFAULT_BRAKING_RATIO, at_period, design
 from inerter.errors import InputError, check_nonnegative, check_positive
 from inerter.hardware import GeneratorMode, Hardware
 from inerter.mjcf import choose_settings
@@ -31,7 +32,8 @@ from inerter.motions import AntisymmetricRickerPulse, GroundMotion, Record, Rick
 from inerter.multibody import simulate_mujoco
 from inerter.exact import first_order_hold_many, propagate_linear
 from inerter.reduced import OUTPUTS, Case, ReducedModel, default_model, peak_responses, state_space
-from inerter.response import Engine, write_atomically
+from inerter.io import write_table
+from inerter.response import Engine
 
 __all__ = ["DesignFamily", "HardwareFamily", "PulseSpectrum", "RecordSpectrum", "parse_design", "parse_periods",
            "pulse_spectra", "pulse_spectrum", "response_spectrum", "rotd_spectrum"]
@@ -197,7 +199,7 @@ def pulse_spectra(
     period_ratios: np.ndarray,
     *,
     pulse: str = "ricker",
-    ap: float = 0.5 * STANDARD_GRAVITY,
+    ap: float = 0.5 * G,
     Tp: float = 1.0,
     mass: float = 1.0e5,
     jobs: int = 1,
@@ -387,20 +389,13 @@ class RecordSpectrum:
         return rows
 
     def to_csv(self, path) -> None:
-        """Writes the tidy table (units in the header line above the column names)."""
-        with write_atomically(path) as handle:
-            handle.write(f"# inerter response spectrum, {self.component}; storey zeta = {self.zeta:g}, "
-                         f"m = {self.mass:g} kg; peaks at the record's {self.peaks}\n")
-            handle.write("# units: record [-], design [-], period [s], sd [m], psa [m/s^2], sa_total [m/s^2], "
-                         "frame_force [N]\n")
-            handle.write("record,design,period,sd,psa,sa_total,frame_force\n")
-            for row in self.rows():
-                handle.write(f"{_csv_text(row[0])},{_csv_text(row[1])}," + ",".join(f"{x:.10g}" for x in row[2:])
-                             + "\n")
-
-
-def _csv_text(text: str) -> str:
-    return f'"{text}"' if ("," in text or '"' in text) else text
+        """Writes the tidy table (`inerter.io`: units in the line above the column names)."""
+        names = ("record", "design", "period", "sd", "psa", "sa_total", "frame_force")
+        units = ("-", "-", "s", "m", "m/s^2", "m/s^2", "N")
+        rows = self.rows()
+        write_table(path, {name: [row[k] for row in rows] for k, name in enumerate(names)}, dict(zip(names, units)),
+                    comments=[f"inerter response spectrum, {self.component}; storey zeta = {self.zeta:g}, "
+                              f"m = {self.mass:g} kg; peaks at the record's {self.peaks}"])
 
 
 def _check_periods(periods) -> np.ndarray:

@@ -67,7 +67,8 @@ import pyarrow.parquet as pq
 
 from inerter.errors import InputError, NumericalError, check_nonnegative, check_positive
 from inerter.motions import GroundMotion, parse_motion
-from inerter.response import Engine, write_atomically
+from inerter.io import write_atomically
+from inerter.response import Engine
 from inerter.spectra import parse_design, parse_periods, response_spectrum
 
 __all__ = ["CONNECT_TIMEOUT", "SCHEMA", "Study", "StudyRecord", "SweepAborted", "SweepCase", "SweepSummary",
