@@ -46,6 +46,7 @@ import numpy as np
 
 from inerter.errors import InputError, NumericalError
 from inerter.hardware import ClutchKind, FrameKind, GeneratorMode, Hardware, Sense
+from inerter.layout import ChainPlaces, Layout, layout
 
 __all__ = ["GearMesh", "Idealisation", "Integrator", "MeshMode", "SolverSettings", "build_spec", "choose_settings",
            "compile_model", "mesh_modes"]
@@ -260,6 +261,7 @@ def _add_clutch(spec: mujoco.MjSpec, hardware: Hardware, chain, timestep: float,
     clutch, continuous engagement; b scales with 1/h, so the slip goes to zero with h.
     """
     tendon = spec.add_tendon(name=f"{chain.name}_clutch")
+    tendon.info = f"chain '{chain.name}'.clutch: c = theta_pinion - theta_1"
     tendon.wrap_joint(f"{chain.name}_pinion", 1.0)
     tendon.wrap_joint(f"{chain.name}_theta1", -1.0)
     actuator = spec.add_actuator(name=f"{chain.name}_clutch", target=f"{chain.name}_clutch",
@@ -270,14 +272,16 @@ def _add_clutch(spec: mujoco.MjSpec, hardware: Hardware, chain, timestep: float,
     actuator.biasprm[:3] = [0.0, 0.0, -clutch_damping(hardware, chain, timestep, frame_mass=frame_mass,
                                                           compliant=compliant)]
     actuator.ctrllimited = False
+    actuator.info = (f"chain '{chain.name}'.clutch = 'one-way', sense = '{chain.sense.value}': rate b from the "
+                     "timestep (clutch_damping); the engine switches it off while a ratchet's pawl is lifted")
     actuator.forcelimited = True
     # The pinion drives the gear in the chain's sense: c' > 0 for POSITIVE, force -b c' < 0.
     actuator.forcerange = [-CLUTCH_FORCE_MAX, 0.0] if chain.sense is Sense.POSITIVE else [0.0, CLUTCH_FORCE_MAX]
 
 
-def build_spec(hardware: Hardware, settings: SolverSettings, *, idealisation: Idealisation = Idealisation.HARDWARE,
-               gear_mesh: GearMesh = GearMesh.RIGID) -> mujoco.MjSpec:
-    """The MjSpec of `hardware` (see the module docstring for its bodies and joints)."""
+def _check_buildable(hardware: Hardware, settings: SolverSettings, idealisation: Idealisation,
+                     gear_mesh: GearMesh) -> dict[str, MeshMode]:
+    """Refuses what the multibody model cannot represent; the mesh modes of compliant meshes."""
     modes = {mode.name: mode for mode in mesh_modes(hardware)} if gear_mesh is GearMesh.COMPLIANT else {}
     if modes:
         fastest = min(mode.period for mode in modes.values())
@@ -306,45 +310,65 @@ def build_spec(hardware: Hardware, settings: SolverSettings, *, idealisation: Id
                 f"chain '{chain.name}': generator = 'idle' needs a one-way clutch (it brakes the chain "
                 "while the clutch is free); allowed: 'always' or 'none'"
             )
-    m = hardware.storey.mass
+    return modes
+
+
+def _new_spec(hardware: Hardware, settings: SolverSettings) -> mujoco.MjSpec:
+    """An empty spec with the solver options: no gravity (horizontal shaking does no work
+    against it), a tight Newton solve of the mesh constraints."""
     spec = mujoco.MjSpec()
     spec.modelname = hardware.name
     spec.compiler.inertiafromgeom = mujoco.mjtInertiaFromGeom.mjINERTIAFROMGEOM_FALSE
     spec.compiler.autolimits = True
     spec.option.timestep = settings.timestep
     spec.option.integrator = settings.integrator.mjt
-    spec.option.gravity = [0.0, 0.0, 0.0]  # horizontal shaking: gravity does no work
+    spec.option.gravity = [0.0, 0.0, 0.0]
     spec.option.tolerance = 1e-12
     spec.option.iterations = 200
     spec.option.ls_iterations = 100
     spec.option.solver = mujoco.mjtSolver.mjSOL_NEWTON
+    return spec
 
-    tiny = PAPER_MASS_RATIO * m
-    paper = idealisation is Idealisation.PAPER
-    flexible = hardware.frame.kind is FrameKind.FLEXIBLE
 
-    # Sizes for the picture only.
-    rack_y = 0.0
-    storey_height = 1.0
+def _box(body, name: str, half_size, pos, rgba, info: str) -> None:
+    geom = body.add_geom(name=name, type=mujoco.mjtGeom.mjGEOM_BOX, size=list(half_size), pos=list(pos), rgba=rgba,
+                         contype=0, conaffinity=0)
+    geom.info = info
 
+
+def _add_base(spec: mujoco.MjSpec, places: Layout):
+    """The shaker's table: a slider on the world, carrying storey and frame."""
     base = spec.worldbody.add_body(name="base", pos=[0, 0, 0])
-    base.add_joint(name="base", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[1, 0, 0])
-    base.add_geom(name="ground", type=mujoco.mjtGeom.mjGEOM_BOX, size=[2.0, 1.0, 0.05], pos=[0, 0, -0.05],
-                  rgba=[0.5, 0.5, 0.5, 1], contype=0, conaffinity=0)
+    base.info = "the shaking table (settings.base_mass_ratio)"
+    base.add_joint(name="base", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[1, 0, 0]).info = "ground motion ag"
+    _box(base, "ground", places.ground_half_size, places.ground_centre, [0.5, 0.5, 0.5, 1], "picture only")
+    shaker = spec.add_actuator(name="shaker", target="base", trntype=mujoco.mjtTrn.mjTRN_JOINT)
+    shaker.set_to_motor()
+    shaker.ctrllimited = False
+    shaker.info = "ctrl = ag [m/s^2]: gear = the base mass and all it carries"
+    return base, shaker
 
-    storey = base.add_body(name="storey", pos=[0, 0, storey_height + 1.5])
+
+def _add_storey(base, hardware: Hardware, places: Layout):
+    """The storey: mass m on the spring k and dashpot c of its columns (eq 15's m, k, c)."""
+    m = hardware.storey.mass
+    storey = base.add_body(name="storey", pos=list(places.storey_pos))
+    storey.info = "storey.mass"
     _set_inertial(storey, m, [m, m, m])
-    storey.add_joint(name="u", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[1, 0, 0],
-                     stiffness=hardware.storey.stiffness, damping=hardware.storey.damping)
-    storey.add_geom(name="storey", type=mujoco.mjtGeom.mjGEOM_BOX, size=[1.0, 0.6, 0.2],
-                    rgba=[0.7, 0.7, 0.8, 1], contype=0, conaffinity=0)
-    for c, chain in enumerate(hardware.chains):  # the racks, their pitch lines on the storey's underside
-        first = chain.stages[0]
-        storey.add_geom(name=f"{chain.name}_rack", type=mujoco.mjtGeom.mjGEOM_BOX,
-                        size=[1.2, 0.5 * first.face_width, first.module],
-                        pos=[0, 0.8 * c - 0.5 * first.face_width, -0.2 - first.module],  # across pinion 1's face
-                        rgba=[0.6, 0.5, 0.3, 1], contype=0, conaffinity=0)
+    u = storey.add_joint(name="u", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[1, 0, 0],
+                         stiffness=hardware.storey.stiffness, damping=hardware.storey.damping)
+    u.info = "storey.stiffness, storey.damping_ratio"
+    _box(storey, "storey", places.storey_half_size, [0, 0, 0], [0.7, 0.7, 0.8, 1], "picture only")
+    for chain, place in zip(hardware.chains, places.chains):  # the racks, their pitch lines on the storey's underside
+        _box(storey, f"{chain.name}_rack", place.rack_half_size, place.rack_centre, [0.6, 0.5, 0.3, 1],
+             f"chain '{chain.name}'.stage[0].face_width, module")
+    return storey
 
+
+def _add_frame(base, hardware: Hardware, settings: SolverSettings, places: Layout, paper: bool, tiny: float):
+    """The support frame: a slider of stiffness kf and damping cf on the base (eqs 31-33),
+    rigid (no joint) otherwise. Returns the body and the mass it is given [kg]."""
+    flexible = hardware.frame.kind is FrameKind.FLEXIBLE
     # A massless frame is a stiff spring on nothing: its mass must keep kf / mass within
     # what the step resolves. kf h^2 puts that mode at one radian per step and weighs
     # (h / lambda)^2 of M_R, 2.5e-3 at h = lambda / 20. (kf h^2 / 4, two radians per step,
@@ -358,89 +382,119 @@ def build_spec(hardware: Hardware, settings: SolverSettings, *, idealisation: Id
             f"{hardware.lambda_ / 20:g} s or less"
         )
     frame_mass = max(tiny, stiff_floor) if paper else max(hardware.frame.mass, tiny, stiff_floor)
-    frame = base.add_body(name="frame", pos=[0, 0, 0.5])
+    frame = base.add_body(name="frame", pos=list(places.frame_pos))
+    frame.info = "frame.mass" + (" (idealisation 'paper': a floor mass)" if paper else "")
     _set_inertial(frame, frame_mass, [frame_mass] * 3)
     if flexible:
-        frame.add_joint(name="uf", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[1, 0, 0],
-                        stiffness=hardware.frame.stiffness, damping=hardware.frame.damping)
-    frame.add_geom(name="frame", type=mujoco.mjtGeom.mjGEOM_BOX, size=[0.1, 0.4, 0.5],
-                   rgba=[0.3, 0.3, 0.3, 1], contype=0, conaffinity=0)
+        uf = frame.add_joint(name="uf", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[1, 0, 0],
+                             stiffness=hardware.frame.stiffness, damping=hardware.frame.damping)
+        uf.info = "frame.stiffness, frame.damping"
+    _box(frame, "frame", places.frame_half_size, [0, 0, 0], [0.3, 0.3, 0.3, 1], "picture only")
+    return frame, frame_mass
 
-    shaker = spec.add_actuator(name="shaker", target="base", trntype=mujoco.mjtTrn.mjTRN_JOINT)
-    shaker.set_to_motor()
-    shaker.ctrllimited = False
+
+def _cylinder(body, name: str, radius: float, half_length: float, offset: float, rgba, info: str) -> None:
+    geom = body.add_geom(name=name, type=mujoco.mjtGeom.mjGEOM_CYLINDER, size=[radius, half_length, 0],
+                         pos=[0, offset, 0], quat=[math.sqrt(0.5), math.sqrt(0.5), 0, 0], rgba=rgba,
+                         contype=0, conaffinity=0)
+    geom.info = info
+
+
+def _add_shafts(frame, chain, place: ChainPlaces, paper: bool, tiny: float) -> float:
+    """The chain's shafts on hinges in the frame, each with its pinion and gearwheel or
+    flywheel (eq 20's inertias); a one-way clutch's pinion 1 on a hinge of its own.
+    Returns the mass they add [kg]."""
+    one_way = chain.clutch is ClutchKind.ONE_WAY
+    generator = chain.generator is GeneratorMode.ALWAYS
+    added = 0.0
+    for j, (stage, shaft) in enumerate(zip(chain.stages, place.shafts)):
+        where = f"chain '{chain.name}'.stage[{j}]"
+        wheel_t = stage.wheel_thickness
+        pinion_inertia = _disk_inertia(stage.pinion_mass, stage.pinion_radius, stage.face_width, shaft.pinion_offset)
+        wheel_inertia = _disk_inertia(stage.wheel_mass, stage.gear_radius, wheel_t, shaft.wheel_offset)
+        body = frame.add_body(name=shaft.name, pos=list(shaft.pos))
+        if j == 0 and one_way:
+            # The clutch sits between pinion 1 and gearwheel 1: the pinion turns on its
+            # own hinge, concentric with the shaft.
+            pinion = frame.add_body(name=f"{chain.name}_input", pos=list(shaft.pos))
+            pinion.info = f"{where}.pinion_radius, module, face_width (the clutch's pinion side)"
+            _set_inertial(pinion, tiny if paper else max(stage.pinion_mass, tiny), pinion_inertia)
+            added += pinion.mass
+            pinion.add_joint(name=f"{chain.name}_pinion", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0, 1, 0])
+            inertia, mass = wheel_inertia, stage.wheel_mass
+        else:
+            inertia = pinion_inertia + wheel_inertia
+            mass = stage.shaft_mass
+        body.info = f"{where}: pinion and gearwheel (radii, face width, flywheel mass or thickness, density)"
+        _set_inertial(body, tiny if paper else mass, inertia)
+        added += body.mass
+        hinge = body.add_joint(name=f"{chain.name}_theta{j + 1}", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0, 1, 0],
+                               armature=stage.shaft_inertia, damping=stage.generator_damping if generator else 0.0)
+        hinge.info = f"{where}.shaft_inertia, generator_damping (chain generator '{chain.generator.value}')"
+        _cylinder(pinion if j == 0 and one_way else body, f"{chain.name}_pinion{j + 1}", stage.pinion_radius,
+                  0.5 * stage.face_width, shaft.pinion_offset, [0.8, 0.6, 0.2, 1], f"{where}.pinion_radius")
+        _cylinder(body, f"{chain.name}_wheel{j + 1}", stage.gear_radius, 0.5 * wheel_t, shaft.wheel_offset,
+                  [0.2, 0.4, 0.8, 0.8], f"{where}.gear_radius")
+    return added
+
+
+def _add_meshes(spec: mujoco.MjSpec, chain, settings: SolverSettings, flexible: bool, modes: dict) -> None:
+    """The chain's gear meshes: rigid ones as equality constraints (eqs 1, 10), compliant
+    ones as springs (`_add_mesh_springs`)."""
+    one_way = chain.clutch is ClutchKind.ONE_WAY
+    first = chain.stages[0]
+    input_joint = f"{chain.name}_pinion" if one_way else f"{chain.name}_theta1"
+    solref, solimp = list(settings.solref), list(settings.solimp)
+    if modes:
+        _add_mesh_springs(spec, chain, input_joint, flexible, modes)
+        return
+    if flexible:  # the rack travels with u - uf on the frame
+        tendon = spec.add_tendon(name=f"{chain.name}_rack")
+        tendon.info = f"chain '{chain.name}'.stage[0].pinion_radius: u - uf - rho_1 theta_1"
+        tendon.wrap_joint("u", 1.0)
+        tendon.wrap_joint("uf", -1.0)
+        tendon.wrap_joint(input_joint, -first.pinion_radius)
+        mesh = spec.add_equality(name=f"{chain.name}_mesh1", type=mujoco.mjtEq.mjEQ_TENDON,
+                                 name1=f"{chain.name}_rack", data=np.zeros(12), solref=solref, solimp=solimp)
+    else:
+        data = np.zeros(12)
+        data[1] = 1.0 / first.pinion_radius
+        mesh = spec.add_equality(name=f"{chain.name}_mesh1", type=mujoco.mjtEq.mjEQ_JOINT,
+                                 name1=input_joint, name2="u", data=data, solref=solref, solimp=solimp)
+    mesh.info = f"chain '{chain.name}'.stage[0].pinion_radius (eq 1: theta_1 = u / rho_1)"
+    for j in range(1, len(chain.stages)):
+        data = np.zeros(12)
+        data[1] = -chain.stages[j - 1].gear_radius / chain.stages[j].pinion_radius
+        mesh = spec.add_equality(name=f"{chain.name}_mesh{j + 1}", type=mujoco.mjtEq.mjEQ_JOINT,
+                                 name1=f"{chain.name}_theta{j + 1}", name2=f"{chain.name}_theta{j}", data=data,
+                                 solref=solref, solimp=solimp)
+        mesh.info = (f"chain '{chain.name}'.stage[{j - 1}].gear_radius, stage[{j}].pinion_radius "
+                     "(eq 10: theta_{j+1} = -(R_j / rho_{j+1}) theta_j)")
+
+
+def build_spec(hardware: Hardware, settings: SolverSettings, *, idealisation: Idealisation = Idealisation.HARDWARE,
+               gear_mesh: GearMesh = GearMesh.RIGID) -> mujoco.MjSpec:
+    """The MjSpec of `hardware` (see the module docstring for its bodies and joints), from
+    the named builders: the table (`_add_base`), the storey, the frame, each chain's
+    shafts, meshes and clutch. Every element's `info` names the hardware field it came from."""
+    modes = _check_buildable(hardware, settings, idealisation, gear_mesh)
+    places = layout(hardware)
+    spec = _new_spec(hardware, settings)
+    m = hardware.storey.mass
+    tiny = PAPER_MASS_RATIO * m
+    paper = idealisation is Idealisation.PAPER
+    flexible = hardware.frame.kind is FrameKind.FLEXIBLE
+    base, shaker = _add_base(spec, places)
+    _add_storey(base, hardware, places)
+    frame, frame_mass = _add_frame(base, hardware, settings, places, paper, tiny)
     carried = m + frame_mass
     # What rides on the frame: the pinion side of a clutch is only as heavy as that.
     riding = frame_mass + sum((tiny if paper else s.shaft_mass) for c in hardware.chains for s in c.stages)
-    solref = list(settings.solref)
-    solimp = list(settings.solimp)
-    for c, chain in enumerate(hardware.chains):
-        x = 0.0
-        # pinion 1's pitch circle touches the rack's pitch line, the storey's underside
-        z = storey_height + 1.5 - 0.2 - 0.5 - chain.stages[0].pinion_radius
-        y = rack_y + 0.8 * c
-        one_way = chain.clutch is ClutchKind.ONE_WAY
-        generator = chain.generator is GeneratorMode.ALWAYS
-        for j, stage in enumerate(chain.stages):
-            wheel_t = stage.wheel_thickness
-            body = frame.add_body(name=f"{chain.name}_shaft{j + 1}", pos=[x, y, z])
-            pinion_y, wheel_y = -0.5 * stage.face_width, 0.5 * wheel_t
-            pinion_inertia = _disk_inertia(stage.pinion_mass, stage.pinion_radius, stage.face_width, pinion_y)
-            wheel_inertia = _disk_inertia(stage.wheel_mass, stage.gear_radius, wheel_t, wheel_y)
-            if j == 0 and one_way:
-                # The clutch sits between pinion 1 and gearwheel 1: the pinion turns on its
-                # own hinge, concentric with the shaft.
-                pinion = frame.add_body(name=f"{chain.name}_input", pos=[x, y, z])
-                _set_inertial(pinion, tiny if paper else max(stage.pinion_mass, tiny), pinion_inertia)
-                carried += pinion.mass
-                pinion.add_joint(name=f"{chain.name}_pinion", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0, 1, 0])
-                inertia, mass = wheel_inertia, stage.wheel_mass
-            else:
-                inertia = pinion_inertia + wheel_inertia
-                mass = stage.shaft_mass
-            _set_inertial(body, tiny if paper else mass, inertia)
-            carried += body.mass
-            body.add_joint(name=f"{chain.name}_theta{j + 1}", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0, 1, 0],
-                           armature=stage.shaft_inertia,
-                           damping=stage.generator_damping if generator else 0.0)
-            (pinion if j == 0 and one_way else body).add_geom(
-                          name=f"{chain.name}_pinion{j + 1}", type=mujoco.mjtGeom.mjGEOM_CYLINDER,
-                          size=[stage.pinion_radius, 0.5 * stage.face_width, 0], pos=[0, pinion_y, 0],
-                          quat=[math.sqrt(0.5), math.sqrt(0.5), 0, 0], rgba=[0.8, 0.6, 0.2, 1],
-                          contype=0, conaffinity=0)
-            body.add_geom(name=f"{chain.name}_wheel{j + 1}", type=mujoco.mjtGeom.mjGEOM_CYLINDER,
-                          size=[stage.gear_radius, 0.5 * wheel_t, 0], pos=[0, wheel_y, 0],
-                          quat=[math.sqrt(0.5), math.sqrt(0.5), 0, 0], rgba=[0.2, 0.4, 0.8, 0.8],
-                          contype=0, conaffinity=0)
-            if j + 1 < len(chain.stages):
-                nxt = chain.stages[j + 1]
-                x += stage.gear_radius + nxt.pinion_radius  # the next pinion meshes with this gear
-                y += wheel_t
-        first = chain.stages[0]
-        input_joint = f"{chain.name}_pinion" if one_way else f"{chain.name}_theta1"
-        if modes:
-            _add_mesh_springs(spec, chain, input_joint, flexible, modes)
-        elif flexible:
-            tendon = spec.add_tendon(name=f"{chain.name}_rack")
-            tendon.wrap_joint("u", 1.0)
-            tendon.wrap_joint("uf", -1.0)
-            tendon.wrap_joint(input_joint, -first.pinion_radius)
-            spec.add_equality(name=f"{chain.name}_mesh1", type=mujoco.mjtEq.mjEQ_TENDON,
-                              name1=f"{chain.name}_rack", data=np.zeros(12), solref=solref, solimp=solimp)
-        else:
-            data = np.zeros(12)
-            data[1] = 1.0 / first.pinion_radius
-            spec.add_equality(name=f"{chain.name}_mesh1", type=mujoco.mjtEq.mjEQ_JOINT,
-                              name1=input_joint, name2="u", data=data, solref=solref, solimp=solimp)
-        if one_way:
+    for chain, place in zip(hardware.chains, places.chains):
+        carried += _add_shafts(frame, chain, place, paper, tiny)
+        _add_meshes(spec, chain, settings, flexible, modes)
+        if chain.clutch is ClutchKind.ONE_WAY:
             _add_clutch(spec, hardware, chain, settings.timestep, riding if flexible else math.inf, bool(modes))
-        for j in range(1, 0 if modes else len(chain.stages)):
-            data = np.zeros(12)
-            data[1] = -chain.stages[j - 1].gear_radius / chain.stages[j].pinion_radius
-            spec.add_equality(name=f"{chain.name}_mesh{j + 1}", type=mujoco.mjtEq.mjEQ_JOINT,
-                              name1=f"{chain.name}_theta{j + 1}", name2=f"{chain.name}_theta{j}", data=data,
-                              solref=solref, solimp=solimp)
-
     base_mass = settings.base_mass_ratio * carried
     _set_inertial(base, base_mass, [base_mass] * 3)
     shaker.gear = [base_mass + carried, 0, 0, 0, 0, 0]

@@ -14,7 +14,6 @@ from __future__ import annotations
 import math
 import pathlib
 
-import mujoco
 import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
@@ -22,8 +21,7 @@ import rerun.blueprint as rrb
 from inerter.errors import InputError
 from inerter.geometry import hardware_meshes
 from inerter.hardware import ClutchKind, Hardware
-from inerter.mjcf import Idealisation, choose_settings
-from inerter.multibody import Multibody
+from inerter.layout import layout
 from inerter.response import Engine, Response
 
 __all__ = ["DEFAULT_FPS", "record"]
@@ -72,10 +70,7 @@ def record(response: Response, path: str | pathlib.Path, *, fps: float = DEFAULT
         raise InputError("rerun: recordings show the multibody model; use --engine mujoco")
     if not (math.isfinite(fps) and fps > 0):
         raise InputError(f"fps = {fps!r}: must be a number > 0")
-    body = Multibody.build(hardware, choose_settings(hardware), Idealisation.HARDWARE)
-    model, data = body.model, mujoco.MjData(body.model)
-    mujoco.mj_forward(model, data)
-    rest = {model.body(i).name: data.xpos[i].copy() for i in range(model.nbody)}
+    places = layout(hardware)  # the rest poses the MJCF is built from
     frames = _frames(response, fps)
     times = rr.TimeColumn(TIMELINE, duration=response.t[frames])
     meshes = hardware_meshes(hardware)
@@ -85,25 +80,23 @@ def record(response: Response, path: str | pathlib.Path, *, fps: float = DEFAULT
     rec.save(path, default_blueprint=blueprint(hardware))
 
     # Static geometry.
-    rec.log("world/ground", rr.Boxes3D(half_sizes=[2.0, 1.0, 0.05], centers=[0, 0, -0.05], colors=[120, 120, 120]),
-            static=True)
-    rec.log("world/storey/block", rr.Boxes3D(half_sizes=[1.0, 0.6, 0.2], colors=[180, 180, 205]), static=True)
-    frame_z = rest["frame"][2]
-    rec.log("world/frame/post", rr.Boxes3D(half_sizes=[0.1, 0.4, 0.5], colors=[70, 70, 70]), static=True)
-    for c, chain in enumerate(hardware.chains):
+    rec.log("world/ground", rr.Boxes3D(half_sizes=places.ground_half_size, centers=places.ground_centre,
+                                       colors=[120, 120, 120]), static=True)
+    rec.log("world/storey/block", rr.Boxes3D(half_sizes=places.storey_half_size, colors=[180, 180, 205]), static=True)
+    frame_z = places.frame_pos[2]
+    rec.log("world/frame/post", rr.Boxes3D(half_sizes=places.frame_half_size, colors=[70, 70, 70]), static=True)
+    for chain, place in zip(hardware.chains, places.chains):
         rack = meshes[f"{chain.name}_rack"]
         # the rack across pinion 1's face (as the MJCF's rack geom), its pitch line on the storey's underside
-        rec.log(f"world/storey/{chain.name}_rack",
-                rr.Transform3D(translation=[0, 0.8 * c - 0.5 * chain.stages[0].face_width, -0.2]), static=True)
+        rec.log(f"world/storey/{chain.name}_rack", rr.Transform3D(translation=place.rack_pitch_line), static=True)
         rec.log(f"world/storey/{chain.name}_rack/mesh", _mesh(rack, [0.6, 0.5, 0.3]), static=True)
-        for j, stage in enumerate(chain.stages):
-            shaft = f"world/frame/{chain.name}_shaft{j + 1}"
-            pos = rest[f"{chain.name}_shaft{j + 1}"] - rest["frame"]
-            wheel_t = stage.wheel_thickness
-            rec.log(f"{shaft}/wheel", rr.Transform3D(translation=[0, 0.5 * wheel_t, 0]), static=True)
+        for j, (stage, seat) in enumerate(zip(chain.stages, place.shafts)):
+            shaft = f"world/frame/{seat.name}"
+            pos = seat.pos
+            rec.log(f"{shaft}/wheel", rr.Transform3D(translation=[0, seat.wheel_offset, 0]), static=True)
             rec.log(f"{shaft}/wheel/mesh", _mesh(meshes[f"{chain.name}_wheel{j + 1}"], [0.25, 0.45, 0.8]), static=True)
             pinion_parent = f"world/frame/{chain.name}_input" if (j == 0 and chain.clutch is ClutchKind.ONE_WAY) else shaft
-            rec.log(f"{pinion_parent}/pinion", rr.Transform3D(translation=[0, -0.5 * stage.face_width, 0]), static=True)
+            rec.log(f"{pinion_parent}/pinion", rr.Transform3D(translation=[0, seat.pinion_offset, 0]), static=True)
             rec.log(f"{pinion_parent}/pinion/mesh", _mesh(meshes[f"{chain.name}_pinion{j + 1}"], [0.85, 0.65, 0.25]),
                     static=True)
             angle = response[f"{chain.name}_theta{j + 1}"][frames]
@@ -115,7 +108,7 @@ def record(response: Response, path: str | pathlib.Path, *, fps: float = DEFAULT
                     translation=np.tile(pos, (len(frames), 1)), quaternion=_quaternions(angle)))
 
     # Motion of the storey and the frame.
-    storey_z = rest["storey"][2]
+    storey_z = places.storey_pos[2]
     rec.send_columns("world/storey", indexes=[times], columns=rr.Transform3D.columns(
         translation=np.c_[response.u[frames], np.zeros(len(frames)), np.full(len(frames), storey_z)]))
     uf = (response["uf"] if "uf" in response else np.zeros(len(response.t)))[frames]
