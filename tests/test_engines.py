@@ -25,7 +25,7 @@ def hardware():
 def test_reduced_simulate_is_simulate_reduced_to_the_bit(hardware):
     motion = parse_motion(RICKER)
     a = simulate(hardware, motion, model="damper", zeta_d=0.2, method="dop853")
-    b = simulate_reduced(hardware, motion, ReducedModel.DAMPER, zeta_d=0.2, method=Method.DOP853)
+    b = simulate_reduced(hardware, motion, model=ReducedModel.DAMPER, zeta_d=0.2, method=Method.DOP853)
     assert a.u.tobytes() == b.u.tobytes() and a.frame_force.tobytes() == b.frame_force.tobytes()
 
 

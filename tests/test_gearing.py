@@ -42,7 +42,7 @@ def test_lewis_stress_reproduces_worked_si_example_shigley_problem_14_4():
 def test_elastic_coefficient_reproduces_shigley_example_14_3_steel_on_cast_iron():
     # Shigley Example 14-3: E_P = 30 Mpsi, nu_P = 0.292, E_G = 14.5 Mpsi, nu_G = 0.211
     # give C_p = 1817 sqrt(psi).
-    cp = elastic_coefficient(30e6 * PSI, 0.292, 14.5e6 * PSI, 0.211)
+    cp = elastic_coefficient(30e6 * PSI, 0.292, youngs_modulus_2=14.5e6 * PSI, poisson_2=0.211)
     assert round(cp / math.sqrt(PSI)) == 1817
 
 
@@ -57,7 +57,7 @@ def test_contact_stress_reproduces_shigley_example_14_3():
                            1.069 / math.sin(phi) * INCH, 20.0, 1817.0 * math.sqrt(PSI))
     assert abs(sigma / PSI - 72400.0) / 72400.0 < 1e-3
     # and from the example's own data, unrounded, within the same 0.1 %:
-    cp = elastic_coefficient(30e6 * PSI, 0.292, 14.5e6 * PSI, 0.211)
+    cp = elastic_coefficient(30e6 * PSI, 0.292, youngs_modulus_2=14.5e6 * PSI, poisson_2=0.211)
     exact = contact_stress(1.52 * 382.0 * LBF, 1.5 * INCH, 1.0 * INCH, 3.125 * INCH, 20.0, cp)
     assert abs(exact / PSI - 72400.0) / 72400.0 < 1e-3
     assert round(1.0 * math.sin(phi), 3) == 0.342 and round(3.125 * math.sin(phi), 3) == 1.069

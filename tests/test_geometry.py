@@ -265,7 +265,7 @@ def test_rack_outline_holds_the_front_section_of_the_rack_mesh():
 
 
 def test_flank_chord_error_falls_as_the_square_of_the_roll_step():
-    coarse, fine = flank_chord_error(20, 1.0, 20.0, 64), flank_chord_error(20, 1.0, 20.0, 128)
+    coarse, fine = flank_chord_error(20, 1.0, 20.0, points_per_flank=64), flank_chord_error(20, 1.0, 20.0, points_per_flank=128)
     assert coarse / fine == pytest.approx((127 / 63) ** 2, rel=0.01)
     assert fine < 1.7e-5  # the check's flanks (CHECK_POINTS_PER_FLANK), in modules
 

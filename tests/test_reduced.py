@@ -62,7 +62,7 @@ def test_single_inerter_matches_closed_form_one_sine_response(sigma):
 def test_viscous_damper_matches_damped_free_vibration_closed_form():
     zeta_d, T0, ap, Tp = 0.2, 1.0, 0.3 * G, 0.25
     hw = design(T0, 0.0)
-    r = simulate_reduced(hw, SinePulse(ap, Tp), ReducedModel.DAMPER, zeta_d=zeta_d, duration=4.0, dt=1e-3)
+    r = simulate_reduced(hw, SinePulse(ap, Tp), model=ReducedModel.DAMPER, zeta_d=zeta_d, duration=4.0, dt=1e-3)
     w0 = 2 * math.pi / T0
     wd = w0 * math.sqrt(1 - zeta_d**2)
     i = int(np.searchsorted(r.t, Tp))
@@ -117,8 +117,8 @@ def test_flexible_frame_eq38_matches_two_dof_rack_travel_formulation(lam, tau, s
 def test_frequency_domain_matches_time_domain(kwargs, model, zeta_d):
     hw = design(1.0, **kwargs)
     motion = RickerPulse(0.5 * G, 0.5, 1.5)
-    td = simulate_reduced(hw, motion, model, zeta_d=zeta_d, duration=8.0, dt=2e-3)
-    fd = simulate_frequency_domain(hw, motion, model, zeta_d=zeta_d, duration=8.0, dt=2e-3, pad_factor=16)
+    td = simulate_reduced(hw, motion, model=model, zeta_d=zeta_d, duration=8.0, dt=2e-3)
+    fd = simulate_frequency_domain(hw, motion, model=model, zeta_d=zeta_d, duration=8.0, dt=2e-3, pad_factor=16)
     # FFT of the sampled pulse: the error is that of sampling at dt = 2 ms, not of the model.
     assert _rel(fd.u, td.u) < 1e-4
     assert _rel(fd.total_acc, td.total_acc) < 1e-3
@@ -152,9 +152,9 @@ def test_stiff_frame_recovers_eq15():
 
 def test_stiff_frame_maxwell_damper_recovers_viscous_damper():
     motion = RickerPulse(0.5 * G, 0.5, 1.5)
-    viscous = simulate_reduced(design(1.0, 0.0, zeta=0.02), motion, ReducedModel.DAMPER, zeta_d=0.2,
+    viscous = simulate_reduced(design(1.0, 0.0, zeta=0.02), motion, model=ReducedModel.DAMPER, zeta_d=0.2,
                                duration=5.0, dt=1e-3)
-    maxwell = simulate_reduced(design(1.0, 1.0, zeta=0.02, lambda_ratio=1e-3), motion, ReducedModel.MAXWELL,
+    maxwell = simulate_reduced(design(1.0, 1.0, zeta=0.02, lambda_ratio=1e-3), motion, model=ReducedModel.MAXWELL,
                                zeta_d=0.2, duration=5.0, dt=1e-3)
     assert _rel(maxwell.u, viscous.u) < 1e-3
 
@@ -307,17 +307,17 @@ def test_single_inerter_runs_on_pacoima_record_and_conserves_energy():
 
 def test_damper_model_without_zeta_d_is_an_input_error():
     with pytest.raises(InputError, match="zeta_d"):
-        simulate_reduced(design(1.0, 0.0), SinePulse(1.0, 0.5), ReducedModel.DAMPER)
+        simulate_reduced(design(1.0, 0.0), SinePulse(1.0, 0.5), model=ReducedModel.DAMPER)
 
 
 def test_pair_model_on_single_chain_is_an_input_error():
     with pytest.raises(InputError, match="model 'pair'"):
-        simulate_reduced(design(1.0, 1.0), SinePulse(1.0, 0.5), ReducedModel.PAIR)
+        simulate_reduced(design(1.0, 1.0), SinePulse(1.0, 0.5), model=ReducedModel.PAIR)
 
 
 def test_maxwell_needs_flexible_frame():
     with pytest.raises(InputError, match="flexible frame"):
-        simulate_reduced(design(1.0, 1.0), SinePulse(1.0, 0.5), ReducedModel.MAXWELL, zeta_d=0.1)
+        simulate_reduced(design(1.0, 1.0), SinePulse(1.0, 0.5), model=ReducedModel.MAXWELL, zeta_d=0.1)
 
 
 def test_pair_has_no_frequency_response():
@@ -357,8 +357,8 @@ def _departure(a, b) -> dict[str, float]:
 def test_exact_engine_matches_dop853_to_1e9_of_peak_on_pulses(name, motion):
     make, model, zeta_d = MODELS[name]
     hw = make()
-    exact = simulate_reduced(hw, motion, model, zeta_d=zeta_d)
-    check = simulate_reduced(hw, motion, model, zeta_d=zeta_d, method=Method.DOP853)
+    exact = simulate_reduced(hw, motion, model=model, zeta_d=zeta_d)
+    check = simulate_reduced(hw, motion, model=model, zeta_d=zeta_d, method=Method.DOP853)
     departure = _departure(exact, check)
     # measured: <= 1.0e-9 in u, u', F; total acceleration <= 2.2e-9 of its peak, which is
     # below the ground's (the pulse's interpolation, 1e-9 of ap, is the larger part of it)
@@ -371,8 +371,8 @@ def test_exact_engine_matches_dop853_to_1e9_of_peak_on_pulses(name, motion):
 def test_exact_engine_matches_dop853_to_1e9_of_peak_on_el_centro(name):
     make, model, zeta_d = MODELS[name]
     hw = make()
-    exact = simulate_reduced(hw, ELCENTRO, model, zeta_d=zeta_d)
-    check = simulate_reduced(hw, ELCENTRO, model, zeta_d=zeta_d, method=Method.DOP853)
+    exact = simulate_reduced(hw, ELCENTRO, model=model, zeta_d=zeta_d)
+    check = simulate_reduced(hw, ELCENTRO, model=model, zeta_d=zeta_d, method=Method.DOP853)
     assert max(_departure(exact, check).values()) < 1e-9  # measured <= 1.3e-13
     assert exact.switches == check.switches  # 395 for the pair
 
@@ -381,8 +381,8 @@ def test_exact_engine_matches_dop853_to_1e9_of_peak_on_el_centro(name):
 def test_exact_engine_matches_dop853_on_a_record_that_starts_and_ends_away_from_zero(name):
     make, model, zeta_d = MODELS[name]
     hw = make()
-    exact = simulate_reduced(hw, ELCENTRO_8S, model, zeta_d=zeta_d, duration=12.0)
-    check = simulate_reduced(hw, ELCENTRO_8S, model, zeta_d=zeta_d, duration=12.0, method=Method.DOP853)
+    exact = simulate_reduced(hw, ELCENTRO_8S, model=model, zeta_d=zeta_d, duration=12.0)
+    check = simulate_reduced(hw, ELCENTRO_8S, model=model, zeta_d=zeta_d, duration=12.0, method=Method.DOP853)
     assert max(_departure(exact, check).values()) < 1e-9
 
 

@@ -79,7 +79,7 @@ def _published(damping: float, key: str) -> np.ndarray:
 
 @pytest.mark.parametrize("component, index", [("h1", 0), ("h2", 1)])
 def test_psa_of_both_chino_hills_components_matches_peer_published_values(component, index):
-    s = response_spectrum([H1, H2], PEER_T, [parse_design("bare", zeta=0.05)])
+    s = response_spectrum([H1, H2], PEER_T, designs=[parse_design("bare", zeta=0.05)])
     error = np.abs(s.psa[index, 0] / G / _published(0.05, component) - 1)
     long = PEER_T >= 0.05
     assert np.max(error[long]) < 5e-4  # measured 1.4e-5 (h1), 7.3e-5 (h2): the published digits
@@ -88,7 +88,7 @@ def test_psa_of_both_chino_hills_components_matches_peer_published_values(compon
 
 @pytest.mark.parametrize("damping", [0.05, 0.02])
 def test_rotd50_of_chino_hills_matches_peer_published_values(damping):
-    s = rotd_spectrum(H1, H2, PEER_T, [parse_design("bare", zeta=damping)], percentile=50)
+    s = rotd_spectrum(H1, H2, PEER_T, designs=[parse_design("bare", zeta=damping)], percentile=50)
     error = np.abs(s.psa[0, 0] / G / _published(damping, "rotd50") - 1)
     assert np.max(error[PEER_T >= 0.05]) < 0.01  # measured 4.2e-5 (5 %), 3.4e-5 (2 %)
 
@@ -96,15 +96,15 @@ def test_rotd50_of_chino_hills_matches_peer_published_values(damping):
 def test_rotd100_is_the_largest_rotation_and_at_least_each_component():
     designs = [parse_design("bare", zeta=0.05)]
     T = np.array([0.2, 1.0, 3.0])
-    rot100 = rotd_spectrum(H1, H2, T, designs, percentile=100).psa[0, 0]
-    rot50 = rotd_spectrum(H1, H2, T, designs, percentile=50).psa[0, 0]
-    each = response_spectrum([H1, H2], T, designs).psa[:, 0]
+    rot100 = rotd_spectrum(H1, H2, T, designs=designs, percentile=100).psa[0, 0]
+    rot50 = rotd_spectrum(H1, H2, T, designs=designs, percentile=50).psa[0, 0]
+    each = response_spectrum([H1, H2], T, designs=designs).psa[:, 0]
     assert np.all(rot100 >= rot50) and np.all(rot100 >= each.max(axis=0) * (1 - 1e-12))
 
 
 def test_rotd_of_a_ratcheted_pair_is_refused_because_it_is_not_linear():
     with pytest.raises(InputError, match="switches"):
-        rotd_spectrum(H1, H2, np.array([1.0]), [parse_design("pair:sigma=1")])
+        rotd_spectrum(H1, H2, np.array([1.0]), designs=[parse_design("pair:sigma=1")])
 
 
 @pytest.mark.parametrize("spec", ["bare", "inerter:sigma=1", "pair:sigma=1", "damper:zeta_d=0.2",
@@ -113,9 +113,9 @@ def test_rotd_of_a_ratcheted_pair_is_refused_because_it_is_not_linear():
 def test_batched_spectrum_equals_each_period_simulated_on_its_own(spec):
     family = parse_design(spec, zeta=0.05)
     T = np.array([0.07, 0.4, 2.5])
-    s = response_spectrum(ELCENTRO, T, [family])
+    s = response_spectrum(ELCENTRO, T, designs=[family])
     for p, period in enumerate(T):
-        peaks = simulate_reduced(family.hardware(period), ELCENTRO, family.model, zeta_d=family.zeta_d,
+        peaks = simulate_reduced(family.hardware(period), ELCENTRO, model=family.model, zeta_d=family.zeta_d,
                                  dt=ELCENTRO.time_step, duration=ELCENTRO.end_time).peaks()
         assert s.sd[0, 0, p] == pytest.approx(peaks["peak_u"], rel=1e-12)
         assert s.sa_total[0, 0, p] == pytest.approx(peaks["peak_total_acc"], rel=1e-12)
@@ -125,8 +125,8 @@ def test_batched_spectrum_equals_each_period_simulated_on_its_own(spec):
 def test_continuous_peaks_lie_above_sampled_ones_and_match_a_finely_resampled_run():
     family = parse_design("bare", zeta=0.05)
     T = np.array([0.05, 0.1])
-    sampled = response_spectrum(H1, T, [family])
-    continuous = response_spectrum(H1, T, [family], peaks="continuous")
+    sampled = response_spectrum(H1, T, designs=[family])
+    continuous = response_spectrum(H1, T, designs=[family], peaks="continuous")
     assert np.all(continuous.sd >= sampled.sd)
     assert continuous.sd[0, 0, 0] / sampled.sd[0, 0, 0] - 1 > 1e-3  # T = 10 dt: measured +0.18 %
     for p, period in enumerate(T):
@@ -136,7 +136,7 @@ def test_continuous_peaks_lie_above_sampled_ones_and_match_a_finely_resampled_ru
 
 def test_ensemble_statistics_of_identical_records_are_the_record_itself():
     T = np.array([0.3, 1.0])
-    s = response_spectrum([ELCENTRO, ELCENTRO], T, [parse_design("inerter:sigma=0.5")])
+    s = response_spectrum([ELCENTRO, ELCENTRO], T, designs=[parse_design("inerter:sigma=0.5")])
     stats = s.statistics()
     for key, value in s.quantities().items():
         np.testing.assert_allclose(stats["geomean"][key], value[0], rtol=1e-12)
@@ -145,7 +145,7 @@ def test_ensemble_statistics_of_identical_records_are_the_record_itself():
 
 def test_ensemble_band_brackets_the_geometric_mean():
     T = np.array([0.3, 1.0, 3.0])
-    s = response_spectrum([ELCENTRO, H1, H2], T, [parse_design("bare")])
+    s = response_spectrum([ELCENTRO, H1, H2], T, designs=[parse_design("bare")])
     stats = s.statistics()
     assert np.all(stats["p16"]["psa"] <= stats["geomean"]["psa"])
     assert np.all(stats["geomean"]["psa"] <= stats["p84"]["psa"])
@@ -206,7 +206,7 @@ def test_lfilter_with_the_same_exact_maps_gives_the_engines_bare_spectrum():
     T = np.geomspace(0.05, 10.0, 7)
     # lfilter starts from rest before its first sample: give both a record starting at zero
     record = Record("ELC180-from-rest", ELCENTRO.time_step, np.concatenate([[0.0], ELCENTRO.samples]))
-    ours = response_spectrum(record, T, [parse_design("bare", zeta=0.05)]).psa[0, 0]
+    ours = response_spectrum(record, T, designs=[parse_design("bare", zeta=0.05)]).psa[0, 0]
     np.testing.assert_allclose(_lfilter_psa(record, T, 0.05), ours, rtol=1e-8)
 
 
@@ -218,13 +218,13 @@ def test_multibody_spectrum_in_parallel_processes_equals_the_same_runs_one_after
     record = Record("ELC180-2s", ELCENTRO.time_step, ELCENTRO.samples[100:301])
     designs = [parse_design("pair:sigma=1", zeta=0.02)]
     T = np.array([0.6, 1.3])
-    serial = response_spectrum(record, T, designs, engine=Engine.MUJOCO, jobs=1)
-    parallel = response_spectrum(record, T, designs, engine=Engine.MUJOCO, jobs=2)
+    serial = response_spectrum(record, T, designs=designs, engine=Engine.MUJOCO, jobs=1)
+    parallel = response_spectrum(record, T, designs=designs, engine=Engine.MUJOCO, jobs=2)
     for key, value in serial.quantities().items():
         assert value.tobytes() == parallel.quantities()[key].tobytes(), key
     single = [parse_design("inerter:sigma=1", zeta=0.02)]
-    multibody = response_spectrum(record, T, single, engine=Engine.MUJOCO, jobs=2)
-    reduced = response_spectrum(record, T, single)
+    multibody = response_spectrum(record, T, designs=single, engine=Engine.MUJOCO, jobs=2)
+    reduced = response_spectrum(record, T, designs=single)
     # real pinion and shaft masses on the frame move the peaks by a few per cent (eq 15 is
     # the massless idealisation), no more
     np.testing.assert_allclose(multibody.sd, reduced.sd, rtol=0.05)
@@ -234,5 +234,5 @@ def test_multibody_spectrum_in_parallel_processes_equals_the_same_runs_one_after
 def test_response_spectrum_is_exported_from_the_package_for_notebooks():
     import inerter
 
-    s = inerter.response_spectrum(ELCENTRO, np.array([0.5, 1.0]), [inerter.parse_design("bare")])
+    s = inerter.response_spectrum(ELCENTRO, np.array([0.5, 1.0]), designs=[inerter.parse_design("bare")])
     assert s.psa.shape == (1, 1, 2) and np.all(s.psa > 0)

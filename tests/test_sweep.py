@@ -32,7 +32,7 @@ SRC = Path(__file__).parents[1] / "src"
 
 @pytest.fixture(scope="module")
 def scheduler():
-    cluster = local_cluster(2)
+    cluster = local_cluster(workers=2)
     yield cluster.scheduler_address
     cluster.close()
 
@@ -65,11 +65,11 @@ def test_sweep_rows_equal_response_spectrum_called_directly(scheduler, tmp_path)
     study = load_study(STUDIES / "small.toml")
     summary = run_sweep(study, tmp_path / "out", scheduler=scheduler, progress=False)
     assert (summary.total, summary.computed, summary.skipped, summary.failed) == (4, 4, 0, 0)
-    table = read_sweep(tmp_path / "out", study)
+    table = read_sweep(tmp_path / "out", study=study)
     assert table.num_rows == 2 * 2 * 4
     assert set(table["status"].to_pylist()) == {"ok"}
     records = [parse_motion(str(r.path) if r.path else r.label) for r in study.records]
-    direct = response_spectrum(records, study.periods, [parse_design(d, zeta=study.zeta) for d in study.designs])
+    direct = response_spectrum(records, study.periods, designs=[parse_design(d, zeta=study.zeta) for d in study.designs])
     for name, value in direct.quantities().items():
         np.testing.assert_array_equal(table[name].to_numpy().reshape(value.shape), value)  # bitwise
     rows = table.slice(0, 4).to_pylist()
@@ -83,11 +83,11 @@ def test_mujoco_engine_rows_equal_the_multibody_spectrum_and_agree_with_the_redu
                        periods="[0.3, 0.6]", extra='engines = ["reduced", "mujoco"]\n')
     study = load_study(path)
     assert run_sweep(study, tmp_path / "out", scheduler=scheduler, progress=False).computed == 2
-    table = read_sweep(tmp_path / "out", study)
+    table = read_sweep(tmp_path / "out", study=study)
     assert table["engine"].to_pylist() == ["reduced"] * 2 + ["mujoco"] * 2
     sd = table["sd"].to_numpy().reshape(2, 2)
     direct = response_spectrum(parse_motion(study.records[0].label), study.periods,
-                               parse_design("inerter:sigma=1", zeta=study.zeta), engine="mujoco")
+                               designs=parse_design("inerter:sigma=1", zeta=study.zeta), engine="mujoco")
     np.testing.assert_array_equal(sd[1], direct.sd[0, 0])  # bitwise: the worker runs the same model
     np.testing.assert_allclose(sd[1], sd[0], rtol=1e-4)  # the multibody model against the paper's
 
@@ -136,7 +136,7 @@ def test_killed_run_resumes_computing_only_missing_cases_and_equals_a_clean_run(
     study = load_study(path)
     killed = tmp_path / "killed"
     code = ("import sys; from inerter.sweep import run_from_cli\n"
-            f"sys.exit(run_from_cli({str(path)!r}, {str(killed)!r}, None, 2, True))\n")
+            f"sys.exit(run_from_cli({str(path)!r}, {str(killed)!r}, scheduler=None, workers=2, quiet=True))\n")
     env = {**os.environ, "PYTHONPATH": f"{SRC}{os.pathsep}{os.environ.get('PYTHONPATH', '')}"}
     # its own session, so that SIGKILL reaches the client and its LocalCluster's workers at once
     proc = subprocess.Popen([sys.executable, "-c", code], env=env, start_new_session=True,
@@ -158,7 +158,7 @@ def test_killed_run_resumes_computing_only_missing_cases_and_equals_a_clean_run(
     assert not [p for p in os.listdir(killed) if p.startswith(".")]  # temporary files of the killed run removed
     clean = run_sweep(study, tmp_path / "clean", scheduler=scheduler, progress=False)
     assert clean.computed == study.n_cases
-    assert read_sweep(killed, study).equals(read_sweep(tmp_path / "clean", study), check_metadata=True)
+    assert read_sweep(killed, study=study).equals(read_sweep(tmp_path / "clean", study=study), check_metadata=True)
 
 
 # ------------------------------------------------------------------ errors
@@ -172,7 +172,7 @@ def test_failing_case_is_recorded_with_its_error_and_the_others_complete(schedul
     out = tmp_path / "out"
     summary = run_sweep(study, out, scheduler=scheduler, progress=False)
     assert (summary.computed, summary.failed) == (1, 1)
-    table = read_sweep(out, study).to_pylist()
+    table = read_sweep(out, study=study).to_pylist()
     good, bad = table[:2], table[2:]
     assert all(r["status"] == "ok" and r["error"] is None and r["sd"] > 0 for r in good)
     assert all(r["status"] == "error" and r["error"] and np.isnan(r["sd"]) for r in bad)
@@ -278,12 +278,12 @@ def test_unreachable_scheduler_raises_input_error_within_seconds(tmp_path):
 
 def test_run_from_cli_prints_the_summary_line(scheduler, tmp_path, capsys):
     out = tmp_path / "out"
-    assert run_from_cli(STUDIES / "small.toml", out, scheduler, None, True) == 0
+    assert run_from_cli(STUDIES / "small.toml", out, scheduler=scheduler, workers=None, quiet=True) == 0
     assert capsys.readouterr().out == f"4 cases: 4 computed, 0 skipped (already done), 0 failed; wrote {out}\n"
-    assert run_from_cli(STUDIES / "small.toml", out, scheduler, None, True) == 0
+    assert run_from_cli(STUDIES / "small.toml", out, scheduler=scheduler, workers=None, quiet=True) == 0
     assert capsys.readouterr().out.startswith("4 cases: 0 computed, 4 skipped (already done), 0 failed")
     with pytest.raises(InputError, match="desings"):
-        run_from_cli(STUDIES / "typo_key.toml", out, scheduler, None, True)
+        run_from_cli(STUDIES / "typo_key.toml", out, scheduler=scheduler, workers=None, quiet=True)
     assert pq.read_schema(next(out.glob("part-*.parquet"))).metadata[b"inerter.version"]
 
 

@@ -48,7 +48,7 @@ _LAZY = {
     "simulate_loads": "inerter.loads",
     "compute_loads": "inerter.loads",
     "Loads": "inerter.loads",
-    "record": "inerter.record",
+    "record": "inerter.recording",
     "load_model": "inerter.models",
     "response_spectrum": "inerter.spectra",
     "rotd_spectrum": "inerter.spectra",

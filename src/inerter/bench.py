@@ -80,7 +80,7 @@ def recording_overhead(*, repeats: int = 3, duration: float = 10.0) -> dict[str,
     import tempfile
 
     from inerter.multibody import simulate_mujoco
-    from inerter.record import record
+    from inerter.recording import record
 
     hardware = design(1.0, 1.0, zeta=0.02, pair=True, generator="idle")
     motion = RickerPulse(0.5 * G, 0.5, 1.5)
@@ -210,7 +210,7 @@ def spectra_benchmark(*, repeats: int = 5, dop853_periods: int = 3):
                      f"flexible / bare {row[next(k for k in row if 'flexible' in k)] / ours:.2f}x (targets <= 3); "
                f"lfilter / inerter bare {row['lfilter (exact maps)'] / ours:.1f}x")
     tracemalloc.start()
-    response_spectrum(synthetic, np.geomspace(0.05, 10.0, 200), [parse_design("flexible:sigma=1,lambda=0.02,tau=0.01")])
+    response_spectrum(synthetic, np.geomspace(0.05, 10.0, 200), designs=[parse_design("flexible:sigma=1,lambda=0.02,tau=0.01")])
     peak = tracemalloc.get_traced_memory()[1]
     tracemalloc.stop()
     yield (f"  memory: 200-period flexible-frame spectrum of the synthetic record: {peak / 2**20:.1f} MiB "

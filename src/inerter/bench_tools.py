@@ -189,8 +189,8 @@ def pyrotd_rotd(
     record2: Record,
     periods: ArrayLike,
     zeta: float,
-    percentiles: Sequence[float] = (50, 100),
     *,
+    percentiles: Sequence[float] = (50, 100),
     zero_pad: bool = False,
 ) -> dict[float, np.ndarray]:
     """Orientation-independent RotDnn PSA of two horizontal components, from pyrotd.
@@ -337,7 +337,7 @@ def time_tool(fn: Callable[..., Any], *args: Any, repeats: int = 5) -> float:
     return best
 
 
-def synthetic_record(n: int = 100_000, dt: float = 0.005, seed: int = 0) -> Record:
+def synthetic_record(*, n: int = 100_000, dt: float = 0.005, seed: int = 0) -> Record:
     """A long, reproducible, earthquake-like record for timing.
 
     Gaussian white noise (``numpy.random.default_rng(seed)``) band-pass filtered to 0.1-20 Hz

@@ -116,7 +116,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         flag = "--" + error.option.replace("_", "-")  # the library's keyword is the flag's name
         raise InputError(flag + str(error)[len(error.option):]) from None
     if args.rerun is not None:
-        from inerter.record import record
+        from inerter.recording import record
 
         record(response, args.rerun, fps=args.fps)
     if args.output is not None:
@@ -316,10 +316,10 @@ def _cmd_spectrum(args: argparse.Namespace) -> int:
             raise InputError("--rotd: needs one --motion H1, its --motion-pair H2 and the percentile (50 or 100)")
         if args.peaks != "samples":
             raise InputError("--peaks continuous: RotD is taken at the record's samples, as PEER does")
-        spectrum = rotd_spectrum(motions[0], parse_motion(args.motion_pair), periods, designs, percentile=args.rotd,
+        spectrum = rotd_spectrum(motions[0], parse_motion(args.motion_pair), periods, designs=designs, percentile=args.rotd,
                                  hardware=hardware)
     else:
-        spectrum = response_spectrum(motions, periods, designs, hardware=hardware, peaks=args.peaks,
+        spectrum = response_spectrum(motions, periods, designs=designs, hardware=hardware, peaks=args.peaks,
                                      engine=args.engine, jobs=args.jobs, progress=True)
     if args.output is not None:
         spectrum.to_csv(args.output)
@@ -388,7 +388,7 @@ def _paper_recordings(folder: pathlib.Path) -> list[pathlib.Path]:
     from inerter.design import design
     from inerter.motions import SinePulse
     from inerter.multibody import simulate_mujoco
-    from inerter.record import record
+    from inerter.recording import record
 
     motion = SinePulse(0.5 * G, 0.5)
     out = []
@@ -444,7 +444,7 @@ def _cmd_paper(args: argparse.Namespace) -> int:
     print("  fig6_hardware.png, .csv  (Fig. 6 right: eqs 26-27 beside the multibody pair)", flush=True)
     recordings = _paper_recordings(pathlib.Path(args.recordings))
     print(f"  {', '.join(str(r) for r in recordings)}  (Rerun recordings of the Fig. 4 set-ups)", flush=True)
-    rows = figures.findings(fig6, fig8)
+    rows = figures.findings(fig6, fig8_spectra=fig8)
     figures.write_findings(out / "findings.csv", rows)
     print()
     print(figures.format_findings(rows))

@@ -124,6 +124,6 @@ def simulate(
         if method is not None:
             raise InputError(f"method = {getattr(method, 'value', method)!r}: only the time domain takes it",
                              option="method")
-        return simulate_frequency_domain(hardware, motion, model, zeta_d=zeta_d, duration=duration, dt=dt)
-    return simulate_reduced(hardware, motion, model, zeta_d=zeta_d, duration=duration, dt=dt,
+        return simulate_frequency_domain(hardware, motion, model=model, zeta_d=zeta_d, duration=duration, dt=dt)
+    return simulate_reduced(hardware, motion, model=model, zeta_d=zeta_d, duration=duration, dt=dt,
                             method=_choice(Method, method or Method.EXACT, "method"))

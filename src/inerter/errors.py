@@ -24,7 +24,7 @@ class NumericalError(RuntimeError):
 
 
 def check_finite(field: str, value: object) -> float:
-    """Returns `value` as a float, or raises InputError naming `field`."""
+    """Returns `value` as a float [in the unit of `field`], or raises InputError naming `field`."""
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise InputError(f"{field} = {value!r}: expected a number")
     try:
@@ -37,7 +37,7 @@ def check_finite(field: str, value: object) -> float:
 
 
 def check_positive(field: str, value: object) -> float:
-    """Returns `value` as a float if it is finite and > 0, else raises InputError."""
+    """Returns `value` as a float [in the unit of `field`] if it is finite and > 0, else raises InputError."""
     value = check_finite(field, value)
     if value <= 0.0:
         raise InputError(f"{field} = {value:g}: must be > 0")
@@ -45,7 +45,7 @@ def check_positive(field: str, value: object) -> float:
 
 
 def check_nonnegative(field: str, value: object) -> float:
-    """Returns `value` as a float if it is finite and >= 0, else raises InputError."""
+    """Returns `value` as a float [in the unit of `field`] if it is finite and >= 0, else raises InputError."""
     value = check_finite(field, value)
     if value < 0.0:
         raise InputError(f"{field} = {value:g}: must be >= 0")

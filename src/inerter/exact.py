@@ -94,7 +94,8 @@ def first_order_hold(system: StateSpace, h: float) -> Discrete:
 
 
 def first_order_hold_many(systems: list[StateSpace], h: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """`first_order_hold` of many systems of one size at once: phi (N, n, n), g0, g1 (N, n).
+    """`first_order_hold` of many systems of one size at once, over step h [s]: phi (N, n, n) [-],
+    g0, g1 (N, n) [state units per m/s^2].
 
     From stacked eigendecompositions, Phi = V e^{lam h} W, G1 = V phi2(lam, h)/h W b,
     G0 = V (phi1 - phi2/h) W b (see the module docstring); a system whose modes are nearly
@@ -616,13 +617,13 @@ def substeps(system: Switched, h: float, *, continuous: bool = False, tolerance:
     cannot cross zero twice unseen within one; with `continuous`, also `peak_substeps`."""
     fastest = max(fastest_rate(m) for m in system.modes)
     n = max(1, int(math.ceil(h * fastest / (2.0 * math.pi) * 16.0)))
-    return max(n, peak_substeps(fastest, h, tolerance)) if continuous else n
+    return max(n, peak_substeps(fastest, h, tolerance=tolerance)) if continuous else n
 
 
 MAX_PEAK_SUBSTEPS = 128
 
 
-def peak_substeps(rate: float, h: float, tolerance: float = 1e-6) -> int:
+def peak_substeps(rate: float, h: float, *, tolerance: float = 1e-6) -> int:
     """Sub-steps of a sample step h [s] at which the peak of a response whose fastest mode
     has rate [1/s] is found to `tolerance` of itself: a peak sampled at step s falls short
     by at most (rate s)^2 / 8 of it (the cosine's curvature at its crest). At most

@@ -10,21 +10,18 @@ import dataclasses
 import enum
 import pathlib
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import numpy as np
+from matplotlib.figure import Figure  # no pyplot: the caller's backend is left as it is
 
 from inerter.constants import G
-from inerter.design import design  # noqa: E402
-from inerter.motions import SinePulse  # noqa: E402
-from inerter.reduced import ReducedModel, simulate_reduced  # noqa: E402
-from inerter.design import DEFAULT_BRAKING_RATIO  # noqa: E402
-from inerter.hardware import GeneratorMode  # noqa: E402
-from inerter.io import write_atomically, write_table  # noqa: E402
-from inerter.response import Engine, Response  # noqa: E402
-from inerter.spectra import DesignFamily, PulseSpectrum, pulse_spectra  # noqa: E402
+from inerter.design import design
+from inerter.motions import SinePulse
+from inerter.reduced import ReducedModel, simulate_reduced
+from inerter.design import DEFAULT_BRAKING_RATIO
+from inerter.hardware import GeneratorMode
+from inerter.io import write_atomically, write_table
+from inerter.response import Engine, Response
+from inerter.spectra import DesignFamily, PulseSpectrum, pulse_spectra
 
 __all__ = ["Finding", "fig4", "fig6", "fig6_hardware", "fig8", "findings", "format_findings", "tooth_forces",
            "write_findings"]
@@ -39,10 +36,15 @@ _AXES = ("peak_total_acc/ap", "peak_u/(ap(Tp/2pi)^2)", "peak_frame_force/(m ap)"
 _YLABELS = ("$S_a / a_p$", r"$S_d / (a_p (T_p/2\pi)^2)$", "$F_{max} / (m a_p)$")
 
 
-def _save(fig: plt.Figure, path: pathlib.Path) -> None:
+def _subplots(rows: int, cols: int, *, figsize, **kwargs):
+    """A figure and its axes, as pyplot.subplots gives them, without pyplot."""
+    fig = Figure(figsize=figsize)
+    return fig, fig.subplots(rows, cols, **kwargs)
+
+
+def _save(fig: Figure, path: pathlib.Path) -> None:
     with write_atomically(path, "wb") as handle:
         fig.savefig(handle, format="png", dpi=110)
-    plt.close(fig)
 
 
 # --------------------------------------------------------------------------- Fig. 4
@@ -54,7 +56,7 @@ def fig4(out_dir: pathlib.Path, *, sigma: float = 1.0) -> dict[str, Response]:
         "single": simulate_reduced(design(1.0, sigma), motion, duration=4.0, dt=1e-3),
         "pair": simulate_reduced(design(1.0, sigma, pair=True), motion, duration=4.0, dt=1e-3),
     }
-    fig, axes = plt.subplots(4, 2, figsize=(10, 9), sharex=True)
+    fig, axes = _subplots(4, 2, figsize=(10, 9), sharex=True)
     m = 1.0e5
     for col, (key, r) in enumerate(responses.items()):
         rows = (
@@ -97,7 +99,7 @@ def _spectra(families: dict[str, DesignFamily], ratios: np.ndarray, jobs: int, p
 
 
 def _plot_spectra(path: pathlib.Path, title: str, panels: dict[str, dict[str, PulseSpectrum]]) -> None:
-    fig, axes = plt.subplots(3, len(panels), figsize=(5.2 * len(panels), 9.5), sharex=True, squeeze=False)
+    fig, axes = _subplots(3, len(panels), figsize=(5.2 * len(panels), 9.5), sharex=True, squeeze=False)
     for col, (panel_title, spectra) in enumerate(panels.items()):
         for spectrum in spectra.values():
             data = spectrum.normalized()
@@ -195,7 +197,7 @@ def fig6_hardware(out_dir: pathlib.Path, ratios: np.ndarray, *, jobs: int = 1, p
                                       label="multibody, idle generators"),
     }
     spectra = _spectra(families, ratios, jobs, progress)
-    fig, axes = plt.subplots(3, 1, figsize=(7.5, 10), sharex=True)
+    fig, axes = _subplots(3, 1, figsize=(7.5, 10), sharex=True)
     styles = {"idealisation": dict(color="k", lw=2.0), "hardware_none": dict(color="tab:red", ls="--"),
               "hardware_always": dict(color="tab:blue", ls="-."), "hardware_idle": dict(color="tab:green", ls=":",
                                                                                         lw=2.0)}
@@ -258,7 +260,7 @@ def _last_below(ratios: np.ndarray, mask: np.ndarray) -> str:
     return f"{ratios[stop - 1]:.2f}"
 
 
-def findings(fig6_spectra: dict[str, PulseSpectrum], fig8_spectra: dict[str, PulseSpectrum] | None = None) -> list[Finding]:
+def findings(fig6_spectra: dict[str, PulseSpectrum], *, fig8_spectra: dict[str, PulseSpectrum] | None = None) -> list[Finding]:
     """Checks the paper's findings (end of equations.md) on computed spectra.
 
     Each claim is turned into a rule stated in its row: "suppressed" means lower than the
@@ -345,6 +347,7 @@ def format_findings(rows: list[Finding]) -> str:
 
 
 def write_findings(path: pathlib.Path, rows: list[Finding]) -> None:
+    """Writes the findings as a CSV table (claim, holds, measured; `inerter.io`)."""
     columns = {"claim": [r.claim for r in rows], "holds": [r.verdict.value for r in rows],
                "measured": [r.measured for r in rows]}
     write_table(path, columns, dict.fromkeys(columns, "-"), comments=["the paper's findings, checked"])
@@ -358,7 +361,7 @@ def tooth_forces(runs: dict, path: pathlib.Path) -> None:
     written as a PNG to `path`."""
     first = next(iter(runs.values()))
     chains = [c.name for c in first.hardware.chains]
-    fig, axes = plt.subplots(len(chains), 1, figsize=(9, 3.2 * len(chains)), sharex=True, squeeze=False)
+    fig, axes = _subplots(len(chains), 1, figsize=(9, 3.2 * len(chains)), sharex=True, squeeze=False)
     styles = ("-", "--", ":")
     for ax, chain in zip(axes[:, 0], chains):
         for (label, loads), style in zip(runs.items(), styles):
@@ -385,7 +388,7 @@ _SPECTRUM_PANELS = (("psa", "PSA = $\\omega_0^2 S_d$ [g]", 1.0 / G),
 def record_spectrum(spectrum, path: pathlib.Path) -> None:
     """The field's layout: one panel per quantity against T0 on a log axis, designs as
     curves; for several records the geometric mean with the 16-84 % band (lognormal)."""
-    fig, axes = plt.subplots(2, 2, figsize=(11, 8), sharex=True)
+    fig, axes = _subplots(2, 2, figsize=(11, 8), sharex=True)
     many = len(spectrum.records) > 1
     stats = spectrum.statistics() if many else None
     quantities = spectrum.quantities()

@@ -63,7 +63,7 @@ def bending_stress(tangential_force, face_width: float, module: float, form_fact
     return np.abs(tangential_force) / (face_width * module * form_factor)
 
 
-def elastic_coefficient(youngs_modulus_1: float, poisson_1: float,
+def elastic_coefficient(youngs_modulus_1: float, poisson_1: float, *,
                         youngs_modulus_2: float | None = None, poisson_2: float | None = None) -> float:
     """C_p [sqrt(Pa)] of two materials; one material when the second is omitted."""
     e2 = youngs_modulus_1 if youngs_modulus_2 is None else youngs_modulus_2

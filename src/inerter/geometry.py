@@ -97,7 +97,7 @@ def gear_outline(teeth: int, module: float, pressure_angle_deg: float, *, phase:
     return points[np.any(points != np.roll(points, 1, axis=0), axis=1)]
 
 
-def flank_chord_error(teeth: int, module: float, pressure_angle_deg: float, points_per_flank: int = 8) -> float:
+def flank_chord_error(teeth: int, module: float, pressure_angle_deg: float, *, points_per_flank: int = 8) -> float:
     """The largest distance by which the true involute flank lies outside the chords of
     `gear_outline`'s flank [m], measured on 256 points of the involute per chord (about
     r_base t dt^2 / 8, the sagitta at the radius of curvature r_base t)."""

@@ -1,7 +1,7 @@
 """Where every body and part of the mechanism sits at rest, computed once from the hardware.
 
 The MJCF (`inerter.mjcf`) places its bodies and geoms from this, and the Rerun recording
-(`inerter.record`) its meshes, so the two pictures cannot drift apart (a test checks that
+(`inerter.recording`) its meshes, so the two pictures cannot drift apart (a test checks that
 these rest poses equal MuJoCo's kinematics). Only the positions along the gear train carry
 physics (each pinion meshes with the gear before it, at R_j + rho_{j+1}); the storey,
 frame and ground sizes are for the picture. All positions in metres, in the frame of the

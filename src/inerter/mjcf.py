@@ -136,6 +136,8 @@ def mesh_modes(hardware: Hardware) -> list[MeshMode]:
 
 
 class Integrator(enum.Enum):
+    """MuJoCo's integrator for the run (RK4 by default: `choose_settings`)."""
+
     EULER = "Euler"
     IMPLICITFAST = "implicitfast"
     RK4 = "RK4"

@@ -574,7 +574,7 @@ def _cumulative_trapezoid(y: np.ndarray, t: np.ndarray) -> np.ndarray:
 
 
 def measured_sigma(hardware: Hardware, *, idealisation: Idealisation = Idealisation.HARDWARE) -> float:
-    """sigma read off the compiled model: its mass matrix on the null space of the mesh
+    """sigma [-] read off the compiled model: its mass matrix on the null space of the mesh
     constraints, per storey mass, less one (eq 20 counts the chain's inertia only)."""
     body = Multibody.build(hardware, choose_settings(hardware), idealisation)
     model, data = body.model, mujoco.MjData(body.model)

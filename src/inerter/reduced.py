@@ -541,8 +541,8 @@ def _channels(model: ReducedModel, f1_rate: np.ndarray | None, harvested: np.nda
 def simulate_reduced(
     hardware: Hardware,
     motion: GroundMotion,
-    model: ReducedModel | None = None,
     *,
+    model: ReducedModel | None = None,
     zeta_d: float | None = None,
     duration: float | None = None,
     dt: float | None = None,
@@ -982,7 +982,7 @@ def _switched_peaks(cases, models, plans, offsets, ag_all, motion, continuous) -
 # ------------------------------------------------------------------ frequency domain
 
 def frequency_response(
-    hardware: Hardware, omega: np.ndarray, model: ReducedModel | None = None, *, zeta_d: float | None = None
+    hardware: Hardware, omega: np.ndarray, *, model: ReducedModel | None = None, zeta_d: float | None = None
 ) -> np.ndarray:
     """H(w) = U(w) / Ag(w) of a linear reduced model, (n,) complex [s^2].
 
@@ -1012,8 +1012,8 @@ def frequency_response(
 def simulate_frequency_domain(
     hardware: Hardware,
     motion: GroundMotion,
-    model: ReducedModel | None = None,
     *,
+    model: ReducedModel | None = None,
     zeta_d: float | None = None,
     duration: float | None = None,
     dt: float | None = None,
@@ -1032,7 +1032,7 @@ def simulate_frequency_domain(
     n_fft = 1 << int(math.ceil(math.log2(pad_factor * len(t))))
     ag_full = np.asarray(motion.acceleration(np.arange(n_fft) * step), dtype=float)
     omega = 2.0 * math.pi * np.fft.rfftfreq(n_fft, step)
-    h = frequency_response(hardware, omega, model, zeta_d=zeta_d)
+    h = frequency_response(hardware, omega, model=model, zeta_d=zeta_d)
     spectrum = np.fft.rfft(ag_full)
     n = len(t)
     u_full = np.fft.irfft(h * spectrum, n_fft)

@@ -33,7 +33,7 @@ name starting with '.' and renamed into place, so a killed run leaves only whole
 Resume rules: a case whose ``part-<key>`` exists is skipped. A failed case is retried on
 the next run (its error file is replaced by the new result) unless ``keep_errors``; files
 of keys that are no case of the study (an edited study) are kept, counted as `stale`, and
-left out by ``read_sweep(output, study)``. One run per output directory at a time.
+left out by ``read_sweep(output, study=study)``. One run per output directory at a time.
 
 Records are read by the client and sent to the workers once each (scattered), so the
 workers of a remote cluster need inerter (the same version) but not the record files.
@@ -326,7 +326,7 @@ def _compute_case(motion: GroundMotion, design: str, zeta: float, periods: np.nd
     """Runs on a worker: the peaks of one case, or its error (never raises)."""
     try:
         with np.errstate(all="ignore"):  # an overflow is reported below, as the case's error
-            spectrum = response_spectrum(motion, periods, parse_design(design, zeta=zeta), mass=mass,
+            spectrum = response_spectrum(motion, periods, designs=parse_design(design, zeta=zeta), mass=mass,
                                          engine=Engine(engine), jobs=1)
         out = {"status": "ok"}
         for name, value in spectrum.quantities().items():
@@ -403,7 +403,7 @@ def _check_output(output: Path) -> None:
             break
 
 
-def read_sweep(output: str | os.PathLike[str], study: Study | None = None) -> pa.Table:
+def read_sweep(output: str | os.PathLike[str], *, study: Study | None = None) -> pa.Table:
     """The dataset at `output` as one table (columns of `SCHEMA`).
 
     With `study`, only its cases, in its order (record, design, engine), each in the order
@@ -465,11 +465,11 @@ class SweepSummary:
         text = (f"{self.total} cases: {self.computed} computed, {self.skipped} skipped (already done), "
                 f"{self.failed} failed; wrote {self.output}")
         if self.stale:
-            text += f" (also holds {self.stale} parts of cases not in this study; read_sweep(output, study) omits them)"
+            text += f" (also holds {self.stale} parts of cases not in this study; read_sweep(output, study=study) omits them)"
         return text
 
 
-def local_cluster(workers: int | None = None, *, processes: bool = True):
+def local_cluster(*, workers: int | None = None, processes: bool = True):
     """A LocalCluster of `workers` (default: the usable cores) with one thread each.
 
     Processes are started by spawn (dask's default, kept): the compiled kernels' OpenMP
@@ -498,7 +498,7 @@ def _connect(scheduler: str | None, workers: int | None):
     from distributed import Client
 
     if scheduler is None:
-        cluster = local_cluster(workers)
+        cluster = local_cluster(workers=workers)
         return Client(cluster, set_as_default=False), cluster
     try:
         # A bare connection first: a Client that fails to connect hangs for 10 s when it is
@@ -679,8 +679,8 @@ def _stream(client, study, output, cases, failed_before, limit, counts, bar, as_
                 gc.collect()  # the client's comms leave cyclic garbage (~4 kB a case) that would pile up
 
 
-def run_from_cli(study_path, output, scheduler: str | None = None, workers: int | None = None,
-                 quiet: bool = False, *, keep_errors: bool = False) -> int:
+def run_from_cli(study_path, output, *, scheduler: str | None = None, workers: int | None = None,
+                 quiet: bool = False, keep_errors: bool = False) -> int:
     """`inerter sweep STUDY -o OUTPUT [--scheduler ADDRESS] [--workers N] [--quiet] [--keep-errors]`.
 
     Prints "N cases: X computed, Y skipped (already done), Z failed; wrote OUTPUT" on stdout.

@@ -15,7 +15,7 @@ from inerter.geometry import gear_outline, hardware_meshes
 from inerter.mjcf import Idealisation
 from inerter.motions import SinePulse
 from inerter.multibody import simulate_mujoco
-from inerter.record import record
+from inerter.recording import record
 
 
 def _read(path) -> dict[str, dict[str, list]]:
