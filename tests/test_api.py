@@ -11,7 +11,7 @@ import pytest
 
 import inerter
 
-MODULES = [importlib.import_module(f"inerter.{m.name}") for m in pkgutil.iter_modules(inerter.__path__)]
+MODULES = [importlib.import_module(m.name) for m in pkgutil.walk_packages(inerter.__path__, "inerter.")]
 # The command line is a thin layer over the library, not part of its API.
 LIBRARY = [m for m in MODULES if m.__name__ != "inerter.cli"]
 
@@ -64,6 +64,6 @@ def test_importing_the_package_does_not_switch_the_matplotlib_backend():
     import subprocess
     import sys
 
-    code = ("import matplotlib; before = matplotlib.get_backend(); import inerter, inerter.figures, "
+    code = ("import matplotlib; before = matplotlib.get_backend(); import inerter, inerter.paper.figures, inerter.plots, "
             "inerter.pulsefit; assert matplotlib.get_backend() == before, (before, matplotlib.get_backend())")
     subprocess.run([sys.executable, "-c", code], check=True, env={"MPLBACKEND": "svg", "PATH": ""})

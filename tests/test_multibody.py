@@ -10,7 +10,7 @@ import pathlib
 import numpy as np
 import pytest
 
-from inerter.crosscheck import compare, convergence, departure, fig8_pulse
+from inerter.crosscheck import compare, convergence
 from inerter.constants import G
 from inerter.design import design
 from inerter.errors import InputError, NumericalError
@@ -109,17 +109,6 @@ def test_shaker_base_tracks_the_ground_acceleration():
     hardware, motion = CASES["fig6-ricker-T1-sigma0.5"]
     r = simulate_mujoco(hardware, motion, duration=3.0)
     assert np.max(np.abs(r.ag - motion.acceleration(r.t))) < 1e-5 * motion.peak
-
-
-def test_real_masses_on_a_flexible_frame_move_the_peaks():
-    # The finding the README table reports: with the shafts' real masses riding on the
-    # frame, the response departs from the paper's massless-frame model.
-    hardware = design(1.0, 1.0, zeta=0.02, lambda_ratio=0.04, tau_ratio=0.01)
-    change = departure(hardware, fig8_pulse(1.0, 2.0))
-    assert max(abs(v) for v in change.values()) > 0.01
-    rigid = departure(design(1.0, 1.0, zeta=0.02), fig8_pulse(1.0, 2.0))
-    # On a rigid frame the shafts ride on the ground: their mass changes nothing.
-    assert max(abs(v) for v in rigid.values()) < 1e-6
 
 
 def test_too_large_timestep_is_an_error_with_advice():

@@ -19,14 +19,12 @@ import numpy as np
 import pytest
 
 from inerter.errors import InputError
-from inerter.io import read_table
 from inerter.constants import G
 from inerter.motions import AntisymmetricRickerPulse, Record, RickerPulse, load_at2
 from inerter.pulsefit import (
     SAN_FERNANDO_1971_FAULT_NORMAL_DEG,
     PulseFit,
     PulseKind,
-    fig5,
     fit_pulse,
     plot_fit,
     rotate,
@@ -273,24 +271,6 @@ def test_fault_normal_pacoima_has_the_larger_pulse_than_the_254_component(pacoim
 
 
 # ------------------------------------------------------------------ outputs
-
-
-def test_fig5_writes_png_and_csv_with_one_row_per_record(tmp_path, pacoima):
-    r164, _, fn = pacoima
-    records = {"Pacoima Dam, fault normal": (fn, PulseKind.RICKER_ANTI),
-               "Pacoima Dam, 164": (r164, PulseKind.RICKER)}
-    fits = fig5(tmp_path, records)
-    assert set(fits) == set(records)
-    assert (tmp_path / "fig5.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
-    table = read_table(tmp_path / "fig5.csv")
-    assert table.units["ap"] == "m/s^2" and table.units["Tp"] == "s" and table.units["t0"] == "s"
-    assert table.columns["record"] == list(records)
-    for k, name in enumerate(table.columns["record"]):
-        fit = fits[name]
-        assert table.columns["kind"][k] == fit.kind.value and table.columns["polarity"][k] == fit.polarity
-        for key in ("ap", "Tp", "t0", "residual"):
-            assert table.columns[key][k] == getattr(fit, key)  # to the bit
-    assert not list(tmp_path.glob(".*.tmp"))
 
 
 def test_plot_fit_writes_a_png(tmp_path):

@@ -12,7 +12,6 @@ import os
 import pathlib
 import shlex
 import sys
-import time
 
 import numpy as np
 
@@ -191,7 +190,7 @@ def _cmd_verify(args: argparse.Namespace) -> int:
 
 
 def _cmd_departure(args: argparse.Namespace) -> int:
-    from inerter.crosscheck import departure, fig8_pulse
+    from inerter.paper.experiments import departure, fig8_pulse
     from inerter.design import design
 
     print("| lambda/T0 | T0/Tp | peak u | peak total acc | peak F1 |")
@@ -205,7 +204,7 @@ def _cmd_departure(args: argparse.Namespace) -> int:
 
 
 def _cmd_braking(args: argparse.Namespace) -> int:
-    from inerter.crosscheck import braking_approach
+    from inerter.paper.experiments import braking_approach
     from inerter.motions import RickerPulse, SinePulse
 
     g = G
@@ -249,7 +248,7 @@ def _cmd_loads(args: argparse.Namespace) -> int:
     if args.csv is not None:
         loads.to_csv(args.csv)
     if args.plot is not None:
-        from inerter.figures import tooth_forces
+        from inerter.plots import tooth_forces
 
         tooth_forces({kind.value: loads for kind, loads in runs.items()}, args.plot)
     print(text)
@@ -324,7 +323,7 @@ def _cmd_spectrum(args: argparse.Namespace) -> int:
     if args.output is not None:
         spectrum.to_csv(args.output)
     if args.plot is not None:
-        from inerter.figures import record_spectrum
+        from inerter.plots import record_spectrum
 
         record_spectrum(spectrum, args.plot)
     if args.json:
@@ -383,75 +382,11 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
                         keep_errors=args.keep_errors)
 
 
-def _paper_recordings(folder: pathlib.Path) -> list[pathlib.Path]:
-    """The Fig. 4 set-ups in full mechanics, as Rerun recordings."""
-    from inerter.design import design
-    from inerter.motions import SinePulse
-    from inerter.multibody import simulate_mujoco
-    from inerter.recording import record
-
-    motion = SinePulse(0.5 * G, 0.5)
-    out = []
-    for name, hardware in (("fig4-single", design(1.0, 1.0, name="fig4-single")),
-                           ("fig4-pair-idle", design(1.0, 1.0, pair=True, generator="idle", name="fig4-pair-idle"))):
-        path = folder / f"{name}.rrd"
-        record(simulate_mujoco(hardware, motion, duration=4.0), path)
-        out.append(path)
-    return out
-
-
-PACOIMA = ("RSN77_SFERN_PUL164-hor1.AT2", 164.0, "RSN77_SFERN_PUL254-hor2.AT2", 254.0)
-
-
-def _paper_fig5(out: pathlib.Path) -> dict:
-    """Fig. 5: Ricker wavelets fitted to the 1971 San Fernando record at Pacoima Dam, both
-    components rotated to the fault normal (the paper's Fig. 5 also fits 1992 Erzincan NS,
-    which the project does not hold)."""
-    from importlib import resources
-
-    from inerter.motions import load_at2
-    from inerter.pulsefit import SAN_FERNANDO_1971_FAULT_NORMAL_DEG, PulseKind, fig5, rotate
-
-    folder = resources.files("inerter") / "data"
-    h1, h2 = (load_at2(folder / PACOIMA[0]), load_at2(folder / PACOIMA[2]))
-    normal = rotate(h1, PACOIMA[1], h2, PACOIMA[3], SAN_FERNANDO_1971_FAULT_NORMAL_DEG)
-    return fig5(out, {"Pacoima Dam fault normal (antisymmetric)": (normal, PulseKind.RICKER_ANTI),
-                      "Pacoima Dam fault normal (symmetric)": (normal, PulseKind.RICKER)})
-
-
 def _cmd_paper(args: argparse.Namespace) -> int:
-    from inerter import figures
+    from inerter.paper.reproduce import reproduce
 
-    out = pathlib.Path(args.output)
-    ratios = np.linspace(0.1, 6.0, args.points)
-    start = time.perf_counter()
-    print(f"Reproducing Makris & Kampas (2016) from the reduced models into {out}/ ...", flush=True)
-    figures.fig4(out)
-    print("  fig4.png, fig4.csv  (one-sine pulse, single inerter and pair)", flush=True)
-    fits = _paper_fig5(out)
-    fn = fits["Pacoima Dam fault normal (antisymmetric)"]
-    print(f"  fig5.png, fig5.csv  (pulses fitted to Pacoima Dam 1971: fault normal Tp = {fn.Tp:.3g} s, "
-          f"ap = {fn.ap / G:.3g} g)", flush=True)
-    reduced_time = None
-    fig6 = figures.fig6(out, ratios, jobs=args.jobs, progress=True)
-    print(f"  fig6.png, fig6.csv  (rigid frame spectra, {len(ratios)} periods)", flush=True)
-    fig8 = None
-    if not args.skip_fig8:
-        fig8 = figures.fig8(out, ratios, jobs=args.jobs, progress=True)
-        print("  fig8.png, fig8.csv  (flexible frame spectra)", flush=True)
-    reduced_time = time.perf_counter() - start
-    figures.fig6_hardware(out, ratios[::2], jobs=args.jobs, progress=True)
-    print("  fig6_hardware.png, .csv  (Fig. 6 right: eqs 26-27 beside the multibody pair)", flush=True)
-    recordings = _paper_recordings(pathlib.Path(args.recordings))
-    print(f"  {', '.join(str(r) for r in recordings)}  (Rerun recordings of the Fig. 4 set-ups)", flush=True)
-    rows = figures.findings(fig6, fig8_spectra=fig8)
-    figures.write_findings(out / "findings.csv", rows)
-    print()
-    print(figures.format_findings(rows))
-    print(f"\n{sum(r.holds for r in rows)} of {len(rows)} findings hold, "
-          f"{sum(r.verdict.value == 'partly' for r in rows)} partly; "
-          f"{time.perf_counter() - start:.0f} s (the reduced-model figures {reduced_time:.1f} s); "
-          f"wrote {out}/findings.csv")
+    reproduce(pathlib.Path(args.output), points=args.points, jobs=args.jobs, recordings=pathlib.Path(args.recordings),
+              fig8=not args.skip_fig8, log=lambda line: print(line, flush=True))
     return 0
 
 

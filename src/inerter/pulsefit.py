@@ -31,7 +31,6 @@ import math
 import os
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Mapping
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -41,7 +40,7 @@ from scipy.signal import fftconvolve
 from inerter.errors import InputError
 from inerter.constants import G
 from inerter.motions import AntisymmetricRickerPulse, Record, RickerPulse
-from inerter.io import write_atomically, write_table
+from inerter.plots import save_png
 
 __all__ = [
     "PulseKind",
@@ -49,7 +48,7 @@ __all__ = [
     "fit_pulse",
     "rotate",
     "plot_fit",
-    "fig5",
+    "draw_fit",
     "SAN_FERNANDO_1971_STRIKE_DEG",
     "SAN_FERNANDO_1971_FAULT_NORMAL_DEG",
     "DEFAULT_TP_RANGE",
@@ -416,7 +415,8 @@ def rotate(
 # --------------------------------------------------------------------------------------------
 
 
-def _draw(ax, fit: PulseFit, record: Record, *, title: str) -> None:  # noqa: ANN001
+def draw_fit(ax, fit: PulseFit, record: Record, *, title: str) -> None:  # noqa: ANN001
+    """Draws `record` and the wavelet of `fit` on `ax`, in g against time [s]."""
     lo, hi = fit.window
     t = record.times
     ax.plot(t, record.samples / G, color="0.55", lw=0.7, label=record.name)
@@ -430,10 +430,6 @@ def _draw(ax, fit: PulseFit, record: Record, *, title: str) -> None:  # noqa: AN
     ax.set_title(title, fontsize=9)
     ax.legend(loc="upper right", fontsize=7)
 
-
-def _save_png(fig, path: Path) -> None:  # noqa: ANN001
-    with write_atomically(path, "wb") as handle:
-        fig.savefig(handle, format="png", dpi=110)
 
 
 def plot_fit(fit: PulseFit, record: Record, path: str | os.PathLike[str]) -> None:
@@ -459,69 +455,6 @@ def plot_fit(fit: PulseFit, record: Record, path: str | os.PathLike[str]) -> Non
         raise InputError(f"record = {type(record).__name__}: expected an inerter.motions.Record")
     fig = Figure(figsize=(9, 3.6), layout="constrained")
     ax = fig.add_subplot()
-    _draw(ax, fit, record, title=f"{record.name}: {fit.kind.value} wavelet fit")
+    draw_fit(ax, fit, record, title=f"{record.name}: {fit.kind.value} wavelet fit")
     ax.set_xlabel("time [s]")
-    _save_png(fig, Path(path))
-
-
-def fig5(
-    out_dir: str | os.PathLike[str],
-    records: Mapping[str, tuple[Record, PulseKind]],
-) -> dict[str, PulseFit]:
-    """The paper's Fig. 5: a wavelet fitted to each record, one panel per record.
-
-    Fits each record over its whole length with `fit_pulse` and writes into `out_dir`:
-
-    - ``fig5.png``: one panel per record, record and wavelet in g against time;
-    - ``fig5.csv``: a ``#`` line giving the units, a header, then one row per record:
-      ``record,kind,polarity,ap,Tp,t0,residual`` with ap [m/s^2], Tp [s], t0 [s],
-      residual [-] (`PulseFit.residual`).
-
-    Parameters
-    ----------
-    out_dir : str or path-like
-        Output folder (created if missing).
-    records : mapping of str to (Record, PulseKind)
-        Panel name (the CSV's ``record`` column) to the record and the wavelet to fit; at
-        least one.
-
-    Returns
-    -------
-    dict of str to PulseFit
-        The fits, by the keys of `records`.
-    """
-    from matplotlib.figure import Figure
-
-    if not isinstance(records, Mapping) or not records:
-        raise InputError(
-            f"records = {records!r:.60}: expected a non-empty dict of name -> (Record, PulseKind)"
-        )
-    fits: dict[str, PulseFit] = {}
-    pairs: dict[str, tuple[Record, PulseKind]] = {}
-    for name, value in records.items():
-        try:
-            record, kind = value
-        except (TypeError, ValueError):
-            raise InputError(
-                f"records[{name!r}]: expected a pair (Record, PulseKind), got {value!r:.60}"
-            ) from None
-        pairs[str(name)] = (record, _kind(kind))
-        fits[str(name)] = fit_pulse(record, kind)
-
-    out = Path(out_dir)
-    fig = Figure(figsize=(9, 3.0 * len(fits) + 0.4), layout="constrained")
-    axes = fig.subplots(len(fits), 1, squeeze=False)[:, 0]
-    for ax, (name, fit) in zip(axes, fits.items()):
-        _draw(ax, fit, pairs[name][0], title=name)
-    axes[-1].set_xlabel("time [s]")
-    _save_png(fig, out / "fig5.png")
-
-    columns = {"record": list(fits), "kind": [f.kind.value for f in fits.values()],
-               "polarity": [float(f.polarity) for f in fits.values()], "ap": [f.ap for f in fits.values()],
-               "Tp": [f.Tp for f in fits.values()], "t0": [f.t0 for f in fits.values()],
-               "residual": [f.residual for f in fits.values()]}
-    write_table(out / "fig5.csv", columns,
-                dict(record="-", kind="-", polarity="-", ap="m/s^2", Tp="s", t0="s", residual="-"),
-                comments=["Fig. 5 pulse fits (Makris & Kampas 2016, eq 29/30): fit = polarity * wavelet(ap, Tp, t0); "
-                          "residual = ||a - fit|| / ||a||"])
-    return fits
+    save_png(fig, Path(path))

@@ -1,11 +1,13 @@
-"""The paper's figures and findings, on a coarse grid of T0/Tp."""
+"""Tests of inerter.paper.figures and inerter.paper.findings, on a coarse grid of T0/Tp."""
 
 import numpy as np
 import pytest
 
-from inerter import figures
-from inerter.figures import Verdict
+from inerter.paper import figures
+from inerter.paper.findings import Verdict, findings
 from inerter.io import read_table
+from inerter.paper.reproduce import fig5_pacoima
+from inerter.pulsefit import PulseKind
 
 
 @pytest.fixture(scope="module")
@@ -28,7 +30,7 @@ def test_fig6_writes_png_and_csv_with_every_curve(fig6):
 
 
 def test_fig6_findings_of_the_paper_hold(fig6):
-    rows = figures.findings(fig6[1])
+    rows = findings(fig6[1])
     verdicts = {r.claim: r.verdict for r in rows}
     for claim, verdict in verdicts.items():
         if "suppresses Sa" in claim:
@@ -71,3 +73,20 @@ def test_fig6_hardware_idle_generators_match_the_idealisation_and_the_others_dep
     assert np.all(none.peak_u[ratios >= 3.0] > 1.1 * ideal.peak_u[ratios >= 3.0])
     # Generators always on are a large viscous damper: less displacement, more acceleration.
     assert np.all(always.peak_u < ideal.peak_u) and np.all(always.peak_total_acc[ratios >= 2.0] > ideal.peak_total_acc[ratios >= 2.0])
+
+
+def test_fig5_writes_png_and_csv_with_one_row_per_record(tmp_path):
+    fits = fig5_pacoima(tmp_path)
+    records = ["Pacoima Dam fault normal (antisymmetric)", "Pacoima Dam fault normal (symmetric)"]
+    assert list(fits) == records
+    assert fits[records[0]].kind is PulseKind.RICKER_ANTI and fits[records[1]].kind is PulseKind.RICKER
+    assert (tmp_path / "fig5.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    table = read_table(tmp_path / "fig5.csv")
+    assert table.units["ap"] == "m/s^2" and table.units["Tp"] == "s" and table.units["t0"] == "s"
+    assert table.columns["record"] == list(records)
+    for k, name in enumerate(table.columns["record"]):
+        fit = fits[name]
+        assert table.columns["kind"][k] == fit.kind.value and table.columns["polarity"][k] == fit.polarity
+        for key in ("ap", "Tp", "t0", "residual"):
+            assert table.columns[key][k] == getattr(fit, key)  # to the bit
+    assert not list(tmp_path.glob(".*.tmp"))

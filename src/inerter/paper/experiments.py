@@ -1,0 +1,52 @@
+"""The paper's set-ups run on the full mechanics: how far real masses on the frame move
+the Fig. 8 peaks (`departure`), and how the braked pair of idle generators approaches eqs
+26-27 (`braking_approach`)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from inerter.constants import G
+from inerter.crosscheck import CHANNELS, _channels
+from inerter.design import design
+from inerter.hardware import Hardware
+from inerter.mjcf import Idealisation, choose_settings
+from inerter.motions import GroundMotion, RickerPulse
+from inerter.multibody import IdleRule, simulate_mujoco
+from inerter.reduced import simulate_reduced
+
+__all__ = ["braking_approach", "departure", "fig8_pulse"]
+
+
+def departure(hardware: Hardware, motion: GroundMotion) -> dict[str, float]:
+    """How much the real masses on the frame move the peaks: peak(hardware masses) /
+    peak(paper's massless frame) - 1, per channel."""
+    settings = choose_settings(hardware, max_step=motion.max_step)
+    paper = simulate_mujoco(hardware, motion, settings=settings, idealisation=Idealisation.PAPER)
+    real = simulate_mujoco(hardware, motion, settings=settings, idealisation=Idealisation.HARDWARE)
+    a, b = _channels(real), _channels(paper)
+    return {k: float(np.max(np.abs(a[k])) / np.max(np.abs(b[k])) - 1.0) for k in CHANNELS}
+
+
+def fig8_pulse(period: float, ratio: float) -> RickerPulse:
+    """The Fig. 8 pulse for T0/Tp = `ratio`: symmetric Ricker, ap = 0.5 g."""
+    Tp = period / ratio
+    return RickerPulse(0.5 * G, Tp, 2.0 * Tp)
+
+
+def braking_approach(braking_ratios, motions: dict[str, GroundMotion]) -> list[dict[str, float]]:
+    """For each braking time tau_g/T0 of `idle` generators, max |u - u(eqs 26-27)| / peak
+    of the multibody pair (T0 = 1 s, sigma = 1, rigid frame, paper masses), per motion and
+    per switching rule: rows of {"braking_ratio": .., "<motion>, <rule>": ..}."""
+    rows = []
+    for ratio in braking_ratios:
+        row = {"braking_ratio": float(ratio)}
+        hardware = design(1.0, 1.0, pair=True, generator="idle", braking_ratio=ratio)
+        for name, motion in motions.items():
+            for rule in IdleRule:
+                r = simulate_mujoco(hardware, motion, idealisation=Idealisation.PAPER, idle_rule=rule)
+                reduced = simulate_reduced(hardware, motion, duration=float(r.t[-1]), dt=float(r.t[1] - r.t[0]))
+                n = min(len(r.t), len(reduced.t))
+                row[f"{name}, {rule.value}"] = float(np.max(np.abs(r.u[:n] - reduced.u[:n])) / np.max(np.abs(reduced.u)))
+        rows.append(row)
+    return rows
