@@ -16,11 +16,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from conftest import DATA
 from inerter import bench_tools
 from inerter.constants import G
 from inerter.motions import Record, load_at2
 
-DATA = Path(__file__).parent / "data"
 PUBLISHED = Path("/work/shared/data/records/peer_published_RSN8883.json")
 MIN_PERIOD = 0.05
 

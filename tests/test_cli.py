@@ -20,9 +20,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from conftest import DATA
 from inerter.cli import main
 
-DATA = Path(__file__).parent / "data"
 HARDWARE = DATA / "hardware"
 PACOIMA = DATA / "RSN77_SFERN_PUL164-hor1.AT2"
 from inerter.constants import G  # noqa: E402
@@ -405,8 +405,11 @@ def test_reduced_only_options_are_refused_by_the_mujoco_engine(designed, tmp_pat
 def test_bench_reports_overhead_ratio(capsys):
     status, stdout, err = run(capsys, "bench", "multibody", "--repeats", "1")
     assert status == 0, err
-    line = next(line for line in stdout.splitlines() if "overhead" in line)
-    assert float(line.split()[1]) > 0.0
+    lines = stdout.splitlines()
+    k = next(i for i, line in enumerate(lines) if "overhead" in line)
+    raw, engine = (float(lines[i].split("steps/s")[0].split()[-1].replace(",", "")) for i in (k - 2, k - 1))
+    # the ratio printed is the one of the two rates measured (the engine's time over raw rollout's)
+    assert float(lines[k].split()[1]) == pytest.approx(raw / engine, rel=2e-3)
 
 
 def test_simulate_writes_a_rerun_recording_and_meshes_export(designed, tmp_path, capsys):

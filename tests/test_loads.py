@@ -5,11 +5,11 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
-import pathlib
 
 import numpy as np
 import pytest
 
+from conftest import MODELS
 from inerter.cli import main
 from inerter.design import design
 from inerter.errors import InputError
@@ -21,7 +21,6 @@ from inerter.motions import RickerPulse, SinePulse
 from inerter.multibody import Multibody
 from inerter.reduced import simulate_reduced
 
-MODELS = pathlib.Path(__file__).parent.parent / "models"
 G = 9.80665
 RICKER = RickerPulse(3.0, 0.5, 0.8)
 FIG4 = SinePulse(0.5 * G, 0.5)

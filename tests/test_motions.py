@@ -12,6 +12,7 @@ import pytest
 from scipy.integrate import quad
 from scipy.optimize import brentq
 
+from conftest import DATA
 from inerter.constants import G
 from inerter.errors import InputError
 from inerter.motions import (
@@ -26,7 +27,6 @@ from inerter.motions import (
     parse_motion,
 )
 
-DATA = Path(__file__).parent / "data"
 PACOIMA = DATA / "RSN77_SFERN_PUL164-hor1.AT2"
 CHINO_HILLS = DATA / "RSN8883_14383980_13849090.AT2"
 

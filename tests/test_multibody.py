@@ -5,11 +5,11 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import pathlib
 
 import numpy as np
 import pytest
 
+from conftest import DATA
 from inerter.crosscheck import compare, convergence
 from inerter.constants import G
 from inerter.design import design
@@ -18,7 +18,6 @@ from inerter.mjcf import Idealisation, Integrator, SolverSettings, build_spec, c
 from inerter.motions import AntisymmetricRickerPulse, RickerPulse, SinePulse, load_at2
 from inerter.multibody import Multibody, measured_sigma, simulate_mujoco
 
-DATA = pathlib.Path(__file__).parent / "data"
 
 # (hardware, motion) of the paper's set-ups and beyond: Fig. 4 (one-sine), Fig. 6 (rigid,
 # Ricker), Fig. 8 (flexible, Ricker), antisymmetric Rickers and a record.
@@ -263,6 +262,7 @@ def test_idle_braking_switched_by_direction_approaches_eqs_26_27_as_braking_grow
     assert errors[0.05] < 2e-2
 
 
+@pytest.mark.slow
 def test_idle_braking_switched_by_clutch_state_departs_more_as_braking_grows():
     # A finding: braking whenever the clutch is free catches the chain released at
     # u'' = 0 at once, and chain and brake then ride the decelerating storey as a damper.

@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from conftest import DATA
 from inerter.errors import InputError
 from inerter.constants import G
 from inerter.motions import AntisymmetricRickerPulse, Record, RickerPulse, load_at2
@@ -30,7 +31,6 @@ from inerter.pulsefit import (
     rotate,
 )
 
-DATA = Path(__file__).parent / "data"
 PACOIMA_164 = DATA / "RSN77_SFERN_PUL164-hor1.AT2"
 PACOIMA_254 = DATA / "RSN77_SFERN_PUL254-hor2.AT2"
 

@@ -114,6 +114,7 @@ def test_simulate_command_runs_as_written():
     assert abs(float(peak_u.group(1)) - float(stated.group(1))) <= 5e-6  # the same pair, the same pulse
 
 
+@pytest.mark.slow
 def test_paper_command_runs_as_written(tmp_path):
     out, recordings = tmp_path / "paper", tmp_path / "recordings"
     argv = _argv(_command("# reproduce the paper")) + ["-o", str(out), "--recordings", str(recordings)]

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 from scipy.integrate import cumulative_simpson, solve_ivp
 
+from conftest import DATA
 from inerter.constants import G
 from inerter.design import design
 from inerter.errors import InputError
@@ -21,7 +22,6 @@ from inerter.reduced import (
     simulate_reduced,
 )
 
-DATA = __import__("pathlib").Path(__file__).parent / "data"
 
 
 def _rel(a: np.ndarray, b: np.ndarray) -> float:
@@ -271,15 +271,21 @@ def test_ratcheted_pair_obeys_eq27_at_every_sample():
     np.testing.assert_allclose(r.a, a0 / (1 + hw.sigma * r.engaged), rtol=1e-12, atol=1e-12)
 
 
-def test_ratcheted_pair_switching_converges_without_chattering():
-    # Located events: the switch count does not grow as the output step shrinks.
+def test_ratcheted_pair_switching_converges_without_chattering(monkeypatch):
+    # Located events: the switch count does not grow as the integrator's tolerance tightens,
+    # and the exact engine (switches located to 1e-15 of a step) finds the same ones.
+    import inerter.reduced
+
     hw = design(1.0, 1.0, pair=True)
     motion = SinePulse(0.5 * G, 0.5)
-    coarse = simulate_reduced(hw, motion, duration=4.0, dt=2e-3)
-    fine = simulate_reduced(hw, motion, duration=4.0, dt=5e-4)
-    assert coarse.switches == fine.switches
-    assert fine.switches < 4 * 4 * 2  # at most a few per half cycle over 4 s at T ~ 1 s
-    assert _rel(coarse.u, fine.u[::4]) < 1e-9
+    runs = []
+    for rtol in (1e-7, 1e-12):
+        monkeypatch.setattr(inerter.reduced, "RTOL", rtol)
+        runs.append(simulate_reduced(hw, motion, duration=4.0, dt=1e-3, method=Method.DOP853))
+    exact = simulate_reduced(hw, motion, duration=4.0, dt=1e-3)
+    assert runs[0].switches == runs[1].switches == exact.switches
+    assert exact.switches < 4 * 4 * 2  # at most a few per half cycle over 4 s at T ~ 1 s
+    assert _rel(runs[1].u, exact.u) < 1e-9
 
 
 def test_flexible_pair_counts_frame_force_restarts():
@@ -377,6 +383,7 @@ def test_exact_engine_matches_dop853_to_1e9_of_peak_on_el_centro(name):
     assert exact.switches == check.switches  # 395 for the pair
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["flexible", "maxwell", "flexible-pair"])
 def test_exact_engine_matches_dop853_on_a_record_that_starts_and_ends_away_from_zero(name):
     make, model, zeta_d = MODELS[name]

@@ -5,6 +5,7 @@ import math
 import numpy as np
 import pytest
 
+from conftest import DATA
 from inerter.constants import G
 from inerter.reduced import ReducedModel
 from inerter.spectra import DesignFamily, pulse_spectrum
@@ -57,7 +58,6 @@ def test_parallel_jobs_give_identical_spectrum():
 # ------------------------------------------------------------------ record spectra
 
 import json  # noqa: E402
-from pathlib import Path  # noqa: E402
 
 from inerter.design import at_period, design  # noqa: E402
 from inerter.motions import load_at2  # noqa: E402
@@ -65,7 +65,6 @@ from inerter.reduced import Case, peak_responses, simulate_reduced  # noqa: E402
 from inerter.spectra import parse_design, parse_periods, response_spectrum, rotd_spectrum  # noqa: E402
 from inerter.errors import InputError  # noqa: E402
 
-DATA = Path(__file__).parent / "data"
 PEER = json.loads((DATA / "peer_published_RSN8883.json").read_text())
 PEER_T = np.array(PEER["period_s"])
 H1 = load_at2(DATA / PEER["components"]["h1"])

@@ -316,6 +316,7 @@ MEMORY_PROBE = textwrap.dedent("""
 """)
 
 
+@pytest.mark.slow
 def test_client_memory_stays_flat_from_200_to_1000_cases(scheduler, tmp_path):
     # The client runs in a subprocess (against the shared cluster) so that its peaks are its
     # own. dask keeps the last `low-level-log-length` (1000) messages of a comm for debugging:

@@ -1,9 +1,11 @@
 """Tests of inerter.paper.experiments: the paper's set-ups on the full mechanics."""
 
-from inerter.design import design
-from inerter.paper.experiments import braking_approach, departure, fig8_pulse
+import pytest
+
 from inerter.constants import G
+from inerter.design import design
 from inerter.motions import SinePulse
+from inerter.paper.experiments import braking_approach, departure, fig8_pulse
 
 
 def test_real_masses_on_a_flexible_frame_move_the_peaks():
@@ -17,6 +19,7 @@ def test_real_masses_on_a_flexible_frame_move_the_peaks():
     assert max(abs(v) for v in rigid.values()) < 1e-6
 
 
+@pytest.mark.slow
 def test_braking_approach_shrinks_as_the_idle_generators_brake_faster():
     rows = braking_approach([0.2, 0.02], {"sine": SinePulse(0.5 * G, 0.5)})
     key = "sine, direction"
