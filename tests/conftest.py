@@ -11,14 +11,31 @@ import pathlib
 import mujoco
 import pytest
 
+from inerter.constants import G
+from inerter.design import design
 from inerter.geometry import attach_meshes
 from inerter.mjcf import build_spec, choose_settings
-from inerter.motions import load_at2
+from inerter.motions import AntisymmetricRickerPulse, RickerPulse, SinePulse, load_at2
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 DATA = ROOT / "tests" / "data"
 MODELS = ROOT / "models"
 ELCENTRO_PATH = DATA / "RSN6_IMPVALL.I_I-ELC180-hor1.AT2"
+
+# (hardware, motion) of the paper's set-ups and beyond: Fig. 4 (one-sine), Fig. 6 (rigid,
+# Ricker), Fig. 8 (flexible, Ricker), antisymmetric Rickers and a record.
+CASES = {
+    "fig4-sine-T1-sigma1": (design(1.0, 1.0), SinePulse(0.5 * G, 0.5)),
+    "fig6-ricker-T1-sigma0.5": (design(1.0, 0.5), RickerPulse(0.5 * G, 0.5, 1.5)),
+    "fig6-ricker-T2-sigma1": (design(2.0, 1.0), RickerPulse(0.5 * G, 1.0, 2.0)),
+    "fig6-anti-T0.5-sigma1": (design(0.5, 1.0, zeta=0.02), AntisymmetricRickerPulse(0.3 * G, 0.25, 0.75)),
+    "fig8-ricker-lambda0.01": (design(1.0, 1.0, zeta=0.02, lambda_ratio=0.01, tau_ratio=0.01), RickerPulse(0.5 * G, 0.5, 1.5)),
+    "fig8-ricker-lambda0.02-sigma0.5": (design(1.0, 0.5, zeta=0.02, lambda_ratio=0.02, tau_ratio=0.01), RickerPulse(0.5 * G, 0.5, 1.5)),
+    "fig8-anti-lambda0.04-T2": (design(2.0, 1.0, zeta=0.02, lambda_ratio=0.04, tau_ratio=0.01), AntisymmetricRickerPulse(0.4 * G, 1.0, 3.0)),
+    "record-pacoima-T1-sigma1": (design(1.0, 1.0, zeta=0.02), load_at2(DATA / "RSN77_SFERN_PUL164-hor1.AT2")),
+    "record-pacoima-lambda0.02": (design(1.0, 1.0, zeta=0.02, lambda_ratio=0.02, tau_ratio=0.01),
+                                  load_at2(DATA / "RSN77_SFERN_PUL164-hor1.AT2")),
+}
 
 
 @pytest.fixture(scope="session")

@@ -9,57 +9,13 @@ import math
 import numpy as np
 import pytest
 
-from conftest import DATA
-from inerter.crosscheck import compare, convergence
+from conftest import CASES
 from inerter.constants import G
 from inerter.design import design
 from inerter.errors import InputError, NumericalError
 from inerter.mjcf import Idealisation, Integrator, SolverSettings, build_spec, choose_settings
-from inerter.motions import AntisymmetricRickerPulse, RickerPulse, SinePulse, load_at2
+from inerter.motions import RickerPulse, SinePulse
 from inerter.multibody import Multibody, measured_sigma, simulate_mujoco
-
-
-# (hardware, motion) of the paper's set-ups and beyond: Fig. 4 (one-sine), Fig. 6 (rigid,
-# Ricker), Fig. 8 (flexible, Ricker), antisymmetric Rickers and a record.
-CASES = {
-    "fig4-sine-T1-sigma1": (design(1.0, 1.0), SinePulse(0.5 * G, 0.5)),
-    "fig6-ricker-T1-sigma0.5": (design(1.0, 0.5), RickerPulse(0.5 * G, 0.5, 1.5)),
-    "fig6-ricker-T2-sigma1": (design(2.0, 1.0), RickerPulse(0.5 * G, 1.0, 2.0)),
-    "fig6-anti-T0.5-sigma1": (design(0.5, 1.0, zeta=0.02), AntisymmetricRickerPulse(0.3 * G, 0.25, 0.75)),
-    "fig8-ricker-lambda0.01": (design(1.0, 1.0, zeta=0.02, lambda_ratio=0.01, tau_ratio=0.01), RickerPulse(0.5 * G, 0.5, 1.5)),
-    "fig8-ricker-lambda0.02-sigma0.5": (design(1.0, 0.5, zeta=0.02, lambda_ratio=0.02, tau_ratio=0.01), RickerPulse(0.5 * G, 0.5, 1.5)),
-    "fig8-anti-lambda0.04-T2": (design(2.0, 1.0, zeta=0.02, lambda_ratio=0.04, tau_ratio=0.01), AntisymmetricRickerPulse(0.4 * G, 1.0, 3.0)),
-    "record-pacoima-T1-sigma1": (design(1.0, 1.0, zeta=0.02), load_at2(DATA / "RSN77_SFERN_PUL164-hor1.AT2")),
-    "record-pacoima-lambda0.02": (design(1.0, 1.0, zeta=0.02, lambda_ratio=0.02, tau_ratio=0.01),
-                                  load_at2(DATA / "RSN77_SFERN_PUL164-hor1.AT2")),
-}
-
-
-@pytest.mark.parametrize("name", CASES)
-def test_multibody_matches_reduced_model_with_paper_masses(name):
-    hardware, motion = CASES[name]
-    result = compare(hardware, motion, idealisation=Idealisation.PAPER, duration=6.0)
-    assert result.difference["u"] < 1e-3, result
-    assert result.difference["total_acc"] < 5e-3, result
-    assert result.difference["frame_force"] < 5e-3, result
-
-
-def test_multibody_difference_shrinks_when_the_timestep_halves():
-    hardware, motion = CASES["fig8-ricker-lambda0.01"]
-    coarse, fine = convergence(hardware, motion, duration=4.0)
-    assert fine.timestep == coarse.timestep / 2
-    for channel in ("u", "total_acc", "frame_force"):
-        assert fine.difference[channel] < 0.6 * coarse.difference[channel], channel
-
-
-def test_rk4_is_more_accurate_than_implicitfast_at_the_same_timestep():
-    # Why choose_settings picks RK4: first-order implicitfast is ~100x further off.
-    hardware, motion = CASES["fig6-ricker-T1-sigma0.5"]
-    settings = choose_settings(hardware, max_step=motion.max_step)
-    rk4 = compare(hardware, motion, settings=settings, duration=4.0)
-    implicit = compare(hardware, motion, settings=dataclasses.replace(settings, integrator=Integrator.IMPLICITFAST),
-                       duration=4.0)
-    assert implicit.difference["u"] > 30 * rk4.difference["u"]
 
 
 @pytest.mark.parametrize("kwargs", [dict(), dict(stages=3), dict(lambda_ratio=0.02, tau_ratio=0.01), dict(sigma=0.3, stages=1)])

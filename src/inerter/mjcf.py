@@ -422,7 +422,8 @@ def _add_shafts(frame, chain, place: ChainPlaces, paper: bool, tiny: float) -> f
             pinion.info = f"{where}.pinion_radius, module, face_width (the clutch's pinion side)"
             _set_inertial(pinion, tiny if paper else max(stage.pinion_mass, tiny), pinion_inertia)
             added += pinion.mass
-            pinion.add_joint(name=f"{chain.name}_pinion", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0, 1, 0])
+            pinion.add_joint(name=f"{chain.name}_pinion", type=mujoco.mjtJoint.mjJNT_HINGE,
+                             axis=[0, 1, 0]).info = f"chain '{chain.name}'.clutch: the pinion side's hinge"
             inertia, mass = wheel_inertia, stage.wheel_mass
         else:
             inertia = pinion_inertia + wheel_inertia
@@ -512,6 +513,8 @@ def _add_mesh_springs(spec: mujoco.MjSpec, chain, input_joint: str, flexible: bo
         tendon = spec.add_tendon(name=mode.name, springlength=[0.0, 0.0])
         tendon.stiffness[0] = mode.stiffness
         tendon.damping[0] = mode.damping
+        tendon.info = (f"chain '{chain.name}'.stage[{j}].mesh_stiffness_total, mesh_damping_ratio "
+                       "(a compliant mesh along its line of action)")
         if j == 0:
             tendon.wrap_joint("u", 1.0)
             if flexible:
