@@ -67,3 +67,41 @@ def test_importing_the_package_does_not_switch_the_matplotlib_backend():
     code = ("import matplotlib; before = matplotlib.get_backend(); import inerter, inerter.paper.figures, inerter.plots, "
             "inerter.pulsefit; assert matplotlib.get_backend() == before, (before, matplotlib.get_backend())")
     subprocess.run([sys.executable, "-c", code], check=True, env={"MPLBACKEND": "svg", "PATH": ""})
+
+
+# The data flow, one module after another: a description, its engines, the analyses of their
+# results, the paper's experiments, the tools and the command line. Each module imports
+# only modules before it (the package root, which exports from all, comes last).
+DATA_FLOW = [
+    "errors", "constants", "io", "hardware", "gearing", "design", "motions", "layout",  # descriptions
+    "response",  # the one result type
+    "exact", "reduced", "mjcf", "multibody", "engines", "models",  # engines
+    "crosscheck", "loads", "spectra", "plots", "pulsefit", "geometry", "meshing", "recording", "sweep",  # analyses
+    "paper", "paper.figures", "paper.findings", "paper.experiments", "paper.reproduce",  # the paper
+    "bench_tools", "bench", "cli",  # tools
+]
+
+
+def _imports(path) -> set[str]:
+    import ast
+
+    found = set()
+    for node in ast.walk(ast.parse(path.read_text())):
+        names = [node.module] if isinstance(node, ast.ImportFrom) and node.module else (
+            [a.name for a in node.names] if isinstance(node, ast.Import) else [])
+        found |= {n.removeprefix("inerter.") for n in names if n.startswith("inerter.")}
+        if any(n == "inerter" for n in names):
+            found.add("<the package root>")
+    return found
+
+
+def test_every_module_imports_only_modules_before_it_in_the_data_flow():
+    import pathlib
+
+    src = pathlib.Path(inerter.__file__).parent
+    modules = {".".join(p.relative_to(src).with_suffix("").parts).removesuffix(".__init__"): p
+               for p in src.rglob("*.py") if p.name != "__init__.py" or p.parent != src}
+    assert sorted(modules) == sorted(DATA_FLOW), "every module has its place in DATA_FLOW"
+    upstream = [f"{name} imports {other}" for name, path in modules.items() for other in sorted(_imports(path))
+                if other != name and (other not in DATA_FLOW or DATA_FLOW.index(other) > DATA_FLOW.index(name))]
+    assert upstream == []

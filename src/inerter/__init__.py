@@ -38,7 +38,7 @@ from inerter.response import Engine as Engine
 from inerter.response import Response as Response
 from inerter.response import read_response as read_response
 
-__version__ = "0.1.0"
+__version__ = __import__("importlib.metadata").metadata.version("inerter")  # pyproject.toml's, the one source
 
 # Imported on first use: they bring in MuJoCo, Rerun and scipy.optimize.
 _LAZY = {

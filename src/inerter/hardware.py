@@ -102,6 +102,76 @@ DEFAULT_MESH_DAMPING_RATIO = 0.05
 # A pitch radius r and module mn give z = 2 r / mn teeth; z must be whole to this tolerance.
 _TEETH_TOLERANCE = 1e-6
 
+# Physical bounds on what a hardware file may give. They are far outside any storey and
+# device that could be built, so that they refuse only typing errors and absurd values
+# (1e300, a period of a millennium), which would otherwise overflow or stall the engines.
+#
+# Lengths [m]: radii, modules, face widths, flywheel thicknesses. No part of a device in a
+# storey is larger than the storey (a few m), so 100 m refuses only mistakes; below a
+# micron no tooth can be cut (the finest micro-gears have modules of about 1e-5 m).
+MIN_LENGTH = 1e-6
+MAX_LENGTH = 100.0
+# Masses [kg] of the storey, frame, flywheels and pinions: the heaviest whole buildings
+# weigh under 1e9 kg (a storey far less).
+MAX_MASS = 1e9
+# Density [kg/m^3] of a flywheel: the densest element, osmium, has 2.26e4.
+MAX_DENSITY = 1e5
+# Polar inertia of a shaft [kg m^2]: that of a disk of MAX_MASS and radius MAX_LENGTH.
+MAX_INERTIA = 0.5 * MAX_MASS * MAX_LENGTH**2
+# Braking of a generator [N m s/rad]: a 10 MW wind-turbine generator at its ~1 rad/s rated
+# speed brakes with c = P / w^2 = 1e7 N m s/rad; this is a hundred of those.
+MAX_GENERATOR_DAMPING = 1e9
+# Natural period T0 of the storey [s]: buildings have 0.05 to 10 s, isolated ones a few s,
+# shaking-table models 0.01 s and up. Beyond these bounds the engines' default steps
+# (MuJoCo's T0/2000) fall below the 1e-7 s the command allows, or their default durations
+# (several T0) run to hours of simulated time.
+MIN_PERIOD = 1e-3
+MAX_PERIOD = 1e3
+# Frame stiffness [N/m] and damping [N s/m]: braced steel frames have 1e8 to 1e10 N/m; a
+# stiffer support is a rigid frame (kind = "rigid").
+MAX_FRAME_STIFFNESS = 1e16
+MAX_FRAME_DAMPING = 1e16
+# Mesh stiffness per face width [N/m per m]: 500 times ISO 6336's steel c_gamma (diamond
+# teeth would be about 6 times steel's).
+MAX_MESH_STIFFNESS = 1e13
+# Damping ratios [-] of the storey and of a mesh: critical is 1. Above 100 the fast decay
+# time of the overdamped mode, T0 / (4 pi zeta), is shorter than a few of MuJoCo's default
+# T0/2000 steps (RK4 loses stability near zeta = 440) and the reduced equations turn stiff.
+MAX_DAMPING_RATIO = 100.0
+# Gear material [Pa]: diamond's Young's modulus is 1.2e12 Pa; no allowable stress exceeds
+# a tenth of the modulus of steel (2e10 Pa).
+MAX_YOUNGS_MODULUS = 1e13
+MAX_STRESS = 1e11
+# Teeth of a ratchet: a finer ratchet is a sprag (leave ratchet_teeth out).
+MAX_RATCHET_TEETH = 100_000
+# Size of a hardware file [bytes]: a file is a few kB of TOML.
+MAX_FILE_SIZE = 1 << 20
+
+
+def _bounded(field: str, value: object, high: float, unit: str = "", *, low: float = 0.0,
+             zero: bool = False) -> float:
+    """`value` as a float, > 0 (>= 0 with `zero`), >= `low` and <= `high`; else an
+    InputError naming the field, the value and the allowed range."""
+    value = check_nonnegative(field, value) if zero else check_positive(field, value)
+    if not low <= value <= high:
+        unit = f" {unit}" if unit else ""
+        allowed = f"{low:g} to {high:g}" if low > 0.0 else f"0 to {high:g}" if zero else f"> 0 and up to {high:g}"
+        raise InputError(f"{field} = {value:g}{unit}: allowed {allowed}{unit}")
+    return value
+
+
+def _length(field: str, value: object) -> float:
+    return _bounded(field, value, MAX_LENGTH, "m", low=MIN_LENGTH)
+
+
+def _check_period(mass: float, stiffness: float) -> None:
+    period = 2.0 * math.pi * math.sqrt(mass / stiffness)
+    if not MIN_PERIOD * (1.0 - 1e-9) <= period <= MAX_PERIOD * (1.0 + 1e-9):  # a period at a bound passes
+        raise InputError(
+            f"storey.stiffness = {stiffness:g} N/m: with mass = {mass:g} kg gives T0 = {period:g} s; "
+            f"allowed T0 {MIN_PERIOD:g} to {MAX_PERIOD:g} s"
+        )
+
 
 class FrameKind(enum.Enum):
     """How the flywheel chains are supported."""
@@ -165,9 +235,10 @@ class Storey:
     damping_ratio: float = 0.0
 
     def __post_init__(self) -> None:
-        check_positive("storey.mass", self.mass)
+        _bounded("storey.mass", self.mass, MAX_MASS, "kg")
         check_positive("storey.stiffness", self.stiffness)
-        check_nonnegative("storey.damping_ratio", self.damping_ratio)
+        _check_period(self.mass, self.stiffness)
+        _bounded("storey.damping_ratio", self.damping_ratio, MAX_DAMPING_RATIO, zero=True)
 
     @property
     def omega0(self) -> float:
@@ -202,7 +273,7 @@ class Frame:
     mass: float = 0.0
 
     def __post_init__(self) -> None:
-        check_nonnegative("frame.mass", self.mass)
+        _bounded("frame.mass", self.mass, MAX_MASS, "kg", zero=True)
         if self.kind is FrameKind.RIGID:
             if self.stiffness != math.inf or self.damping != 0.0:
                 raise InputError(
@@ -211,8 +282,8 @@ class Frame:
                     "use kind = 'flexible'"
                 )
         else:
-            check_positive("frame.stiffness", self.stiffness)
-            check_nonnegative("frame.damping", self.damping)
+            _bounded("frame.stiffness", self.stiffness, MAX_FRAME_STIFFNESS, "N/m")
+            _bounded("frame.damping", self.damping, MAX_FRAME_DAMPING, "N s/m", zero=True)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -261,15 +332,15 @@ class Stage:
         self._validate("stage")
 
     def _validate(self, where: str) -> None:
-        check_positive(f"{where}.pinion_radius", self.pinion_radius)
-        check_positive(f"{where}.gear_radius", self.gear_radius)
+        _length(f"{where}.pinion_radius", self.pinion_radius)
+        _length(f"{where}.gear_radius", self.gear_radius)
         if self.gear_radius <= self.pinion_radius:
             raise InputError(
                 f"{where}.gear_radius = {self.gear_radius:g} m: must be larger than "
                 f"its pinion_radius = {self.pinion_radius:g} m"
             )
-        check_positive(f"{where}.module", self.module)
-        check_positive(f"{where}.face_width", self.face_width)
+        _length(f"{where}.module", self.module)
+        _length(f"{where}.face_width", self.face_width)
         angle = check_finite(f"{where}.pressure_angle_deg", self.pressure_angle_deg)
         if not 10.0 <= angle <= 35.0:
             raise InputError(f"{where}.pressure_angle_deg = {angle:g}: allowed 10 to 35 degrees")
@@ -281,19 +352,19 @@ class Stage:
                 "or density (not both, not neither)"
             )
         if by_mass:
-            check_positive(f"{where}.flywheel_mass", self.flywheel_mass)
+            _bounded(f"{where}.flywheel_mass", self.flywheel_mass, MAX_MASS, "kg")
         else:
             if self.flywheel_thickness is None or self.density is None:
                 raise InputError(
                     f"{where}: flywheel_thickness needs material or density, and the reverse"
                 )
-            check_positive(f"{where}.flywheel_thickness", self.flywheel_thickness)
-            check_positive(f"{where}.density", self.density)
-        check_nonnegative(f"{where}.pinion_mass", self.pinion_mass)
-        check_nonnegative(f"{where}.shaft_inertia", self.shaft_inertia)
-        check_nonnegative(f"{where}.generator_damping", self.generator_damping)
-        check_positive(f"{where}.mesh_stiffness", self.mesh_stiffness)
-        check_nonnegative(f"{where}.mesh_damping_ratio", self.mesh_damping_ratio)
+            _length(f"{where}.flywheel_thickness", self.flywheel_thickness)
+            _bounded(f"{where}.density", self.density, MAX_DENSITY, "kg/m^3")
+        _bounded(f"{where}.pinion_mass", self.pinion_mass, MAX_MASS, "kg", zero=True)
+        _bounded(f"{where}.shaft_inertia", self.shaft_inertia, MAX_INERTIA, "kg m^2", zero=True)
+        _bounded(f"{where}.generator_damping", self.generator_damping, MAX_GENERATOR_DAMPING, "N m s/rad", zero=True)
+        _bounded(f"{where}.mesh_stiffness", self.mesh_stiffness, MAX_MESH_STIFFNESS, "N/m per m")
+        _bounded(f"{where}.mesh_damping_ratio", self.mesh_damping_ratio, MAX_DAMPING_RATIO, zero=True)
 
     @property
     def wheel_thickness(self) -> float:
@@ -363,8 +434,11 @@ class Chain:
         if self.ratchet_teeth is not None:
             if self.clutch is not ClutchKind.ONE_WAY:
                 raise InputError(f"{where}.ratchet_teeth = {self.ratchet_teeth!r}: only a one-way clutch has teeth")
-            if isinstance(self.ratchet_teeth, bool) or not isinstance(self.ratchet_teeth, int) or self.ratchet_teeth < 2:
-                raise InputError(f"{where}.ratchet_teeth = {self.ratchet_teeth!r}: allowed a whole number >= 2")
+            if (isinstance(self.ratchet_teeth, bool) or not isinstance(self.ratchet_teeth, int)
+                    or not 2 <= self.ratchet_teeth <= MAX_RATCHET_TEETH):
+                teeth = self.ratchet_teeth
+                shown = f"{teeth:.3g}" if isinstance(teeth, int) and not isinstance(teeth, bool) else repr(teeth)
+                raise InputError(f"{where}.ratchet_teeth = {shown}: allowed a whole number 2 to {MAX_RATCHET_TEETH}")
         for j, stage in enumerate(self.stages):
             stage._validate(f"{where}.stage[{j}]")
             _check_teeth(f"{where}.stage[{j}].pinion_radius", stage.pinion_radius, stage.module)
@@ -375,6 +449,9 @@ class Chain:
                     self.stages[j + 1].module,
                     note=f" (it meshes with stage[{j + 1}]'s pinion)",
                 )
+        if not math.isfinite(self.rotational_mass):
+            raise InputError(f"{where}.stage: {len(self.stages)} stages give a rotational mass M_R that overflows; "
+                             "use fewer stages or smaller gear ratios")
 
     @property
     def shaft_speed_ratios(self) -> np.ndarray:
@@ -453,13 +530,13 @@ class GearMaterial:
     def _validate(self, where: str) -> None:
         if not isinstance(self.name, str) or not self.name.strip() or '"' in self.name:
             raise InputError(f"{where}.name = {self.name!r}: expected a label (text without quotes)")
-        check_positive(f"{where}.youngs_modulus", self.youngs_modulus)
+        _bounded(f"{where}.youngs_modulus", self.youngs_modulus, MAX_YOUNGS_MODULUS, "Pa")
         nu = check_finite(f"{where}.poisson_ratio", self.poisson_ratio)
         if not 0.0 <= nu < 0.5:
             raise InputError(f"{where}.poisson_ratio = {nu:g}: allowed 0 <= nu < 0.5")
         for key in ("allowable_bending_stress", "allowable_contact_stress"):
             if getattr(self, key) is not None:
-                check_positive(f"{where}.{key}", getattr(self, key))
+                _bounded(f"{where}.{key}", getattr(self, key), MAX_STRESS, "Pa")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -595,9 +672,19 @@ def load_hardware(path: str | pathlib.Path) -> Hardware:
     """Reads a hardware TOML file; raises InputError naming the file and the field."""
     path = pathlib.Path(path)
     try:
-        text = path.read_text(encoding="utf-8")
+        with open(path, "rb") as file:
+            data = file.read(MAX_FILE_SIZE + 1)
     except OSError as error:
-        raise InputError(f"{path}: cannot read the hardware file ({error.strerror})") from None
+        raise InputError(f"{path}: cannot read the hardware file ({error.strerror or type(error).__name__})") from None
+    if len(data) > MAX_FILE_SIZE:
+        raise InputError(f"{path}: is larger than {MAX_FILE_SIZE >> 20} MiB; a hardware file is a few kB of TOML")
+    try:
+        text = data.decode("utf-8-sig")
+    except UnicodeDecodeError as error:
+        raise InputError(
+            f"{path}: not a UTF-8 text file (byte 0x{data[error.start]:02x} at offset {error.start}); "
+            "a hardware file is TOML: save it as UTF-8 text"
+        ) from None
     # A file without a name key is named after the file, made a valid name.
     default_name = re.sub(r"[^A-Za-z0-9_-]+", "-", path.stem).strip("-") or "hardware"
     return parse_hardware(text, source=str(path), default_name=default_name)
@@ -609,6 +696,8 @@ def parse_hardware(text: str, *, source: str = "<string>", default_name: str = "
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as error:
         raise InputError(f"{source}: not valid TOML ({error})") from None
+    except RecursionError:
+        raise InputError(f"{source}: not valid TOML for a hardware file (arrays or tables nested too deeply)") from None
     try:
         return _hardware_from_dict(data, default_name)
     except InputError as error:
@@ -649,11 +738,11 @@ def _hardware_from_dict(data: dict[str, Any], default_name: str) -> Hardware:
     storey_t = _known(data["storey"], "[storey]", _STOREY_KEYS)
     if "mass" not in storey_t:
         raise InputError("storey.mass: missing (kg)")
-    mass = check_positive("storey.mass", storey_t["mass"])
+    mass = _bounded("storey.mass", storey_t["mass"], MAX_MASS, "kg")
     if ("stiffness" in storey_t) == ("period" in storey_t):
         raise InputError("[storey]: give exactly one of stiffness (N/m) and period (s)")
     if "period" in storey_t:
-        period = check_positive("storey.period", storey_t["period"])
+        period = _bounded("storey.period", storey_t["period"], MAX_PERIOD, "s", low=MIN_PERIOD)
         stiffness = mass * (2.0 * math.pi / period) ** 2
     else:
         stiffness = check_positive("storey.stiffness", storey_t["stiffness"])

@@ -179,7 +179,7 @@ def _grid(hardware: Hardware, motion: GroundMotion, duration: float | None, dt: 
         raise InputError(f"dt = {dt:g} s: must not exceed the duration {duration:g} s")
     n = int(math.floor(duration / dt + 1e-9)) + 1
     if n > 20_000_001:
-        raise InputError(f"dt = {dt:g} s: gives {n} samples over {duration:g} s; allowed up to 2e7")
+        raise InputError(f"dt = {dt:g} s: gives {n:.3g} samples over {duration:g} s; allowed up to 2e7")
     return dt, n
 
 
@@ -425,8 +425,10 @@ def _integrate(system: _System, t_out: np.ndarray, t_first: float):
                 max_step=max_step, events=events or None,
             )
             if sol.status == -1:
+                # sol.t holds only the output times reached: none where it fails before the first
+                reached = float(sol.t[-1]) if np.size(sol.t) else t
                 raise NumericalError(
-                    f"{system.model.equations}: the integrator failed at t = {sol.t[-1]:.6g} s "
+                    f"{system.model.equations}: the integrator failed after t = {reached:.6g} s "
                     f"({sol.message}); check the hardware for extreme ratios (e.g. lambda/T0 < 1e-4)"
                 )
             y_steps = np.asarray(sol.y).reshape(system.n_states, -1)

@@ -19,7 +19,7 @@ A *case* is one record x one design x one engine: one `response_spectrum` call o
 the periods. Its key is the first 16 hex digits of the sha256 of what its rows depend on:
 the record as written in the study and the sha256 of its file's bytes (of its spec text
 for a pulse), the design spec, zeta, the periods' float64 bytes, the mass, the engine and
-`inerter.__version__`.
+the installed version (`importlib.metadata.version('inerter')`).
 
 `run_sweep` streams the cases through a cluster (a `LocalCluster` of worker processes by
 default, or the scheduler at an address) with a bounded number in flight, and writes each
@@ -50,6 +50,7 @@ import difflib
 import gc
 import hashlib
 import itertools
+import importlib.metadata
 import json
 import os
 import re
@@ -91,7 +92,7 @@ _TEXT = ("key", "record", "design", "engine")
 def _schema() -> pa.Schema:
     fields = [pa.field(name, pa.string() if name in _TEXT + ("status", "error") else pa.float64(),
                        nullable=name == "error", metadata={"unit": unit}) for name, unit in _UNITS.items()]
-    from inerter import __version__
+    __version__ = importlib.metadata.version("inerter")
     return pa.schema(fields, metadata={
         "inerter.units": json.dumps(_UNITS),
         "inerter.version": __version__,
@@ -180,7 +181,7 @@ class Study:
 
     def cases(self) -> Iterator[SweepCase]:
         """The cases, record by record (lazily: a study may have millions)."""
-        from inerter import __version__
+        __version__ = importlib.metadata.version("inerter")
         common = json.dumps({"schema": 1, "inerter": __version__, "zeta": float(self.zeta).hex(),
                              "mass": float(self.mass).hex(),
                              "periods_sha256": hashlib.sha256(
