@@ -158,19 +158,7 @@ def pyrotd_psa(
     give "sa", the total acceleration). pyrotd's frequency axis is exact for an even number of
     samples only (for odd n it is stretched by n/(n-1)).
 
-    Parameters
-    ----------
-    record : Record
-        Ground acceleration [m/s^2] at a fixed step.
-    periods : array_like, shape (n,)
-        Oscillator periods [s], > 0.
-    zeta : float
-        Damping ratio (0.05 for 5 %).
-
-    Returns
-    -------
-    ndarray, shape (n,)
-        PSA [m/s^2] at `periods`.
+    Parameters and returns as `eqsig_psa`: PSA [m/s^2] at `periods` [s] of `record` [m/s^2].
     """
     pyrotd = _require("pyrotd", "pyRotd")
     periods = _periods(periods)
@@ -271,19 +259,7 @@ def dvars_psa(record: Record, periods: ArrayLike, zeta: float) -> np.ndarray:
     copies the record into a ctypes array element by element, which costs about as much as
     the integration for long records.
 
-    Parameters
-    ----------
-    record : Record
-        Ground acceleration [m/s^2] at a fixed step.
-    periods : array_like, shape (n,)
-        Oscillator periods [s], > 0.
-    zeta : float
-        Damping ratio (0.05 for 5 %).
-
-    Returns
-    -------
-    ndarray, shape (n,)
-        PSA [m/s^2] at `periods`.
+    Parameters and returns as `eqsig_psa`: PSA [m/s^2] at `periods` [s] of `record` [m/s^2].
     """
     dvars = _require("dvars", "dvars")
     periods = _periods(periods)

@@ -115,19 +115,8 @@ class GroundMotion(ABC):
 
     @abstractmethod
     def jerk(self, t: ArrayLike) -> np.ndarray:
-        """Time derivative of the ground acceleration.
-
-        Parameters
-        ----------
-        t : array_like, any shape
-            Time [s].
-
-        Returns
-        -------
-        ndarray, same shape as `t`
-            d ag/dt [m/s^3], analytic (piecewise constant for records). At a discontinuity of
-            the jerk the value on the right is returned.
-        """
+        """d ag/dt [m/s^3] at times `t` [s] (any shape; the result has it): analytic,
+        piecewise constant for records, the value on the right at a discontinuity."""
 
     @property
     @abstractmethod
