@@ -67,7 +67,7 @@ def test_every_engine_specific_option_is_listed_once():
     assert not reduced & mujoco
     import inspect
     keywords = {p.name for p in inspect.signature(simulate).parameters.values() if p.kind is p.KEYWORD_ONLY}
-    assert reduced | mujoco | {"engine", "duration", "dt"} == keywords
+    assert reduced | mujoco | {"engine", "duration", "dt", "progress"} == keywords
 
 
 @pytest.mark.parametrize("option, value, allowed", [

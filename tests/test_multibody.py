@@ -6,6 +6,7 @@ from __future__ import annotations
 import dataclasses
 import math
 
+import mujoco
 import numpy as np
 import pytest
 
@@ -374,3 +375,40 @@ def test_two_runs_in_processes_give_the_bytes_of_the_runs_one_after_the_other():
     with concurrent.futures.ProcessPoolExecutor(2, mp_context=multiprocessing.get_context("spawn")) as pool:
         parallel = list(pool.map(_run, [hardware] * 2, motions))
     assert all(_same_bytes(a, b) for a, b in zip(serial, parallel))
+
+
+def test_chunked_stepping_gives_the_bytes_of_one_rollout_call():
+    from mujoco import rollout
+
+    import inerter.multibody
+
+    hardware = design(1.0, 1.0, lambda_ratio=0.02, tau_ratio=0.01)
+    body = Multibody.build(hardware, choose_settings(hardware), Idealisation.HARDWARE)
+    motion = RickerPulse(0.5 * G, 0.5, 1.0)
+    n = 3 * inerter.multibody.CHUNK_STEPS + 123
+    chunked = body.step(motion, n)
+    data = mujoco.MjData(body.model)
+    whole, _ = rollout.rollout(body.model, data, body.initial_state(), body.controls(motion, n)[None])
+    assert chunked.tobytes() == whole[0].tobytes()
+
+
+def test_ctrl_c_stops_a_long_multibody_run_within_a_second(tmp_path):
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    hw = tmp_path / "hw.toml"
+    from inerter.hardware import to_toml
+
+    hw.write_text(to_toml(design(1.0, 1.0)))
+    code = ("import sys; from inerter.engines import simulate; "
+            f"simulate({str(hw)!r}, 'sine:ap=3,Tp=0.5', engine='mujoco', duration=3000.0, dt=0.1)")
+    process = subprocess.Popen([sys.executable, "-c", code], stderr=subprocess.PIPE, cwd=tmp_path)
+    time.sleep(4.0)  # imports, compiling the model, then stepping
+    assert process.poll() is None, process.stderr.read().decode()
+    start = time.perf_counter()
+    process.send_signal(signal.SIGINT)
+    process.wait(timeout=30)
+    assert time.perf_counter() - start < 1.0
+    assert b"KeyboardInterrupt" in process.stderr.read()

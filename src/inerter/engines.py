@@ -65,6 +65,7 @@ def simulate(
     integrator: str | None = None,
     idealisation: str | None = None,
     gear_mesh: str | None = None,
+    progress: bool = False,
 ) -> Response:
     """The response of a storey with its device to a ground motion, by either engine.
 
@@ -85,6 +86,8 @@ def simulate(
         integrator: mujoco only: "Euler", "implicitfast" or "RK4".
         idealisation: mujoco only: "hardware" (real masses, default) or "paper".
         gear_mesh: mujoco only: "rigid" (default) or "compliant" meshes.
+        progress: a progress bar on stderr for work longer than 2 s (when it is a terminal;
+            the exact reduced engine takes well under that on any record).
 
     Returns:
         A `Response`: time histories at the output samples, with named channels and units.
@@ -117,7 +120,7 @@ def simulate(
                 integrator=settings.integrator if integrator is None else _choice(Integrator, integrator, "integrator"))
         return simulate_mujoco(hardware, motion, duration=duration, dt=dt, settings=settings,
                                idealisation=_choice(Idealisation, idealisation or Idealisation.HARDWARE,
-                                                    "idealisation"), gear_mesh=mesh)
+                                                    "idealisation"), gear_mesh=mesh, progress=progress)
     model = None if model is None else _choice(ReducedModel, model, "model")
     domain = _choice(Domain, domain or Domain.TIME, "domain")
     if domain is Domain.FREQUENCY:

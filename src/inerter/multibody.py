@@ -19,6 +19,7 @@ import mujoco
 import numpy as np
 import scipy.linalg
 from mujoco import rollout
+from tqdm import tqdm
 
 from inerter.errors import InputError, NumericalError
 from inerter.hardware import ClutchKind, FrameKind, GeneratorMode, Hardware
@@ -31,6 +32,10 @@ from inerter.response import Channel, Engine, Response
 __all__ = ["IdleRule", "Multibody", "measured_sigma", "simulate_mujoco"]
 
 _STATE = mujoco.mjtState.mjSTATE_FULLPHYSICS
+# Steps per call of mujoco.rollout, which does not return to Python (nor hear Ctrl-C) until
+# it is done: a few tenths of a second of stepping, so an interrupt is heard at once and a
+# progress bar moves. The chunks give the same steps to the bit as one call (tested).
+CHUNK_STEPS = 20_000
 # Largest mesh violation accepted, as rim travel per peak rack travel.
 MESH_TOLERANCE = 1e-4
 
@@ -97,7 +102,8 @@ class Multibody:
         model = compile_model(hardware, settings, idealisation=idealisation, gear_mesh=gear_mesh)
         return cls(hardware, settings, idealisation, model, idle_rule, gear_mesh)
 
-    def simulate(self, motion: GroundMotion, *, duration: float | None = None, dt: float | None = None) -> Response:
+    def simulate(self, motion: GroundMotion, *, duration: float | None = None, dt: float | None = None,
+                 progress: bool = False) -> Response:
         """The response to `motion` from rest (see `simulate_mujoco` for the arguments)."""
         h = self.model.opt.timestep
         if duration is None:
@@ -114,7 +120,7 @@ class Multibody:
         n_steps, stride = _time_grid(duration, dt, h)
         if n_steps == 0:
             raise InputError(f"dt = {dt:g} s: longer than the duration {duration:g} s")
-        states, switching = self.step_with_harvest(motion, n_steps)
+        states, switching = self.step_with_harvest(motion, n_steps, progress=progress)
         return _outputs(self, motion, states, stride, switching)
 
     def qpos(self, joint: str) -> int:
@@ -208,18 +214,41 @@ class Multibody:
         """
         return self.step_with_harvest(motion, n_steps, data)[0]
 
-    def step_with_harvest(self, motion: GroundMotion, n_steps: int, data: mujoco.MjData | None = None):
+    def step_with_harvest(self, motion: GroundMotion, n_steps: int, data: mujoco.MjData | None = None, *,
+                          progress: bool = False):
         """`step`, and the record of what was switched (`Switching`, None without idle
-        generators or ratchets)."""
+        generators or ratchets). With `progress`, a bar on stderr for runs longer than 2 s
+        (none when stderr is not a terminal)."""
         data = mujoco.MjData(self.model) if data is None else data
         switching = None
-        if self.idle_generators or self.ratchets:
-            states, switching = self._step_switched(motion, n_steps, data, self.run_model())
-            state = states[None]
-        else:
-            state, _ = rollout.rollout(self.model, data, self.initial_state(), self.controls(motion, n_steps)[None])
-        self._check(data, state)
-        return state[0], switching
+        with tqdm(total=n_steps, unit="step", unit_scale=True, desc="multibody", delay=2.0, leave=False,
+                  disable=None if progress else True) as bar:
+            if self.idle_generators or self.ratchets:
+                states, switching = self._step_switched(motion, n_steps, data, self.run_model(), bar)
+            else:
+                states = self._step_plain(motion, n_steps, data, bar)
+        self._check(data, states)
+        return states, switching
+
+    def _step_plain(self, motion: GroundMotion, n_steps: int, data: mujoco.MjData, bar) -> np.ndarray:
+        """The states after each of `n_steps` steps, (n_steps, nstate), in chunks of
+        CHUNK_STEPS steps of `mujoco.rollout`."""
+        controls = self.controls(motion, n_steps)
+        states = np.empty((n_steps, mujoco.mj_stateSize(self.model, _STATE)))
+        state = self.initial_state()
+        runner = rollout.Rollout(nthread=0)
+        try:
+            warmstart = None
+            for k in range(0, n_steps, CHUNK_STEPS):
+                m = min(CHUNK_STEPS, n_steps - k)
+                out, _ = runner.rollout(self.model, data, state, controls[k:k + m][None], initial_warmstart=warmstart)
+                warmstart = data.qacc_warmstart.copy()  # the constraint solver's start, as one call carries it
+                states[k:k + m] = out[0]
+                state = out[0, -1]
+                bar.update(m)
+        finally:
+            runner.close()
+        return states
 
     @functools.cached_property
     def ratchets(self) -> list[Ratchet]:
@@ -253,7 +282,8 @@ class Multibody:
                 f"the multibody state is not finite; lower the timestep (now {self.model.opt.timestep:g} s)"
             )
 
-    def _step_switched(self, motion: GroundMotion, n_steps: int, data: mujoco.MjData, model: mujoco.MjModel):
+    def _step_switched(self, motion: GroundMotion, n_steps: int, data: mujoco.MjData, model: mujoco.MjModel,
+                       bar):
         """Steps with idle generators and ratchet pawls decided on the state at the start of
         every step.
 
@@ -303,6 +333,7 @@ class Multibody:
             for pawl, (seated, memory) in zip(pawls, tracks):
                 pawl[:] = [bool(seated[j - 1]), *memory(j - 1)]
             k += j
+            bar.update(j)
             # run to just past the next pinion reversal (an idle switch); pawls switch where
             # chains overrun, so with ratchets the chunk also restarts short after a switch
             chunk = self._next_chunk(out[max(j - 2, 0):j, vel][:, pinions]) if pinions else 512
@@ -395,6 +426,7 @@ def simulate_mujoco(
     idealisation: Idealisation = Idealisation.HARDWARE,
     idle_rule: IdleRule = IdleRule.DIRECTION,
     gear_mesh: GearMesh = GearMesh.RIGID,
+    progress: bool = False,
 ) -> Response:
     """The response of the multibody model.
 
@@ -409,6 +441,7 @@ def simulate_mujoco(
         idealisation: HARDWARE (real masses) or PAPER (massless frame and shaft translation).
         idle_rule: how `idle` generators are switched.
         gear_mesh: rigid meshes (equality constraints) or compliant ones (mesh springs).
+        progress: a progress bar on stderr for runs longer than 2 s (if it is a terminal).
 
     Returns:
         A Response with, besides u, v, total_acc and F1, the frame deflection uf, its rate,
@@ -418,7 +451,7 @@ def simulate_mujoco(
     if settings is None:
         settings = choose_settings(hardware, max_step=motion.max_step, gear_mesh=gear_mesh)
     body = Multibody.build(hardware, settings, idealisation, idle_rule, gear_mesh)
-    return body.simulate(motion, duration=duration, dt=dt)
+    return body.simulate(motion, duration=duration, dt=dt, progress=progress)
 
 
 def _outputs(body: Multibody, motion: GroundMotion, states: np.ndarray, stride: int,
