@@ -60,7 +60,7 @@ def test_parallel_jobs_give_identical_spectrum():
 import json  # noqa: E402
 
 from inerter.design import at_period, design  # noqa: E402
-from inerter.motions import load_at2  # noqa: E402
+from inerter.motions import Record, load_at2  # noqa: E402
 from inerter.reduced import Case, peak_responses, simulate_reduced  # noqa: E402
 from inerter.spectra import parse_design, parse_periods, response_spectrum, rotd_spectrum  # noqa: E402
 from inerter.errors import InputError  # noqa: E402
@@ -235,3 +235,19 @@ def test_response_spectrum_is_exported_from_the_package_for_notebooks():
 
     s = inerter.response_spectrum(ELCENTRO, np.array([0.5, 1.0]), designs=[inerter.parse_design("bare")])
     assert s.psa.shape == (1, 1, 2) and np.all(s.psa > 0)
+
+
+@pytest.mark.parametrize("n_records", [1, 3])
+def test_spectrum_csv_reads_back_to_the_bit(tmp_path, n_records):
+    from inerter.spectra import read_spectrum
+
+    records = [ELCENTRO] + [Record(f"scaled{k}", ELCENTRO.time_step, (0.5 + 0.2 * k) * ELCENTRO.samples)
+                            for k in range(n_records - 1)]
+    s = response_spectrum(records, np.geomspace(0.1, 3.0, 7),
+                          designs=[parse_design("bare"), parse_design("flexible:sigma=1,lambda=0.02,tau=0.01")])
+    s.to_csv(tmp_path / "s.csv")
+    back = read_spectrum(tmp_path / "s.csv")
+    for name in ("records", "designs", "zeta", "peaks", "mass", "component"):
+        assert getattr(back, name) == getattr(s, name), name
+    for name in ("periods", "sd", "sa_total", "frame_force"):
+        assert getattr(back, name).tobytes() == getattr(s, name).tobytes(), name

@@ -59,6 +59,7 @@ _LAZY = {
     "DesignFamily": "inerter.spectra",
     "HardwareFamily": "inerter.spectra",
     "RecordSpectrum": "inerter.spectra",
+    "read_spectrum": "inerter.spectra",
     "PulseSpectrum": "inerter.spectra",
     "fit_pulse": "inerter.pulsefit",
     "PulseKind": "inerter.pulsefit",

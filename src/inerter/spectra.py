@@ -15,6 +15,7 @@ from __future__ import annotations
 import concurrent.futures
 import dataclasses
 import functools
+import json
 import math
 import multiprocessing
 import re
@@ -32,11 +33,11 @@ from inerter.motions import AntisymmetricRickerPulse, GroundMotion, Record, Rick
 from inerter.multibody import simulate_mujoco
 from inerter.exact import first_order_hold_many, propagate_linear
 from inerter.reduced import OUTPUTS, Case, ReducedModel, default_model, peak_responses, state_space
-from inerter.io import write_table
+from inerter.io import read_table, write_table
 from inerter.response import Engine
 
 __all__ = ["DesignFamily", "HardwareFamily", "PulseSpectrum", "RecordSpectrum", "parse_design", "parse_periods",
-           "pulse_spectra", "pulse_spectrum", "response_spectrum", "rotd_spectrum"]
+           "pulse_spectra", "pulse_spectrum", "read_spectrum", "response_spectrum", "rotd_spectrum"]
 
 
 @functools.lru_cache(maxsize=64)
@@ -393,9 +394,34 @@ class RecordSpectrum:
         names = ("record", "design", "period", "sd", "psa", "sa_total", "frame_force")
         units = ("-", "-", "s", "m", "m/s^2", "m/s^2", "N")
         rows = self.rows()
+        meta = dict(records=list(self.records), designs=list(self.designs), zeta=self.zeta, peaks=self.peaks,
+                    mass=self.mass, component=self.component)
         write_table(path, {name: [row[k] for row in rows] for k, name in enumerate(names)}, dict(zip(names, units)),
                     comments=[f"inerter response spectrum, {self.component}; storey zeta = {self.zeta:g}, "
-                              f"m = {self.mass:g} kg; peaks at the record's {self.peaks}"])
+                              f"m = {self.mass:g} kg; peaks at the record's {self.peaks}",
+                              _META + json.dumps(meta)])
+
+
+_META = "spectrum: "
+
+
+def read_spectrum(path) -> RecordSpectrum:
+    """The RecordSpectrum that `RecordSpectrum.to_csv` wrote to `path`, equal to it to the
+    bit (the statistics rows are recomputed from the records, not read)."""
+    table = read_table(path)
+    meta = next((c[len(_META):] for c in table.comments if c.startswith(_META)), None)
+    if meta is None:
+        raise InputError(f"{path}: not a response spectrum written by inerter (no '# {_META.strip()}' line)")
+    meta = json.loads(meta)
+    cols = table.columns
+    R, D = len(meta["records"]), len(meta["designs"])
+    P = len(cols["period"]) // ((R + 3 if R > 1 else R) * D)  # the records' rows, then geomean, p16, p84
+    n, shape = R * D * P, (R, D, P)
+    values = {k: np.asarray(cols[k][:n]).reshape(shape) for k in ("sd", "sa_total", "frame_force")}
+    periods = np.asarray(cols["period"][:P])
+    return RecordSpectrum(tuple(meta["records"]), tuple(meta["designs"]), periods, values["sd"], values["sa_total"],
+                          values["frame_force"], meta["zeta"], peaks=meta["peaks"], mass=meta["mass"],
+                          component=meta["component"])
 
 
 def _check_periods(periods) -> np.ndarray:
