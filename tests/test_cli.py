@@ -296,8 +296,8 @@ ERRORS = [
     ("negative zeta-d", (*SIM, "--model", "damper", "--zeta-d", "-0.2"), "zeta_d = -0.2"),
     ("pair model on single chain", (*SIM, "--model", "pair"), "model 'pair': does not describe"),
     ("maxwell on rigid frame", (*SIM, "--model", "maxwell", "--zeta-d", "0.2"), "model 'maxwell': needs a flexible frame"),
-    ("zero dt", (*SIM, "--dt", "0"), "dt = 0"),
-    ("zero dt frequency", (*SIM, "--dt", "0", "--domain", "frequency"), "dt = 0"),
+    ("zero dt", (*SIM, "--dt", "0"), "--dt 0 s: allowed 1e-07 s"),
+    ("zero dt frequency", (*SIM, "--dt", "0", "--domain", "frequency"), "--dt 0 s: allowed 1e-07 s"),
     ("negative duration", (*SIM, "--duration", "-1"), "duration = -1"),
 ]
 

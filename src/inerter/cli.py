@@ -1,17 +1,30 @@
 """The `inerter` command: a thin layer over the library.
 
-Bad input prints one line `inerter: error: ...` and exits with status 2, writing nothing;
-numerical trouble prints its advice and exits with status 1.
+Every failure prints one line on stderr and no traceback (unless `inerter --debug ...`):
+
+- bad input (`InputError`, an unreadable or unwritable path) `inerter: error: ...`, status 2,
+  writing nothing;
+- numerical trouble (`NumericalError`, an overflow or a singular matrix deep inside, a
+  MuJoCo warning) `inerter: numerical trouble: ...` with its advice, status 1;
+- Ctrl-C `inerter: interrupted`, status 130;
+- anything else `inerter: internal error: ...`, status 1: a bug, to be reported.
+
+MuJoCo's warnings are caught (never written to MUJOCO_LOG.TXT in the working folder) and
+reported in that line.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
+import math
+import multiprocessing
 import os
 import pathlib
 import shlex
 import sys
+import warnings
 
 import numpy as np
 
@@ -19,6 +32,15 @@ from inerter.constants import G
 from inerter.errors import InputError, NumericalError
 
 __all__ = ["main"]
+
+# The shortest integration or output step the command takes [s]. Below it one simulated
+# second takes more than 1e7 steps, and no dynamics of valid hardware need it (its shortest
+# period, MIN_PERIOD = 1e-3 s, gets 2000 steps of 5e-7 s).
+MIN_STEP = 1e-7
+# The most MuJoCo steps, and the most memory for their states, a run may take without
+# --force: 1e8 steps are about an hour at the engine's speed, and the states are kept.
+MAX_STEPS = 1e8
+MAX_STATE_BYTES = 2 << 30
 
 
 def _positive_int(text: str) -> int:
@@ -36,6 +58,83 @@ def _number(text: str) -> float:
         return float(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"{text!r}: expected a number") from None
+
+
+def _check_ratios(ratios: list[float], what: str, low: float, high: float) -> None:
+    """Refuses a --ratios value that is not a finite number in [low, high]."""
+    for ratio in ratios:
+        if not (math.isfinite(ratio) and low <= ratio <= high):
+            raise InputError(f"--ratios {ratio:g}: allowed {what} from {low:g} to {high:g}")
+
+
+def _check_steps(args: argparse.Namespace) -> None:
+    """Refuses, where the command line is read, a --timestep or --dt that is not a finite
+    number of at least MIN_STEP."""
+    for name in ("timestep", "dt"):
+        value = getattr(args, name, None)
+        if value is not None and not (math.isfinite(value) and value >= MIN_STEP):
+            raise InputError(f"--{name} {value:g} s: allowed {MIN_STEP:g} s and longer")
+
+
+def _timestep_source(hardware, motion, settings, gear_mesh) -> str:
+    """What sets the MuJoCo timestep that `choose_settings` chose, and what would lengthen it, in words."""
+    from inerter.hardware import ClutchKind, FrameKind
+    from inerter.mjcf import STEPS_PER_MESH_PERIOD, GearMesh, mesh_modes
+
+    h = settings.timestep
+    sources = [(hardware.T0 / 2000.0, f"the storey's period T0 = {hardware.T0:g} s with 2000 steps",
+                "a longer period")]
+    if motion is not None:
+        sources.append((motion.max_step / 5.0, f"the motion's step {motion.max_step:.3g} s with 5 steps "
+                                                 "(a pulse's Tp/200, a record's sampling step)",
+                        "a longer pulse period Tp or a record sampled less finely"))
+    if hardware.frame.kind is FrameKind.FLEXIBLE and hardware.chains:
+        steps = 80 if any(c.clutch is ClutchKind.ONE_WAY for c in hardware.chains) else 20
+        sources.append((hardware.lambda_ / steps, f"the frame's retardation time lambda = {hardware.lambda_:.3g} s "
+                                                   f"with {steps} steps", "a softer frame (lower frame.stiffness)"))
+    if gear_mesh is GearMesh.COMPLIANT and hardware.chains:
+        period = min(mode.period for mode in mesh_modes(hardware))
+        sources.append((period / STEPS_PER_MESH_PERIOD,
+                        f"the fastest mesh vibration (period {period:.3g} s) with {STEPS_PER_MESH_PERIOD} steps",
+                        "rigid meshes (--meshes rigid)"))
+    _, what, advice = min(sources, key=lambda source: abs(math.log(source[0] / h)) if source[0] > 0.0 else math.inf)
+    return f"{what}; give {advice}"
+
+
+def _check_work(args: argparse.Namespace, hardware, motion, settings, gear_mesh, *,
+                runs: tuple[float, ...] = (1.0,)) -> None:
+    """Sizes a MuJoCo run before it starts: refuses a chosen timestep below MIN_STEP, and
+    (unless --force) a run of more than MAX_STEPS steps or MAX_STATE_BYTES of states, with
+    the estimate and what to change. `runs` are the runs' timesteps per `settings.timestep`
+    (verify runs at the timestep and at half of it)."""
+    from inerter.hardware import ClutchKind, FrameKind
+    from inerter.reduced import default_duration
+
+    h = settings.timestep
+    if args.timestep is None and h < MIN_STEP:
+        raise InputError(
+            f"the MuJoCo timestep would be {h:.3g} s, below the {MIN_STEP:g} s allowed: it resolves "
+            f"{_timestep_source(hardware, motion, settings, gear_mesh)}, or --timestep {MIN_STEP:g} or longer"
+        )
+    given = args.duration
+    duration = default_duration(hardware, motion) if given is None else given
+    if not (math.isfinite(duration) and duration > 0.0):
+        return  # the engine names it
+    steps = sum(duration / (h * r) for r in runs)
+    # the states MuJoCo returns, 1 + 2 nq each (time, positions, velocities), and the controls
+    one_way = sum(c.clutch is ClutchKind.ONE_WAY for c in hardware.chains)
+    dofs = 2 + (hardware.frame.kind is FrameKind.FLEXIBLE) + sum(len(c.stages) for c in hardware.chains) + one_way
+    memory = 8.0 * steps * (1 + 2 * dofs + 1 + one_way)
+    if (steps > MAX_STEPS or memory > MAX_STATE_BYTES) and not getattr(args, "force", False):
+        span = (f"--duration {duration:g} s" if given is not None else
+                f"the default duration {duration:.3g} s (the motion and 3 periods of the slowest mode)")
+        step = f"--timestep {h:g} s" if args.timestep is not None else f"the MuJoCo timestep {h:.3g} s"
+        raise InputError(
+            f"{span} at {step}: {steps:.3g} steps and about {memory / 2**30:.3g} GiB of states, beyond the "
+            f"{MAX_STEPS:.0e} steps and {MAX_STATE_BYTES >> 30} GiB allowed; shorten --duration"
+            + (", lengthen --timestep" if args.timestep is not None else "")
+            + " or give --force"
+        )
 
 
 def _cmd_design(args: argparse.Namespace) -> int:
@@ -104,6 +203,11 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     motion = parse_motion(args.motion)
     if args.rerun is not None and args.engine != "mujoco":
         raise InputError("--rerun: only the mujoco engine takes it (it records the gears' motion)")
+    if args.engine == "mujoco":
+        from inerter.mjcf import GearMesh
+
+        gear_mesh = GearMesh(args.meshes or GearMesh.RIGID.value)
+        _check_work(args, hardware, motion, _settings(args, hardware, motion, gear_mesh), gear_mesh)
     try:
         response = simulate(hardware, motion, engine=args.engine, duration=args.duration, dt=args.dt,
                             model=args.model, zeta_d=args.zeta_d, method=args.method, domain=args.domain,
@@ -179,7 +283,11 @@ def _cmd_verify(args: argparse.Namespace) -> int:
 
     hardware = load_hardware(args.hardware)
     motion = parse_motion(args.motion)
-    rows = convergence(hardware, motion, settings=_settings(args, hardware, motion),
+    from inerter.mjcf import GearMesh
+
+    settings = _settings(args, hardware, motion)
+    _check_work(args, hardware, motion, settings, GearMesh.RIGID, runs=(1.0, 0.5))
+    rows = convergence(hardware, motion, settings=settings,
                        idealisation=Idealisation(args.idealisation), duration=args.duration)
     print(f"{hardware.name} under {motion.label}; multibody ({args.idealisation} masses) against the reduced model")
     print("max |difference| / peak:")
@@ -193,6 +301,7 @@ def _cmd_departure(args: argparse.Namespace) -> int:
     from inerter.paper.experiments import departure, fig8_pulse
     from inerter.design import design
 
+    _check_ratios(args.ratios, "T0/Tp", 0.01, 100.0)
     print("| lambda/T0 | T0/Tp | peak u | peak total acc | peak F1 |")
     print("| --- | --- | --- | --- | --- |")
     for lam in (0.01, 0.02, 0.04):
@@ -207,6 +316,7 @@ def _cmd_braking(args: argparse.Namespace) -> int:
     from inerter.paper.experiments import braking_approach
     from inerter.motions import RickerPulse, SinePulse
 
+    _check_ratios(args.ratios, "tau_g/T0", 1e-3, 10.0)
     g = G
     motions = {"Fig. 4 right (one-sine)": SinePulse(0.5 * g, 0.5), "Fig. 6 right, T0/Tp = 2": RickerPulse(0.5 * g, 0.5, 1.0)}
     rows = braking_approach(args.ratios, motions)
@@ -231,10 +341,13 @@ def _cmd_loads(args: argparse.Namespace) -> int:
     if args.meshes == "both" and args.csv is not None:
         raise InputError("--csv: needs one kind of mesh, --meshes rigid or compliant (not both)")
     kinds = list(GearMesh) if args.meshes == "both" else [GearMesh(args.meshes)]
+    settings = {kind: _settings(args, hardware, motion, kind) for kind in kinds}  # the timestep follows the mesh
+    for kind in kinds:
+        _check_work(args, hardware, motion, settings[kind], kind)
     runs = {}
-    for kind in kinds:  # the timestep follows the kind of mesh
+    for kind in kinds:
         runs[kind] = simulate_loads(hardware, motion, gear_mesh=kind, idealisation=Idealisation(args.idealisation),
-                                    settings=_settings(args, hardware, motion, kind), duration=args.duration, dt=args.dt,
+                                    settings=settings[kind], duration=args.duration, dt=args.dt,
                                     stresses=not args.no_stresses)
     if len(runs) == 1:
         (loads,) = runs.values()
@@ -400,7 +513,9 @@ def _parser() -> argparse.ArgumentParser:
         prog="inerter",
         description="Seismic protection with supplemental rotational inertia (Makris & Kampas 2016).",
     )
-    sub = parser.add_subparsers(dest="command", required=True)
+    parser.add_argument("--debug", action="store_true",
+                        help="let a failure raise, with its traceback (for a bug report)")
+    sub = parser.add_subparsers(dest="command", title="commands", metavar="COMMAND")
 
     p = sub.add_parser("paper", help="reproduce the paper's Figs. 4, 5, 6, 8 and check its findings")
     p.add_argument("-o", "--output", default="results/paper", help="output folder (default results/paper)")
@@ -460,6 +575,8 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--dt", type=_number, help="output time step [s]")
     p.add_argument("-o", "--output", type=pathlib.Path, help="CSV of the time histories")
     p.add_argument("--json", action="store_true", help="print the peaks as JSON")
+    p.add_argument("--force", action="store_true",
+                   help=f"mujoco: run even beyond {MAX_STEPS:.0e} steps or {MAX_STATE_BYTES >> 30} GiB of states")
     p.set_defaults(run=_cmd_simulate)
 
     p = sub.add_parser("build", help="write the MuJoCo model (MJCF) of a hardware file")
@@ -481,6 +598,8 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--timestep", type=_number, help="integration step [s] (default: from the hardware)")
     p.add_argument("--integrator", choices=["RK4", "implicitfast", "Euler"])
     p.add_argument("--duration", type=_number, help="simulated time [s]")
+    p.add_argument("--force", action="store_true",
+                   help=f"mujoco: run even beyond {MAX_STEPS:.0e} steps or {MAX_STATE_BYTES >> 30} GiB of states")
     p.set_defaults(run=_cmd_verify)
 
     p = sub.add_parser("departure", help="how the real masses on the frame move the Fig. 8 peaks (a table)")
@@ -506,6 +625,8 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("-o", "--output", type=pathlib.Path, help="JSON of the peaks")
     p.add_argument("--csv", type=pathlib.Path, help="CSV of the load histories")
     p.add_argument("--plot", type=pathlib.Path, help="PNG of the tooth forces against time")
+    p.add_argument("--force", action="store_true",
+                   help=f"mujoco: run even beyond {MAX_STEPS:.0e} steps or {MAX_STATE_BYTES >> 30} GiB of states")
     p.set_defaults(run=_cmd_loads)
 
     p = sub.add_parser("meshes", help="export the gear, rack and flywheel meshes for CAD")
@@ -560,6 +681,8 @@ def _parser() -> argparse.ArgumentParser:
                    help="which benchmarks (default all)")
     p.add_argument("--repeats", type=_positive_int, default=3)
     p.set_defaults(run=_cmd_bench)
+    for command in sub.choices.values():  # `inerter simulate ... --debug` as well as `inerter --debug simulate ...`
+        command.add_argument("--debug", action="store_true", default=argparse.SUPPRESS, help=argparse.SUPPRESS)
     return parser
 
 
@@ -602,20 +725,137 @@ def check_outputs(args: argparse.Namespace) -> None:
                 raise InputError(f"{option} {path}: folder {existing} is not writable")
 
 
+_MUJOCO_LOG = "MUJOCO_LOG.TXT"  # where MuJoCo's default handler logs, in the working folder
+
+
+def _one_line(text: object) -> str:
+    return " ".join(line.strip() for line in str(text).splitlines() if line.strip())
+
+
+@contextlib.contextmanager
+def _mujoco_warnings(messages: list[str]):
+    """Collects MuJoCo's warnings into `messages` instead of its log file and the console.
+
+    MuJoCo's default handler appends each warning to MUJOCO_LOG.TXT in the working folder
+    and prints it. Here its file logging is switched off (`mujoco.MjLogConfig`) and a warning
+    handler (`mujoco.set_mju_user_warning`, which the default handler calls instead of
+    printing) keeps the text for the one line the command prints. Both are restored on the
+    way out. Worker processes (spawned, so without these settings) may still write the log:
+    a log that was not there before the command is read into `messages` and removed.
+    """
+    import mujoco
+
+    log = pathlib.Path(_MUJOCO_LOG)
+    existed = log.exists()
+    config = mujoco.MjLogConfig.get()
+    quiet = mujoco.MjLogConfig.get()
+    quiet.logto_file = False
+    quiet.set()
+    previous = mujoco.get_mju_user_warning()
+
+    def on_warning(text: str) -> None:
+        if len(messages) < 1000:
+            messages.append(_one_line(text))
+
+    mujoco.set_mju_user_warning(on_warning)
+    try:
+        yield messages
+    finally:
+        mujoco.set_mju_user_warning(previous)
+        config.set()
+        if not existed and log.is_file():
+            with contextlib.suppress(OSError):
+                lines = log.read_text(errors="replace").splitlines()
+                log.unlink()
+                messages.extend(_one_line(line.partition(": ")[2]) for line in lines if ": " in line)
+
+
+def _quiet_mujoco_worker() -> None:
+    """In a worker process a command spawned: MuJoCo neither logs to the working folder nor
+    prints. A warning there fails the worker's run (`NumericalError`, naming the warnings),
+    and the command reports that in its one line."""
+    import mujoco
+
+    config = mujoco.MjLogConfig.get()
+    config.logto_file = False
+    config.logto_console = False
+    config.set()
+
+
+# Spawned workers (the spectra's process pool) start afresh, without the settings
+# `_mujoco_warnings` makes, and import this module again as the command's __main__ does
+# (named by then, not yet told their parent).
+if multiprocessing.current_process().name != "MainProcess":
+    _quiet_mujoco_worker()
+
+
+def _mujoco_note(messages: list[str]) -> str:
+    if not messages:
+        return ""
+    more = f" (and {len(messages) - 1} more)" if len(messages) > 1 else ""
+    return f"; MuJoCo warned: {messages[0]}{more}"
+
+
+def _failure(error: Exception, messages: list[str]) -> tuple[int, str]:
+    """The exit status and the one line for a failure."""
+    mujoco = sys.modules.get("mujoco")
+    if isinstance(error, InputError):
+        return 2, f"inerter: error: {_one_line(error)}"
+    if isinstance(error, OSError):  # a path the command could not read or write
+        where = f"{error.filename}: " if error.filename is not None else ""
+        return 2, f"inerter: error: {where}{error.strerror or _one_line(error)}; choose another path"
+    if isinstance(error, NumericalError):
+        return 1, f"inerter: numerical trouble: {_one_line(error)}{_mujoco_note(messages)}"
+    if isinstance(error, (ArithmeticError, np.linalg.LinAlgError)):  # overflow, zero division, singular matrix
+        return 1, (f"inerter: numerical trouble: {type(error).__name__}: {_one_line(error)}{_mujoco_note(messages)}; "
+                   "the computation overflowed or met a singular matrix: check the hardware and motion for extreme "
+                   "values (run with --debug for the traceback)")
+    if isinstance(error, MemoryError):
+        return 1, (f"inerter: numerical trouble: out of memory ({_one_line(error) or 'MemoryError'}); "
+                   "shorten --duration or lengthen the step")
+    if mujoco is not None and isinstance(error, mujoco.FatalError):
+        return 1, f"inerter: numerical trouble: MuJoCo: {_one_line(error)}{_mujoco_note(messages)}"
+    return 1, (f"inerter: internal error: {type(error).__name__}: {_one_line(error)}{_mujoco_note(messages)} "
+               "(run with --debug for the traceback; please report it)")
+
+
 def main(argv: list[str] | None = None) -> int:
+    """Runs the command line `argv` (default sys.argv[1:]); returns the exit status: 0, 1
+    (numerical trouble, internal error), 2 (bad input) or 130 (interrupted)."""
     parser = _parser()
     argv = sys.argv[1:] if argv is None else list(argv)
-    args = parser.parse_args(argv)
+    args = parser.parse_args(argv)  # a usage error exits here, with status 2
     args.argv = argv
-    try:
+    if args.command is None:
+        parser.print_help()
+        return 2
+    messages: list[str] = []
+
+    def run() -> int:
+        _check_steps(args)
         check_outputs(args)
         return args.run(args)
-    except InputError as error:
-        print(f"inerter: error: {error}", file=sys.stderr)
-        return 2
-    except NumericalError as error:
-        print(f"inerter: numerical trouble: {error}", file=sys.stderr)
-        return 1
+
+    if args.debug:
+        with _mujoco_warnings(messages):
+            return run()
+    try:
+        with _mujoco_warnings(messages), warnings.catch_warnings(record=True) as caught:
+            status = run()
+    except KeyboardInterrupt:
+        print("inerter: interrupted", file=sys.stderr)
+        return 130
+    except Exception as error:  # noqa: BLE001 (every failure becomes one line)
+        status, line = _failure(error, messages)
+        print(line, file=sys.stderr)
+        return status
+    for warning in caught:  # the run went through: Python's warnings as they would have shown
+        warnings.warn_explicit(warning.message, warning.category, warning.filename, warning.lineno,
+                               source=warning.source)
+    if messages:
+        print(f"inerter: MuJoCo warned: {messages[0]}" + (f" (and {len(messages) - 1} more)" if len(messages) > 1
+                                                          else ""), file=sys.stderr)
+    return status
 
 
 if __name__ == "__main__":

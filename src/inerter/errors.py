@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 
-__all__ = ["InputError", "NumericalError", "check_positive", "check_finite", "check_nonnegative", "check_range"]
+__all__ = ["InputError", "NumericalError", "check_positive", "check_finite", "check_nonnegative"]
 
 
 class InputError(ValueError):
@@ -51,11 +51,3 @@ def check_nonnegative(field: str, value: object) -> float:
         raise InputError(f"{field} = {value:g}: must be >= 0")
     return value
 
-
-def check_range(field: str, value: object, low: float, high: float, unit: str = "") -> float:
-    """Returns `value` as a float if it is finite and low <= value <= high, else raises
-    InputError naming `field`, the value and the allowed range (`unit` e.g. " m")."""
-    value = check_finite(field, value)
-    if not low <= value <= high:
-        raise InputError(f"{field} = {value:g}{unit}: allowed {low:g} to {high:g}{unit}")
-    return value

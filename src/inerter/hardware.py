@@ -434,11 +434,11 @@ class Chain:
         if self.ratchet_teeth is not None:
             if self.clutch is not ClutchKind.ONE_WAY:
                 raise InputError(f"{where}.ratchet_teeth = {self.ratchet_teeth!r}: only a one-way clutch has teeth")
-            if (isinstance(self.ratchet_teeth, bool) or not isinstance(self.ratchet_teeth, int)
-                    or not 2 <= self.ratchet_teeth <= MAX_RATCHET_TEETH):
-                teeth = self.ratchet_teeth
-                shown = f"{teeth:.3g}" if isinstance(teeth, int) and not isinstance(teeth, bool) else repr(teeth)
-                raise InputError(f"{where}.ratchet_teeth = {shown}: allowed a whole number 2 to {MAX_RATCHET_TEETH}")
+            if isinstance(self.ratchet_teeth, bool) or not isinstance(self.ratchet_teeth, int) or self.ratchet_teeth < 2:
+                raise InputError(f"{where}.ratchet_teeth = {self.ratchet_teeth!r}: allowed a whole number >= 2")
+            if self.ratchet_teeth > MAX_RATCHET_TEETH:
+                raise InputError(f"{where}.ratchet_teeth = {self.ratchet_teeth:.3g}: allowed up to {MAX_RATCHET_TEETH} "
+                                 "(a finer ratchet is a sprag: leave ratchet_teeth out)")
         for j, stage in enumerate(self.stages):
             stage._validate(f"{where}.stage[{j}]")
             _check_teeth(f"{where}.stage[{j}].pinion_radius", stage.pinion_radius, stage.module)
