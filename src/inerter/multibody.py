@@ -25,7 +25,7 @@ from inerter.errors import InputError, NumericalError
 from inerter.hardware import ClutchKind, FrameKind, GeneratorMode, Hardware
 from inerter.mjcf import (SAMPLES_PER_MESH_PERIOD, GearMesh, Idealisation, SolverSettings, choose_settings,
                           compile_model, mesh_modes)
-from inerter.motions import GroundMotion
+from inerter.motions import GroundMotion, Record
 from inerter.reduced import default_duration
 from inerter.response import Channel, Engine, Response
 
@@ -36,6 +36,9 @@ _STATE = mujoco.mjtState.mjSTATE_FULLPHYSICS
 # it is done: a few tenths of a second of stepping, so an interrupt is heard at once and a
 # progress bar moves. The chunks give the same steps to the bit as one call (tested).
 CHUNK_STEPS = 20_000
+# The fewest steps per storey period T0 accepted (RK4: 0.4 % off in peak u at 20 on the Fig. 4
+# storey, 7 % at 10; the default takes 2000); and a step may not be longer than a record's.
+MIN_STEPS_PER_PERIOD = 20
 # Largest mesh violation accepted, as rim travel per peak rack travel.
 MESH_TOLERANCE = 1e-4
 
@@ -106,6 +109,14 @@ class Multibody:
                  progress: bool = False) -> Response:
         """The response to `motion` from rest (see `simulate_mujoco` for the arguments)."""
         h = self.model.opt.timestep
+        if h > self.hardware.T0 / MIN_STEPS_PER_PERIOD:
+            raise InputError(f"timestep = {h:g} s: resolves the storey period T0 = {self.hardware.T0:g} s with "
+                             f"{self.hardware.T0 / h:.3g} steps; the multibody engine needs {MIN_STEPS_PER_PERIOD} or "
+                             f"more (timestep <= {self.hardware.T0 / MIN_STEPS_PER_PERIOD:.3g} s; the default is "
+                             f"{choose_settings(self.hardware, max_step=motion.max_step).timestep:.3g} s)")
+        if isinstance(motion, Record) and h > motion.time_step * (1.0 + 1e-9):
+            raise InputError(f"timestep = {h:g} s: longer than the record's step {motion.time_step:g} s, so it would "
+                             f"skip samples of the motion that shakes it; give a timestep <= {motion.time_step:g} s")
         if duration is None:
             duration = default_duration(self.hardware, motion)
         if not (math.isfinite(duration) and duration > 0.0):
