@@ -90,3 +90,41 @@ def test_fig5_writes_png_and_csv_with_one_row_per_record(tmp_path):
         for key in ("ap", "Tp", "t0", "residual"):
             assert table.columns[key][k] == getattr(fit, key)  # to the bit
     assert not list(tmp_path.glob(".*.tmp"))
+
+
+@pytest.mark.slow
+def test_an_interrupted_paper_run_is_marked_incomplete_and_a_rerun_redoes_only_what_is_missing(tmp_path, monkeypatch):
+    import json
+
+    from inerter.paper import reproduce as paper
+
+    calls = []
+    real_fig6 = figures.fig6
+
+    def interrupted(*args, **kwargs):
+        calls.append("fig6")
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(paper.figures, "fig6", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        paper.reproduce(tmp_path, points=8, jobs=1, fig8=False, log=lambda line: None)
+    manifest = json.loads((tmp_path / paper.MANIFEST).read_text())
+    assert manifest["complete"] is False and list(manifest["steps"]) == ["fig4", "fig5"]
+
+    def counted(name, real):
+        def run(*args, **kwargs):
+            calls.append(name)
+            return real(*args, **kwargs)
+        return run
+
+    monkeypatch.setattr(paper.figures, "fig6", counted("fig6", real_fig6))
+    monkeypatch.setattr(paper.figures, "fig4", counted("fig4", figures.fig4))
+    monkeypatch.setattr(paper, "fig5_pacoima", counted("fig5", paper.fig5_pacoima))
+    lines = []
+    rows = paper.reproduce(tmp_path, points=8, jobs=1, fig8=False, log=lines.append)
+    assert calls == ["fig6", "fig6"]  # fig4 and fig5 were not redone
+    assert any("Resuming" in line for line in lines)
+    assert any("rest on Fig. 6 alone" in line for line in lines)
+    manifest = json.loads((tmp_path / paper.MANIFEST).read_text())
+    assert manifest["complete"] is True and {"fig4", "fig5", "fig6", "fig6_hardware"} <= set(manifest["steps"])
+    assert rows and (tmp_path / "findings.csv").is_file()

@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import importlib.metadata
+import json
 import pathlib
+import pickle
 import time
 from collections.abc import Callable
 from importlib import resources
@@ -11,6 +14,7 @@ import numpy as np
 
 from inerter.constants import G
 from inerter.design import design
+from inerter.io import write_atomically
 from inerter.motions import SinePulse, load_at2
 from inerter.multibody import simulate_mujoco
 from inerter.paper import figures
@@ -18,7 +22,7 @@ from inerter.paper.findings import Finding, findings, format_findings, write_fin
 from inerter.pulsefit import SAN_FERNANDO_1971_FAULT_NORMAL_DEG, PulseFit, PulseKind, rotate
 from inerter.recording import record
 
-__all__ = ["PACOIMA", "fig4_recordings", "fig5_pacoima", "reproduce"]
+__all__ = ["MANIFEST", "PACOIMA", "fig4_recordings", "fig5_pacoima", "reproduce"]
 
 # The 1971 San Fernando record at Pacoima Dam (PEER RSN77): its two components and azimuths [deg].
 PACOIMA = ("RSN77_SFERN_PUL164-hor1.AT2", 164.0, "RSN77_SFERN_PUL254-hor2.AT2", 254.0)
@@ -48,39 +52,105 @@ def fig5_pacoima(out: pathlib.Path) -> dict[str, PulseFit]:
                               "Pacoima Dam fault normal (symmetric)": (normal, PulseKind.RICKER)})
 
 
+MANIFEST = "manifest.json"
+
+
+class _Manifest:
+    """`manifest.json` in the output folder: the settings of the run and the steps done,
+    each with its files and, in `.resume/<step>.pickle`, its data (what the findings need).
+    Written after every step, so an interrupted run leaves a mark of what is complete; a
+    rerun with the same settings redoes only what is missing."""
+
+    def __init__(self, out: pathlib.Path, settings: dict) -> None:
+        self.out, self.settings = out, settings
+        self.path = out / MANIFEST
+        self.steps: dict[str, dict] = {}
+        try:
+            old = json.loads(self.path.read_text())
+        except (OSError, ValueError):
+            old = None
+        if old and old.get("settings") == settings and old.get("inerter") == importlib.metadata.version("inerter"):
+            self.steps = {name: step for name, step in old.get("steps", {}).items()
+                          if all((out / f).is_file() for f in step["files"])
+                          and (out / ".resume" / f"{name}.pickle").is_file()}
+
+    def done(self, name: str) -> tuple[bool, object]:
+        """Whether a previous run finished step `name`, and its data."""
+        if name not in self.steps:
+            return False, None
+        with open(self.out / ".resume" / f"{name}.pickle", "rb") as handle:
+            return True, pickle.load(handle)
+
+    def finish(self, name: str, files: list[str], data, seconds: float) -> None:
+        with write_atomically(self.out / ".resume" / f"{name}.pickle", "wb") as handle:
+            pickle.dump(data, handle)
+        self.steps[name] = {"files": files, "seconds": round(seconds, 3)}
+        self.write(complete=False)
+
+    def write(self, *, complete: bool) -> None:
+        with write_atomically(self.path) as handle:
+            json.dump({"inerter": importlib.metadata.version("inerter"), "complete": complete,
+                       "settings": self.settings, "steps": self.steps}, handle, indent=1)
+
+
 def reproduce(out: pathlib.Path, *, points: int = 60, jobs: int = 2, recordings: pathlib.Path | None = None,
               fig8: bool = True, log: Callable[[str], None] = print) -> list[Finding]:
     """Figs. 4, 5, 6 (with its multibody twin) and 8 and the findings into `out`, the Rerun
     recordings of Fig. 4 into `recordings` (none if None), `points` values of T0/Tp in
-    0.1-6 per spectrum over `jobs` processes; `log` gets a line per file. Returns the findings."""
+    0.1-6 per spectrum over `jobs` processes; `log` gets a line per file. Returns the findings.
+
+    `out/manifest.json` records what is complete (`complete` turns true at the end); a rerun
+    with the same `points`, `fig8` and recordings folder after an interruption redoes only
+    the steps that are missing."""
     out = pathlib.Path(out)
     ratios = np.linspace(0.1, 6.0, points)
     start = time.perf_counter()
+    manifest = _Manifest(out, {"points": points, "fig8": fig8,
+                               "recordings": None if recordings is None else str(recordings)})
+    if manifest.steps:
+        log(f"Resuming in {out}/: {', '.join(manifest.steps)} done before")
     log(f"Reproducing Makris & Kampas (2016) from the reduced models into {out}/ ...")
-    figures.fig4(out)
-    log("  fig4.png, fig4.csv  (one-sine pulse, single inerter and pair)")
-    fits = fig5_pacoima(out)
-    fn = fits["Pacoima Dam fault normal (antisymmetric)"]
-    log(f"  fig5.png, fig5.csv  (pulses fitted to Pacoima Dam 1971: fault normal Tp = {fn.Tp:.3g} s, "
-        f"ap = {fn.ap / G:.3g} g)")
-    fig6 = figures.fig6(out, ratios, jobs=jobs, progress=True)
-    log(f"  fig6.png, fig6.csv  (rigid frame spectra, {len(ratios)} periods)")
+
+    def step(name: str, files: list[str], compute: Callable[[], object], note: str):
+        found, data = manifest.done(name)
+        if not found:
+            begun = time.perf_counter()
+            data = compute()
+            manifest.finish(name, files, data, time.perf_counter() - begun)
+        log(f"  {', '.join(files)}  ({note(data) if callable(note) else note})")
+        return data
+
+    step("fig4", ["fig4.png", "fig4.csv"], lambda: figures.fig4(out) and None,
+         "one-sine pulse, single inerter and pair")
+    fits = step("fig5", ["fig5.png", "fig5.csv"], lambda: fig5_pacoima(out),
+                lambda f: "pulses fitted to Pacoima Dam 1971: fault normal Tp = "
+                          f"{f['Pacoima Dam fault normal (antisymmetric)'].Tp:.3g} s, "
+                          f"ap = {f['Pacoima Dam fault normal (antisymmetric)'].ap / G:.3g} g")
+    del fits
+    fig6 = step("fig6", ["fig6.png", "fig6.csv"], lambda: figures.fig6(out, ratios, jobs=jobs, progress=True),
+                f"rigid frame spectra, {len(ratios)} periods")
     fig8_spectra = None
     if fig8:
-        fig8_spectra = figures.fig8(out, ratios, jobs=jobs, progress=True)
-        log("  fig8.png, fig8.csv  (flexible frame spectra)")
+        fig8_spectra = step("fig8", ["fig8.png", "fig8.csv"],
+                            lambda: figures.fig8(out, ratios, jobs=jobs, progress=True), "flexible frame spectra")
     reduced_time = time.perf_counter() - start
-    figures.fig6_hardware(out, ratios[::2], jobs=jobs, progress=True)
-    log("  fig6_hardware.png, .csv  (Fig. 6 right: eqs 26-27 beside the multibody pair)")
+    step("fig6_hardware", ["fig6_hardware.png", "fig6_hardware.csv"],
+         lambda: figures.fig6_hardware(out, ratios[::2], jobs=jobs, progress=True) and None,
+         "Fig. 6 right: eqs 26-27 beside the multibody pair")
     if recordings is not None:
-        paths = fig4_recordings(pathlib.Path(recordings))
-        log(f"  {', '.join(str(r) for r in paths)}  (Rerun recordings of the Fig. 4 set-ups)")
+        folder = pathlib.Path(recordings)
+        paths = step("recordings", [], lambda: [str(p) for p in fig4_recordings(folder)],
+                     "Rerun recordings of the Fig. 4 set-ups")
+        log(f"  {', '.join(paths)}")
     rows = findings(fig6, fig8_spectra=fig8_spectra)
     write_findings(out / "findings.csv", rows)
+    manifest.write(complete=True)
     log("")
     log(format_findings(rows))
+    if fig8_spectra is None:
+        log("(Fig. 8 was not computed: the findings rest on Fig. 6 alone)")
     log(f"\n{sum(r.holds for r in rows)} of {len(rows)} findings hold, "
         f"{sum(r.verdict.value == 'partly' for r in rows)} partly; "
         f"{time.perf_counter() - start:.0f} s (the reduced-model figures {reduced_time:.1f} s); "
-        f"wrote {out}/findings.csv")
+        f"wrote {out}/findings.csv and {out}/{MANIFEST}")
     return rows
