@@ -79,6 +79,12 @@ ELASTIC_COEFFICIENT = elastic_coefficient(GEAR_MATERIAL.youngs_modulus, GEAR_MAT
 STEEL = MATERIALS["steel"]
 
 
+# The thinnest flywheel disk the rules make [m]: where the other stages nearly give M_R
+# alone, eq 20 asks for a disk of a few tens of nanometres (hypothesis found sigma = 1.278 at
+# T0 = 1 s, two stages: 55 nm), which no workshop turns; that gear ratio is then passed over.
+MIN_FLYWHEEL_THICKNESS = 1e-3
+
+
 def _allowable(force: float, module: float, gear_teeth: float) -> bool:
     """Whether a mesh of `module` with a 20-tooth pinion and a `gear_teeth` gear (RACK for
     the rack) carries the tangential `force` [N] within rule 2's stresses."""
@@ -138,7 +144,7 @@ def _chain(rotational_mass: float, stages: int, gear_teeth: int, design_accelera
     flywheel_radius = gear_radii[-1]
     # M_R = rest + (1/2) rho pi R^4 t theta_n'^2  (eq 20) solved for the thickness t.
     thickness = (rotational_mass - rest) / (0.5 * STEEL * math.pi * flywheel_radius**4 * speeds[-1] ** 2)
-    if thickness <= 0.0:
+    if thickness < MIN_FLYWHEEL_THICKNESS:  # the other stages alone nearly give M_R: no flywheel to make
         return None
     last = stage_list[-1]
     stage_list[-1] = Stage(
