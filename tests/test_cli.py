@@ -480,9 +480,9 @@ def test_spectrum_writes_the_tidy_csv_with_units_and_psa_equal_to_w0_squared_sd(
                               "--design", "pair:sigma=1", "-o", out, "--plot", tmp_path / "spec.png")
     assert status == 0, err
     lines = out.read_text().splitlines()
-    assert lines[1].startswith("# units:") and "psa [m/s^2]" in lines[1]
-    assert lines[2] == "record,design,period,sd,psa,sa_total,frame_force"
-    rows = [line.split(",") for line in lines[3:]]
+    header = lines.index("record,design,period,sd,psa,sa_total,frame_force")  # the units line just above it
+    assert lines[header - 1].startswith("# units:") and "psa [m/s^2]" in lines[header - 1]
+    rows = [line.split(",") for line in lines[header + 1:]]
     assert len(rows) == 2 * 3
     for row in rows:
         period, sd, psa = float(row[2]), float(row[3]), float(row[4])

@@ -19,7 +19,6 @@ import argparse
 import contextlib
 import json
 import math
-import multiprocessing
 import os
 import pathlib
 import shlex
@@ -768,25 +767,6 @@ def _mujoco_warnings(messages: list[str]):
                 lines = log.read_text(errors="replace").splitlines()
                 log.unlink()
                 messages.extend(_one_line(line.partition(": ")[2]) for line in lines if ": " in line)
-
-
-def _quiet_mujoco_worker() -> None:
-    """In a worker process a command spawned: MuJoCo neither logs to the working folder nor
-    prints. A warning there fails the worker's run (`NumericalError`, naming the warnings),
-    and the command reports that in its one line."""
-    import mujoco
-
-    config = mujoco.MjLogConfig.get()
-    config.logto_file = False
-    config.logto_console = False
-    config.set()
-
-
-# Spawned workers (the spectra's process pool) start afresh, without the settings
-# `_mujoco_warnings` makes, and import this module again as the command's __main__ does
-# (named by then, not yet told their parent).
-if multiprocessing.current_process().name != "MainProcess":
-    _quiet_mujoco_worker()
 
 
 def _mujoco_note(messages: list[str]) -> str:

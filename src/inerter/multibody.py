@@ -29,7 +29,7 @@ from inerter.motions import GroundMotion, Record
 from inerter.reduced import default_duration
 from inerter.response import Channel, Engine, Response
 
-__all__ = ["IdleRule", "Multibody", "measured_sigma", "simulate_mujoco"]
+__all__ = ["IdleRule", "Multibody", "measured_sigma", "quiet_worker", "simulate_mujoco"]
 
 _STATE = mujoco.mjtState.mjSTATE_FULLPHYSICS
 # Steps per call of mujoco.rollout, which does not return to Python (nor hear Ctrl-C) until
@@ -425,6 +425,16 @@ def _time_grid(duration: float, dt: float, h: float) -> tuple[int, int]:
         )
     n_out = int(math.floor(duration / dt + 1e-9))
     return n_out * stride, stride
+
+
+def quiet_worker() -> None:
+    """For a worker process (a process pool's initializer): MuJoCo neither logs to the
+    working folder nor prints. A warning there still fails the run (`NumericalError`,
+    naming the warnings), which the parent reports in its one line."""
+    config = mujoco.MjLogConfig.get()
+    config.logto_file = False
+    config.logto_console = False
+    config.set()
 
 
 def simulate_mujoco(

@@ -30,7 +30,7 @@ from inerter.errors import InputError, check_nonnegative, check_positive
 from inerter.hardware import GeneratorMode, Hardware
 from inerter.mjcf import choose_settings
 from inerter.motions import AntisymmetricRickerPulse, GroundMotion, Record, RickerPulse, SinePulse
-from inerter.multibody import simulate_mujoco
+from inerter.multibody import quiet_worker, simulate_mujoco
 from inerter.exact import first_order_hold_many, propagate_linear
 from inerter.reduced import OUTPUTS, Case, ReducedModel, default_model, peak_responses, state_space
 from inerter.io import read_table, write_table
@@ -192,7 +192,8 @@ def _mujoco_peaks(family: DesignFamily, pulse: str, ap: float, Tp: float, mass: 
 
 def _pool(jobs: int) -> concurrent.futures.ProcessPoolExecutor:
     # spawn, not fork: the compiled kernels' OpenMP threads do not survive a fork
-    return concurrent.futures.ProcessPoolExecutor(jobs, mp_context=multiprocessing.get_context("spawn"))
+    return concurrent.futures.ProcessPoolExecutor(jobs, mp_context=multiprocessing.get_context("spawn"),
+                                                  initializer=quiet_worker)
 
 
 def pulse_spectra(
