@@ -211,7 +211,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         response = simulate(hardware, motion, engine=args.engine, duration=args.duration, dt=args.dt,
                             model=args.model, zeta_d=args.zeta_d, method=args.method, domain=args.domain,
                             timestep=args.timestep, integrator=args.integrator, idealisation=args.idealisation,
-                            gear_mesh=args.meshes)
+                            gear_mesh=args.meshes, progress=True)
     except InputError as error:
         if error.option is None:
             raise
@@ -504,7 +504,9 @@ def _cmd_paper(args: argparse.Namespace) -> int:
 
 def _parser() -> argparse.ArgumentParser:
     from inerter.engines import Domain
+    from inerter.hardware import GeneratorMode
     from inerter.mjcf import GearMesh, Idealisation, Integrator
+    from inerter.pulsefit import PulseKind
     from inerter.reduced import Method, ReducedModel
     from inerter.response import Engine
 
@@ -533,7 +535,7 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--lambda-ratio", type=_number, help="lambda/T0 of a flexible frame [-]")
     p.add_argument("--tau-ratio", type=_number, help="tau_f/T0 of a flexible frame [-]")
     p.add_argument("--pair", action="store_true", help="ratcheted pair of one-way chains")
-    p.add_argument("--generator", choices=["none", "always", "idle"], default="none",
+    p.add_argument("--generator", choices=[g.value for g in GeneratorMode], default=GeneratorMode.NONE.value,
                    help="generator on each flywheel shaft: always on, or only while its clutch is free")
     p.add_argument("--braking-ratio", type=_number, default=0.05,
                    help="braking time of a free chain per T0 [-] (default 0.05)")
@@ -581,8 +583,8 @@ def _parser() -> argparse.ArgumentParser:
     p = sub.add_parser("build", help="write the MuJoCo model (MJCF) of a hardware file")
     p.add_argument("hardware", type=pathlib.Path)
     p.add_argument("-o", "--output", type=pathlib.Path, required=True, help="MJCF XML to write")
-    p.add_argument("--idealisation", choices=["hardware", "paper"], default="hardware")
-    p.add_argument("--meshes", choices=["rigid", "compliant"], default="rigid",
+    p.add_argument("--idealisation", choices=[e.value for e in Idealisation], default=Idealisation.HARDWARE.value)
+    p.add_argument("--meshes", choices=[e.value for e in GearMesh], default=GearMesh.RIGID.value,
                    help="gear meshes as constraints or as springs of the hardware's mesh stiffness (default rigid)")
     p.add_argument("--visual", choices=["primitives", "meshes"], default="primitives",
                    help="visual geoms: cylinders and boxes, or the involute gear, rack and flywheel meshes "
@@ -593,9 +595,9 @@ def _parser() -> argparse.ArgumentParser:
     p = sub.add_parser("verify", help="both engines side by side, at the timestep and half of it")
     p.add_argument("hardware", type=pathlib.Path)
     p.add_argument("--motion", required=True)
-    p.add_argument("--idealisation", choices=["hardware", "paper"], default="paper")
+    p.add_argument("--idealisation", choices=[e.value for e in Idealisation], default=Idealisation.PAPER.value)
     p.add_argument("--timestep", type=_number, help="integration step [s] (default: from the hardware)")
-    p.add_argument("--integrator", choices=["RK4", "implicitfast", "Euler"])
+    p.add_argument("--integrator", choices=[e.value for e in Integrator])
     p.add_argument("--duration", type=_number, help="simulated time [s]")
     p.add_argument("--force", action="store_true",
                    help=f"mujoco: run even beyond {MAX_STEPS:.0e} steps or {MAX_STATE_BYTES >> 30} GiB of states")
@@ -613,10 +615,10 @@ def _parser() -> argparse.ArgumentParser:
     p = sub.add_parser("loads", help="peak tooth, shaft, clutch and frame loads, stresses and safety factors")
     p.add_argument("hardware", type=pathlib.Path)
     p.add_argument("--motion", required=True, help="ground motion (as for simulate)")
-    p.add_argument("--meshes", choices=["rigid", "compliant", "both"], default="rigid",
+    p.add_argument("--meshes", choices=[e.value for e in GearMesh] + ["both"], default=GearMesh.RIGID.value,
                    help="gear meshes as constraints or as springs of the hardware's mesh stiffness, or both "
                         "side by side (default rigid)")
-    p.add_argument("--idealisation", choices=["hardware", "paper"], default="hardware")
+    p.add_argument("--idealisation", choices=[e.value for e in Idealisation], default=Idealisation.HARDWARE.value)
     p.add_argument("--timestep", type=_number, help="integration step [s] (default: from the hardware)")
     p.add_argument("--duration", type=_number, help="simulated time [s]")
     p.add_argument("--dt", type=_number, help="output time step [s]")
@@ -646,7 +648,7 @@ def _parser() -> argparse.ArgumentParser:
                    help="bare | inerter:sigma=S | pair:sigma=S | damper:zeta_d=Z | flexible:sigma=S,lambda=L,tau=T "
                         "| flexible-pair:... | maxwell:zeta_d=Z,sigma=S,lambda=L,tau=T (lambda, tau per T0); repeat")
     p.add_argument("--hardware", type=pathlib.Path, help="also this hardware file, its storey stiffness varied")
-    p.add_argument("--engine", choices=["reduced", "mujoco"], default="reduced",
+    p.add_argument("--engine", choices=[e.value for e in Engine], default=Engine.REDUCED.value,
                    help="reduced: the paper's equations (all periods at once); mujoco: the multibody model")
     p.add_argument("--jobs", type=_positive_int, default=os.cpu_count() or 1,
                    help="processes for --engine mujoco (default: the cores)")
@@ -669,7 +671,7 @@ def _parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("fit-pulse", help="fit a Ricker pulse (ap, Tp, t0) to a record (the paper's Fig. 5)")
     p.add_argument("record", type=pathlib.Path)
-    p.add_argument("--kind", choices=["ricker", "ricker-anti"], default="ricker")
+    p.add_argument("--kind", choices=[k.value for k in PulseKind], default=PulseKind.RICKER.value)
     p.add_argument("--window", type=_number, nargs=2, metavar=("START", "END"), help="fit over this window [s]")
     p.add_argument("--plot", type=pathlib.Path, help="PNG of the record with the wavelet")
     p.add_argument("--json", action="store_true")
