@@ -541,3 +541,22 @@ def test_load_csv_time_step_tolerance_is_relative_1e_6_of_the_mean_step(tmp_path
     # steps 0.01 and 0.01000001: each deviates 5e-7 from the mean -> accepted
     close = write(tmp_path, "c.csv", "time [s],acc [g]\n0,1\n0.01,2\n0.02000001,3\n")
     assert load_csv(close).time_step == pytest.approx(0.010000005, rel=1e-12)
+
+
+def test_record_lookup_is_np_interp_to_the_bit_and_costs_the_same_on_a_long_record():
+    import time
+
+    rng = np.random.default_rng(3)
+    long, short = (Record("r", 0.01, rng.standard_normal(n)) for n in (2_000_000, 1_000))
+    t = np.concatenate([rng.uniform(-1.0, long.end_time + 1.0, 5000), long.times[::997], [long.end_time, -0.0]])
+    reference = np.interp(t, long.times, long.samples, left=0.0, right=0.0)
+    assert long.acceleration(t).tobytes() == reference.tobytes()
+
+    def per_call(record):
+        start = time.perf_counter()
+        for k in range(300):
+            record.acceleration(0.003 * k)
+        return time.perf_counter() - start
+
+    # one lookup at a time, as the DOP853 path and the controls make them: O(1) in the length
+    assert per_call(long) < 3.0 * per_call(short)
