@@ -560,3 +560,20 @@ def test_sweep_command_computes_then_skips_what_is_done(tmp_path, capsys):
     assert "4 computed, 0 skipped" in out
     status, out, err = run(capsys, "sweep", study, "-o", tmp_path / "sweep", "--quiet", "--workers", "1")
     assert status == 0 and "0 computed, 4 skipped" in out
+
+
+@pytest.mark.parametrize("argv", [
+    ["simulate", "{hw}", "--motion", RICKER, "-o", "{out}.csv"],
+    ["simulate", "{hw}", "--motion", RICKER, "--engine", "mujoco", "--duration", "1.5", "-o", "{out}.csv"],
+    ["loads", "{hw}", "--motion", RICKER, "--duration", "1.5", "-o", "{out}.json", "--csv", "{out}.csv"],
+    ["spectrum", "--motion", str(DATA / "RSN6_IMPVALL.I_I-ELC180-hor1.AT2"), "--periods", "0.1:3:9",
+     "--design", "bare", "--design", "pair:sigma=1", "-o", "{out}.csv"],
+], ids=["simulate-reduced", "simulate-mujoco", "loads", "spectrum"])
+def test_the_same_input_gives_the_same_bytes(designed, tmp_path, capsys, argv):
+    files = []
+    for k in range(2):
+        out = tmp_path / f"run{k}"
+        status, _, err = run(capsys, *[a.format(hw=designed, out=out) for a in argv])
+        assert status == 0, err
+        files.append(sorted(p.read_bytes() for p in tmp_path.glob(f"run{k}.*")))
+    assert files[0] and files[0] == files[1]
