@@ -73,7 +73,7 @@ def test_importing_the_package_does_not_switch_the_matplotlib_backend():
 # results, the paper's experiments, the tools and the command line. Each module imports
 # only modules before it (the package root, which exports from all, comes last).
 DATA_FLOW = [
-    "errors", "constants", "io", "hardware", "gearing", "design", "motions", "layout",  # descriptions
+    "errors", "constants", "hardware", "io", "gearing", "design", "motions", "layout",  # descriptions
     "response",  # the one result type
     "exact", "reduced", "mjcf", "multibody", "engines", "models",  # engines
     "crosscheck", "loads", "spectra", "plots", "pulsefit", "geometry", "meshing", "recording", "sweep",  # analyses

@@ -16,7 +16,8 @@ import pytest
 from inerter.cli import main
 from inerter.design import ISO_MODULES, design
 from inerter.errors import InputError
-from inerter.hardware import ClutchKind, Configuration, FrameKind, Sense, load_hardware, parse_hardware, to_toml
+from inerter.hardware import ClutchKind, Configuration, FrameKind, Sense
+from inerter.io import load_hardware, parse_hardware, to_toml
 
 REL = 1e-9
 STEEL = 7850.0  # kg/m^3

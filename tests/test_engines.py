@@ -8,7 +8,7 @@ import pytest
 from inerter.design import design
 from inerter.engines import ENGINE_OPTIONS, simulate
 from inerter.errors import InputError
-from inerter.hardware import to_toml
+from inerter.io import to_toml
 from inerter.motions import parse_motion
 from inerter.multibody import simulate_mujoco
 from inerter.reduced import Method, ReducedModel, simulate_frequency_domain, simulate_reduced

@@ -23,7 +23,7 @@ from inerter.geometry import (
     rack_mesh,
     rack_outline,
 )
-from inerter.hardware import load_hardware
+from inerter.io import load_hardware
 from inerter.mjcf import build_spec, choose_settings
 from inerter.motions import RickerPulse
 

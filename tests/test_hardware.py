@@ -15,15 +15,8 @@ import re
 import pytest
 
 from inerter.errors import InputError
-from inerter.hardware import (
-    ClutchKind,
-    Configuration,
-    FrameKind,
-    Sense,
-    load_hardware,
-    parse_hardware,
-    to_toml,
-)
+from inerter.hardware import ClutchKind, Configuration, FrameKind, Sense
+from inerter.io import load_hardware, parse_hardware, to_toml
 
 REL = 1e-12
 
@@ -509,14 +502,14 @@ def test_integer_too_large_for_a_float_raises_input_error():
 
 def _pair_text(extra: str) -> str:
     from inerter.design import design
-    from inerter.hardware import to_toml
+    from inerter.io import to_toml
 
     text = to_toml(design(1.0, 1.0, pair=True))
     return text.replace('sense = "positive"\n', 'sense = "positive"\n' + extra, 1)
 
 
 def test_ratchet_teeth_round_trip_through_toml():
-    from inerter.hardware import parse_hardware, to_toml
+    from inerter.io import parse_hardware, to_toml
 
     hardware = parse_hardware(_pair_text("ratchet_teeth = 36\n"))
     assert hardware.chains[0].ratchet_teeth == 36 and hardware.chains[1].ratchet_teeth is None
@@ -525,7 +518,7 @@ def test_ratchet_teeth_round_trip_through_toml():
 
 @pytest.mark.parametrize("value", ["1", "0", "2.5", "true", '"many"'])
 def test_ratchet_teeth_must_be_a_whole_number_of_at_least_two(value):
-    from inerter.hardware import parse_hardware
+    from inerter.io import parse_hardware
 
     with pytest.raises(InputError, match=r"chain\[0\]\.ratchet_teeth = .*allowed a whole number >= 2"):
         parse_hardware(_pair_text(f"ratchet_teeth = {value}\n"))
@@ -533,7 +526,7 @@ def test_ratchet_teeth_must_be_a_whole_number_of_at_least_two(value):
 
 def test_ratchet_teeth_need_a_one_way_clutch():
     from inerter.design import design
-    from inerter.hardware import parse_hardware, to_toml
+    from inerter.io import parse_hardware, to_toml
 
     text = to_toml(design(1.0, 1.0)).replace('clutch = "none"\n', 'clutch = "none"\nratchet_teeth = 24\n')
     with pytest.raises(InputError, match="only a one-way clutch has teeth"):

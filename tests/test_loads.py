@@ -14,7 +14,8 @@ from inerter.cli import main
 from inerter.design import design
 from inerter.errors import InputError
 from inerter.io import read_table
-from inerter.hardware import ClutchKind, GearMaterial, Hardware, load_hardware
+from inerter.hardware import ClutchKind, GearMaterial, Hardware
+from inerter.io import load_hardware
 from inerter.loads import compute_loads, simulate_loads
 from inerter.mjcf import GearMesh, Idealisation, choose_settings, mesh_modes
 from inerter.motions import RickerPulse, SinePulse

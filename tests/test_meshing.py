@@ -12,7 +12,8 @@ import pytest
 from conftest import MODELS, meshed_models, world_vertices
 from inerter.constants import G
 from inerter.errors import InputError
-from inerter.hardware import ClutchKind, load_hardware
+from inerter.hardware import ClutchKind
+from inerter.io import load_hardware
 from inerter.meshing import mesh_penetration, outline_overlap
 from inerter.motions import RickerPulse
 from inerter.multibody import simulate_mujoco

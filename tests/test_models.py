@@ -16,7 +16,8 @@ from mujoco import rollout
 from inerter.cli import main
 from inerter.constants import G
 from inerter.errors import InputError
-from inerter.hardware import GeneratorMode, load_hardware
+from inerter.hardware import GeneratorMode
+from inerter.io import load_hardware
 from inerter.mjcf import choose_settings
 from inerter.models import load_model, model_folders
 from inerter.motions import RickerPulse

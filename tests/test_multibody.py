@@ -399,7 +399,7 @@ def test_ctrl_c_stops_a_long_multibody_run_within_a_second(tmp_path):
     import time
 
     hw = tmp_path / "hw.toml"
-    from inerter.hardware import to_toml
+    from inerter.io import to_toml
 
     hw.write_text(to_toml(design(1.0, 1.0)))
     code = ("import sys; from inerter.engines import simulate; "

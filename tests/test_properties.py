@@ -16,7 +16,7 @@ from hypothesis import strategies as st
 
 from inerter.design import design
 from inerter.errors import InputError
-from inerter.hardware import parse_hardware, to_toml
+from inerter.io import parse_hardware, to_toml
 from inerter.motions import RickerPulse, load_at2, load_csv
 from inerter.multibody import measured_sigma, simulate_mujoco
 from inerter.reduced import simulate_reduced

@@ -20,8 +20,8 @@ import pytest
 
 from inerter import cli
 from inerter.cli import main
-from inerter.hardware import (MAX_DAMPING_RATIO, MAX_LENGTH, MAX_PERIOD, MIN_LENGTH, MIN_PERIOD, load_hardware,
-                              parse_hardware)
+from inerter.hardware import MAX_DAMPING_RATIO, MAX_LENGTH, MAX_PERIOD, MIN_LENGTH, MIN_PERIOD
+from inerter.io import load_hardware, parse_hardware
 from inerter.errors import InputError
 
 SINE = "sine:ap=0.5g,Tp=0.5"

@@ -20,7 +20,7 @@ from inerter.design import design as design
 from inerter.errors import InputError as InputError
 from inerter.errors import NumericalError as NumericalError
 from inerter.hardware import Hardware as Hardware
-from inerter.hardware import load_hardware as load_hardware
+from inerter.io import load_hardware as load_hardware
 from inerter.motions import AntisymmetricRickerPulse as AntisymmetricRickerPulse
 from inerter.motions import Record as Record
 from inerter.motions import RickerPulse as RickerPulse

@@ -138,7 +138,8 @@ def _check_work(args: argparse.Namespace, hardware, motion, settings, gear_mesh,
 
 def _cmd_design(args: argparse.Namespace) -> int:
     from inerter.design import design
-    from inerter.hardware import GeneratorMode, to_toml
+    from inerter.hardware import GeneratorMode
+    from inerter.io import to_toml
     from inerter.io import write_atomically
 
     hardware = design(
@@ -162,7 +163,7 @@ def _cmd_design(args: argparse.Namespace) -> int:
 
 
 def _cmd_info(args: argparse.Namespace) -> int:
-    from inerter.hardware import load_hardware
+    from inerter.io import load_hardware
 
     hardware = load_hardware(args.hardware)
     summary = hardware.summary()
@@ -195,7 +196,7 @@ def _cmd_info(args: argparse.Namespace) -> int:
 
 def _cmd_simulate(args: argparse.Namespace) -> int:
     from inerter.engines import simulate
-    from inerter.hardware import load_hardware
+    from inerter.io import load_hardware
     from inerter.motions import parse_motion
 
     hardware = load_hardware(args.hardware)
@@ -253,7 +254,7 @@ def _settings(args: argparse.Namespace, hardware, motion, gear_mesh=None):
 
 
 def _cmd_build(args: argparse.Namespace) -> int:
-    from inerter.hardware import load_hardware
+    from inerter.io import load_hardware
     from inerter.mjcf import GearMesh, Idealisation, build_spec
     from inerter.io import write_atomically
 
@@ -276,7 +277,7 @@ def _cmd_build(args: argparse.Namespace) -> int:
 
 def _cmd_verify(args: argparse.Namespace) -> int:
     from inerter.crosscheck import CHANNELS, convergence
-    from inerter.hardware import load_hardware
+    from inerter.io import load_hardware
     from inerter.mjcf import Idealisation
     from inerter.motions import parse_motion
 
@@ -329,7 +330,7 @@ def _cmd_braking(args: argparse.Namespace) -> int:
 
 
 def _cmd_loads(args: argparse.Namespace) -> int:
-    from inerter.hardware import load_hardware
+    from inerter.io import load_hardware
     from inerter.loads import compare_meshes, simulate_loads
     from inerter.mjcf import GearMesh, Idealisation
     from inerter.motions import parse_motion
@@ -372,7 +373,7 @@ def _cmd_loads(args: argparse.Namespace) -> int:
 
 def _cmd_meshes(args: argparse.Namespace) -> int:
     from inerter.geometry import export_meshes
-    from inerter.hardware import load_hardware
+    from inerter.io import load_hardware
 
     paths = export_meshes(load_hardware(args.hardware), args.output, file_type=args.format)
     print(f"wrote {len(paths)} meshes to {args.output}/ ({', '.join(p.name for p in paths)})")
@@ -414,7 +415,7 @@ def _records(args: argparse.Namespace) -> list:
 
 
 def _cmd_spectrum(args: argparse.Namespace) -> int:
-    from inerter.hardware import load_hardware
+    from inerter.io import load_hardware
     from inerter.motions import parse_motion
     from inerter.spectra import parse_design, parse_periods, response_spectrum, rotd_spectrum
 

@@ -19,7 +19,8 @@ import os
 from typing import Any
 
 from inerter.errors import InputError
-from inerter.hardware import Hardware, load_hardware
+from inerter.hardware import Hardware
+from inerter.io import load_hardware
 from inerter.motions import GroundMotion, parse_motion
 from inerter.reduced import Method, ReducedModel, simulate_frequency_domain, simulate_reduced
 from inerter.response import Engine, Response

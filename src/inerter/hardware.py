@@ -1,4 +1,4 @@
-"""The hardware description: storey, support frame, flywheel chains; read from TOML.
+"""The hardware description: storey, support frame, flywheel chains (read from TOML by `inerter.io`).
 
 Everything here is in SI units (m, kg, s, N, rad) except the pressure angle, which the
 file and the objects give in degrees as gear designers do (`pressure_angle_deg`).
@@ -55,9 +55,6 @@ from __future__ import annotations
 import dataclasses
 import enum
 import math
-import pathlib
-import re
-import tomllib
 from typing import Any
 
 import numpy as np
@@ -77,9 +74,7 @@ __all__ = [
     "Sense",
     "Stage",
     "Storey",
-    "load_hardware",
-    "parse_hardware",
-    "to_toml",
+    "hardware_from_dict",
 ]
 
 # Densities [kg/m^3] of the flywheel materials a hardware file may name.
@@ -668,42 +663,6 @@ _CHAIN_KEYS = {"name", "clutch", "sense", "generator", "stage", "ratchet_teeth"}
 _STAGE_KEYS = {f.name for f in dataclasses.fields(Stage)} | {"material"}
 
 
-def load_hardware(path: str | pathlib.Path) -> Hardware:
-    """Reads a hardware TOML file; raises InputError naming the file and the field."""
-    path = pathlib.Path(path)
-    try:
-        with open(path, "rb") as file:
-            data = file.read(MAX_FILE_SIZE + 1)
-    except OSError as error:
-        raise InputError(f"{path}: cannot read the hardware file ({error.strerror or type(error).__name__})") from None
-    if len(data) > MAX_FILE_SIZE:
-        raise InputError(f"{path}: is larger than {MAX_FILE_SIZE >> 20} MiB; a hardware file is a few kB of TOML")
-    try:
-        text = data.decode("utf-8-sig")
-    except UnicodeDecodeError as error:
-        raise InputError(
-            f"{path}: not a UTF-8 text file (byte 0x{data[error.start]:02x} at offset {error.start}); "
-            "a hardware file is TOML: save it as UTF-8 text"
-        ) from None
-    # A file without a name key is named after the file, made a valid name.
-    default_name = re.sub(r"[^A-Za-z0-9_-]+", "-", path.stem).strip("-") or "hardware"
-    return parse_hardware(text, source=str(path), default_name=default_name)
-
-
-def parse_hardware(text: str, *, source: str = "<string>", default_name: str = "hardware") -> Hardware:
-    """Parses the TOML text of a hardware file (see the module docstring)."""
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as error:
-        raise InputError(f"{source}: not valid TOML ({error})") from None
-    except RecursionError:
-        raise InputError(f"{source}: not valid TOML for a hardware file (arrays or tables nested too deeply)") from None
-    try:
-        return _hardware_from_dict(data, default_name)
-    except InputError as error:
-        raise InputError(f"{source}: {error}") from None
-
-
 def _known(table: Any, where: str, allowed: set[str]) -> dict[str, Any]:
     if not isinstance(table, dict):
         raise InputError(f"{where}: expected a table, got {table!r}")
@@ -730,7 +689,9 @@ def check_name(field: str, value: Any) -> str:
     return value
 
 
-def _hardware_from_dict(data: dict[str, Any], default_name: str) -> Hardware:
+def hardware_from_dict(data: dict[str, Any], default_name: str) -> Hardware:
+    """The Hardware a hardware file's tables describe (`inerter.io.parse_hardware` reads
+    the TOML); raises InputError naming the field."""
     _known(data, "top level", _TOP_KEYS)
     name = check_name("name", data.get("name", default_name))
     if "storey" not in data:
@@ -837,52 +798,3 @@ def _construct(cls: type, where: str, **fields: Any) -> Any:
         object.__setattr__(obj, key, value)
     obj._validate(where)
     return obj
-
-
-def _number(value: float) -> str:
-    return repr(float(value))
-
-
-def to_toml(hardware: Hardware, *, header: str = "") -> str:
-    """The hardware as TOML text that `parse_hardware` reads back to an equal object."""
-    lines = [f"# {line}" if line else "#" for line in header.splitlines()]
-    if lines:
-        lines.append("")
-    lines += [f'name = "{hardware.name}"', "", "[storey]"]
-    storey = hardware.storey
-    lines += [
-        f"mass = {_number(storey.mass)}  # kg",
-        f"stiffness = {_number(storey.stiffness)}  # N/m (T0 = {storey.period:.6g} s)",
-        f"damping_ratio = {_number(storey.damping_ratio)}",
-        "",
-        "[frame]",
-        f'kind = "{hardware.frame.kind.value}"',
-    ]
-    if hardware.frame.kind is FrameKind.FLEXIBLE:
-        lines += [
-            f"stiffness = {_number(hardware.frame.stiffness)}  # N/m",
-            f"damping = {_number(hardware.frame.damping)}  # N s/m",
-        ]
-    lines.append(f"mass = {_number(hardware.frame.mass)}  # kg")
-    for chain in hardware.chains:
-        lines += ["", "[[chain]]", f'name = "{chain.name}"', f'clutch = "{chain.clutch.value}"']
-        if chain.sense is not None:
-            lines.append(f'sense = "{chain.sense.value}"')
-        lines.append(f'generator = "{chain.generator.value}"')
-        if chain.ratchet_teeth is not None:
-            lines.append(f"ratchet_teeth = {chain.ratchet_teeth}")
-        for stage in chain.stages:
-            lines += ["", "[[chain.stage]]"]
-            for field in dataclasses.fields(Stage):
-                value = getattr(stage, field.name)
-                if value is None:
-                    continue
-                lines.append(f"{field.name} = {_number(value)}")
-    material = hardware.gear_material
-    if material != GearMaterial():
-        lines += ["", "[gear_material]", f'name = "{material.name}"']
-        for field in dataclasses.fields(GearMaterial)[1:]:
-            value = getattr(material, field.name)
-            if value is not None:
-                lines.append(f"{field.name} = {_number(value)}  # {'-' if field.name == 'poisson_ratio' else 'Pa'}")
-    return "\n".join(lines) + "\n"

@@ -9,8 +9,8 @@ Every CSV `inerter` writes (time histories, loads, spectra, figures' data) is a 
 
 Numbers are written with 17 significant digits, so that `read_table` gives back the same
 doubles to the bit; text columns are quoted as the csv module quotes them. Hardware files
-(TOML) are read and written by `inerter.hardware` (`load_hardware`, `to_toml`) through
-`write_atomically`.
+are TOML: `load_hardware` and `parse_hardware` read them (the tables' meaning and checks are
+`inerter.hardware.hardware_from_dict`), `to_toml` writes one that reads back equal.
 """
 
 from __future__ import annotations
@@ -20,14 +20,18 @@ import dataclasses
 import io
 import os
 import pathlib
+import re
 import tempfile
+import tomllib
 from collections.abc import Mapping, Sequence
 
 import numpy as np
 
 from inerter.errors import InputError
+from inerter.hardware import (MAX_FILE_SIZE, FrameKind, GearMaterial, Hardware, Stage,
+                              hardware_from_dict)
 
-__all__ = ["Table", "read_table", "write_atomically", "write_table"]
+__all__ = ["Table", "load_hardware", "parse_hardware", "read_table", "to_toml", "write_atomically", "write_table"]
 
 UNITS_PREFIX = "# units: "
 
@@ -146,3 +150,90 @@ def read_table(path: str | os.PathLike[str]) -> Table:
         except ValueError:
             columns[name] = list(cells)
     return Table(tuple(comments), columns, units)
+
+
+# ------------------------------------------------------------------ hardware files (TOML)
+
+def load_hardware(path: str | pathlib.Path) -> Hardware:
+    """Reads a hardware TOML file; raises InputError naming the file and the field."""
+    path = pathlib.Path(path)
+    try:
+        with open(path, "rb") as file:
+            data = file.read(MAX_FILE_SIZE + 1)
+    except OSError as error:
+        raise InputError(f"{path}: cannot read the hardware file ({error.strerror or type(error).__name__})") from None
+    if len(data) > MAX_FILE_SIZE:
+        raise InputError(f"{path}: is larger than {MAX_FILE_SIZE >> 20} MiB; a hardware file is a few kB of TOML")
+    try:
+        text = data.decode("utf-8-sig")
+    except UnicodeDecodeError as error:
+        raise InputError(
+            f"{path}: not a UTF-8 text file (byte 0x{data[error.start]:02x} at offset {error.start}); "
+            "a hardware file is TOML: save it as UTF-8 text"
+        ) from None
+    # A file without a name key is named after the file, made a valid name.
+    default_name = re.sub(r"[^A-Za-z0-9_-]+", "-", path.stem).strip("-") or "hardware"
+    return parse_hardware(text, source=str(path), default_name=default_name)
+
+
+def parse_hardware(text: str, *, source: str = "<string>", default_name: str = "hardware") -> Hardware:
+    """Parses the TOML text of a hardware file (see the module docstring)."""
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as error:
+        raise InputError(f"{source}: not valid TOML ({error})") from None
+    except RecursionError:
+        raise InputError(f"{source}: not valid TOML for a hardware file (arrays or tables nested too deeply)") from None
+    try:
+        return hardware_from_dict(data, default_name)
+    except InputError as error:
+        raise InputError(f"{source}: {error}") from None
+
+
+def _number(value: float) -> str:
+    return repr(float(value))
+
+
+def to_toml(hardware: Hardware, *, header: str = "") -> str:
+    """The hardware as TOML text that `parse_hardware` reads back to an equal object."""
+    lines = [f"# {line}" if line else "#" for line in header.splitlines()]
+    if lines:
+        lines.append("")
+    lines += [f'name = "{hardware.name}"', "", "[storey]"]
+    storey = hardware.storey
+    lines += [
+        f"mass = {_number(storey.mass)}  # kg",
+        f"stiffness = {_number(storey.stiffness)}  # N/m (T0 = {storey.period:.6g} s)",
+        f"damping_ratio = {_number(storey.damping_ratio)}",
+        "",
+        "[frame]",
+        f'kind = "{hardware.frame.kind.value}"',
+    ]
+    if hardware.frame.kind is FrameKind.FLEXIBLE:
+        lines += [
+            f"stiffness = {_number(hardware.frame.stiffness)}  # N/m",
+            f"damping = {_number(hardware.frame.damping)}  # N s/m",
+        ]
+    lines.append(f"mass = {_number(hardware.frame.mass)}  # kg")
+    for chain in hardware.chains:
+        lines += ["", "[[chain]]", f'name = "{chain.name}"', f'clutch = "{chain.clutch.value}"']
+        if chain.sense is not None:
+            lines.append(f'sense = "{chain.sense.value}"')
+        lines.append(f'generator = "{chain.generator.value}"')
+        if chain.ratchet_teeth is not None:
+            lines.append(f"ratchet_teeth = {chain.ratchet_teeth}")
+        for stage in chain.stages:
+            lines += ["", "[[chain.stage]]"]
+            for field in dataclasses.fields(Stage):
+                value = getattr(stage, field.name)
+                if value is None:
+                    continue
+                lines.append(f"{field.name} = {_number(value)}")
+    material = hardware.gear_material
+    if material != GearMaterial():
+        lines += ["", "[gear_material]", f'name = "{material.name}"']
+        for field in dataclasses.fields(GearMaterial)[1:]:
+            value = getattr(material, field.name)
+            if value is not None:
+                lines.append(f"{field.name} = {_number(value)}  # {'-' if field.name == 'poisson_ratio' else 'Pa'}")
+    return "\n".join(lines) + "\n"

@@ -32,7 +32,7 @@ import os
 import pathlib
 
 from inerter.errors import InputError
-from inerter.hardware import load_hardware
+from inerter.io import load_hardware
 from inerter.mjcf import GearMesh, Idealisation, SolverSettings, choose_settings
 from inerter.multibody import IdleRule, Multibody
 

@@ -17,7 +17,8 @@ import os
 import numpy as np
 
 from inerter.errors import InputError
-from inerter.hardware import Hardware, parse_hardware, to_toml
+from inerter.hardware import Hardware
+from inerter.io import parse_hardware, to_toml
 from inerter.io import read_table, write_table
 
 __all__ = ["Channel", "Engine", "Response", "read_response"]
