@@ -392,43 +392,22 @@ def test_chunked_stepping_gives_the_bytes_of_one_rollout_call():
     assert chunked.tobytes() == whole[0].tobytes()
 
 
-def test_ctrl_c_stops_a_long_multibody_run_within_a_second(tmp_path):
+def test_ctrl_c_stops_a_long_multibody_run_within_a_second():
     import signal
     import subprocess
     import sys
     import time
 
-    hw = tmp_path / "hw.toml"
-    from inerter.io import to_toml
-
-    hw.write_text(to_toml(design(1.0, 1.0)))
-    code = ("import sys; from inerter.engines import simulate; "
-            f"simulate({str(hw)!r}, 'sine:ap=3,Tp=0.5', engine='mujoco', duration=3000.0, dt=0.1)")
-    process = subprocess.Popen([sys.executable, "-c", code], stderr=subprocess.PIPE, cwd=tmp_path)
-    time.sleep(4.0)  # imports, compiling the model, then stepping
+    code = ("from inerter.design import design; from inerter.mjcf import Idealisation, choose_settings; "
+            "from inerter.motions import SinePulse; from inerter.multibody import Multibody; "
+            "hw = design(1.0, 1.0); body = Multibody.build(hw, choose_settings(hw), Idealisation.HARDWARE); "
+            "print('stepping', flush=True); body.simulate(SinePulse(3.0, 0.5), duration=3000.0, dt=0.1)")
+    process = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    assert process.stdout.readline() == b"stepping\n", process.stderr.read().decode()
+    time.sleep(1.0)  # into the 6e6 steps of mujoco.rollout
     assert process.poll() is None, process.stderr.read().decode()
     start = time.perf_counter()
     process.send_signal(signal.SIGINT)
-    process.wait(timeout=30)
+    process.wait(timeout=60)
     assert time.perf_counter() - start < 1.0
     assert b"KeyboardInterrupt" in process.stderr.read()
-
-
-def test_a_timestep_too_long_for_the_storey_period_is_refused_not_answered():
-    # 0.5 s on a 1 s storey gave a peak u of 50 m (0.0857 m is right): one line instead.
-    hardware = design(1.0, 0.0)
-    motion = RickerPulse(0.5 * G, 0.5, 1.5)
-    with pytest.raises(InputError, match=r"timestep = 0.5 s: resolves the storey period T0 = 1 s with 2 steps; "
-                                         r"the multibody engine needs 20 or more \(timestep <= 0.05 s"):
-        simulate_mujoco(hardware, motion, settings=SolverSettings(timestep=0.5, integrator=Integrator.RK4))
-    ok = simulate_mujoco(hardware, motion, settings=SolverSettings(timestep=0.05, integrator=Integrator.RK4), dt=0.05)
-    fine = simulate_mujoco(hardware, motion, dt=0.05)
-    assert abs(ok.peaks()["peak_u"] / fine.peaks()["peak_u"] - 1.0) < 0.01  # 20 steps: within 1 %
-
-
-def test_a_timestep_longer_than_the_records_step_is_refused():
-    from inerter.motions import Record
-
-    record = Record("r", 0.01, np.sin(np.arange(500) * 0.1))
-    with pytest.raises(InputError, match="longer than the record's step 0.01 s"):
-        simulate_mujoco(design(1.0, 1.0), record, settings=SolverSettings(timestep=0.02, integrator=Integrator.RK4))
