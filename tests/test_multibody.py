@@ -398,7 +398,10 @@ def test_ctrl_c_stops_a_long_multibody_run_within_a_second():
     import sys
     import time
 
-    code = ("from inerter.design import design; from inerter.mjcf import Idealisation, choose_settings; "
+    # Python's Ctrl-C handler, as a terminal gives it (a background job, such as CI's, starts
+    # with SIGINT ignored, and the child would inherit that)
+    code = ("import signal; signal.signal(signal.SIGINT, signal.default_int_handler); "
+            "from inerter.design import design; from inerter.mjcf import Idealisation, choose_settings; "
             "from inerter.motions import SinePulse; from inerter.multibody import Multibody; "
             "hw = design(1.0, 1.0); body = Multibody.build(hw, choose_settings(hw), Idealisation.HARDWARE); "
             "print('stepping', flush=True); body.simulate(SinePulse(3.0, 0.5), duration=3000.0, dt=0.1)")
