@@ -45,6 +45,8 @@ from inerter.errors import InputError, check_nonnegative, check_positive
 from inerter.gearing import RACK, bending_stress, contact_stress, elastic_coefficient, lewis_form_factor
 from inerter.hardware import (
     MATERIALS,
+    MAX_FRAME_DAMPING,
+    MAX_FRAME_STIFFNESS,
     Chain,
     ClutchKind,
     Frame,
@@ -266,6 +268,14 @@ def design(
     hardware = Hardware(storey, frame, chains, name, GEAR_MATERIAL)
     if lambda_ratio is not None:
         kf = hardware.rotational_mass / (lambda_ratio * period) ** 2  # eq 39
+        if kf > MAX_FRAME_STIFFNESS or tau_ratio * period * kf > MAX_FRAME_DAMPING:
+            smallest = math.sqrt(hardware.rotational_mass / MAX_FRAME_STIFFNESS) / period
+            if tau_ratio * period * kf > MAX_FRAME_DAMPING and kf <= MAX_FRAME_STIFFNESS:
+                raise InputError(f"tau_ratio = {tau_ratio:g}: gives a frame damping cf = {tau_ratio * period * kf:.3g} "
+                                 f"N s/m, above the {MAX_FRAME_DAMPING:g} a frame can have; give a smaller tau_ratio")
+            raise InputError(f"lambda_ratio = {lambda_ratio:g}: gives a frame stiffness kf = M_R / lambda^2 = {kf:.3g} "
+                             f"N/m (eq 39), above the {MAX_FRAME_STIFFNESS:g} N/m a frame can have; allowed "
+                             f"lambda_ratio >= {smallest:.3g} here (or a rigid frame: no lambda_ratio)")
         frame = Frame(FrameKind.FLEXIBLE, kf, tau_ratio * period * kf)
         hardware = Hardware(storey, frame, chains, name, GEAR_MATERIAL)
     return hardware
