@@ -128,3 +128,6 @@ def test_an_interrupted_paper_run_is_marked_incomplete_and_a_rerun_redoes_only_w
     manifest = json.loads((tmp_path / paper.MANIFEST).read_text())
     assert manifest["complete"] is True and {"fig4", "fig5", "fig6", "fig6_hardware"} <= set(manifest["steps"])
     assert rows and (tmp_path / "findings.csv").is_file()
+    calls.clear()
+    paper.reproduce(tmp_path, points=8, jobs=1, fig8=False, log=lambda line: None)
+    assert calls == ["fig4", "fig5", "fig6"]  # after a complete run, a rerun computes everything again

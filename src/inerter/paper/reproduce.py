@@ -59,7 +59,7 @@ class _Manifest:
     """`manifest.json` in the output folder: the settings of the run and the steps done,
     each with its files and, in `.resume/<step>.pickle`, its data (what the findings need).
     Written after every step, so an interrupted run leaves a mark of what is complete; a
-    rerun with the same settings redoes only what is missing."""
+    rerun with the same settings redoes only what is missing (after a complete run, all)."""
 
     def __init__(self, out: pathlib.Path, settings: dict) -> None:
         self.out, self.settings = out, settings
@@ -69,7 +69,8 @@ class _Manifest:
             old = json.loads(self.path.read_text())
         except (OSError, ValueError):
             old = None
-        if old and old.get("settings") == settings and old.get("inerter") == importlib.metadata.version("inerter"):
+        if (old and not old.get("complete") and old.get("settings") == settings
+                and old.get("inerter") == importlib.metadata.version("inerter")):  # an interrupted run
             self.steps = {name: step for name, step in old.get("steps", {}).items()
                           if all((out / f).is_file() for f in step["files"])
                           and (out / ".resume" / f"{name}.pickle").is_file()}
