@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import dataclasses
 import enum
+import functools
 import json
 import os
 
@@ -122,9 +123,9 @@ class Response:
         """Absolute acceleration u'' + ag [m/s^2], (n,)."""
         return self.a + self.ag
 
-    @property
+    @functools.cached_property
     def channels(self) -> tuple[Channel, ...]:
-        """Every channel, in CSV order: the core ones, then the engine's `extra`."""
+        """Every channel, in CSV order: the core ones, then the engine's `extra` (built once)."""
         core = []
         for name, (unit, description) in CORE.items():
             values = getattr(self, name)
@@ -133,19 +134,23 @@ class Response:
                                     values.astype(float) if name == "engaged" else values))
         return tuple(core) + self.extra
 
+    @functools.cached_property
+    def _by_name(self) -> dict[str, Channel]:
+        return {channel.name: channel for channel in self.channels}
+
     def channel(self, name: str) -> Channel:
         """The channel called `name`; KeyError listing the names if there is none."""
-        for channel in self.channels:
-            if channel.name == name:
-                return channel
-        raise KeyError(f"{name!r}: this response has the channels {', '.join(c.name for c in self.channels)}")
+        try:
+            return self._by_name[name]
+        except KeyError:
+            raise KeyError(f"{name!r}: this response has the channels {', '.join(self._by_name)}") from None
 
     def __getitem__(self, name: str) -> np.ndarray:
         """The samples of channel `name`, (n,) in its unit (`channel(name).unit`)."""
         return self.channel(name).values
 
     def __contains__(self, name: str) -> bool:
-        return any(channel.name == name for channel in self.channels)
+        return name in self._by_name
 
     def peaks(self) -> dict[str, float]:
         """Peak absolute values over the samples, in SI units."""

@@ -121,13 +121,12 @@ def reproduce(out: pathlib.Path, *, points: int = 60, jobs: int = 2, recordings:
         log(f"  {', '.join(files)}  ({note(data) if callable(note) else note})")
         return data
 
-    step("fig4", ["fig4.png", "fig4.csv"], lambda: figures.fig4(out) and None,
+    step("fig4", ["fig4.png", "fig4.csv"], lambda: figures.fig4(out),
          "one-sine pulse, single inerter and pair")
-    fits = step("fig5", ["fig5.png", "fig5.csv"], lambda: fig5_pacoima(out),
-                lambda f: "pulses fitted to Pacoima Dam 1971: fault normal Tp = "
-                          f"{f['Pacoima Dam fault normal (antisymmetric)'].Tp:.3g} s, "
-                          f"ap = {f['Pacoima Dam fault normal (antisymmetric)'].ap / G:.3g} g")
-    del fits
+    step("fig5", ["fig5.png", "fig5.csv"], lambda: fig5_pacoima(out),
+         lambda f: "pulses fitted to Pacoima Dam 1971: fault normal Tp = "
+                   f"{f['Pacoima Dam fault normal (antisymmetric)'].Tp:.3g} s, "
+                   f"ap = {f['Pacoima Dam fault normal (antisymmetric)'].ap / G:.3g} g")
     fig6 = step("fig6", ["fig6.png", "fig6.csv"], lambda: figures.fig6(out, ratios, jobs=jobs, progress=True),
                 f"rigid frame spectra, {len(ratios)} periods")
     fig8_spectra = None
@@ -136,7 +135,7 @@ def reproduce(out: pathlib.Path, *, points: int = 60, jobs: int = 2, recordings:
                             lambda: figures.fig8(out, ratios, jobs=jobs, progress=True), "flexible frame spectra")
     reduced_time = time.perf_counter() - start
     step("fig6_hardware", ["fig6_hardware.png", "fig6_hardware.csv"],
-         lambda: figures.fig6_hardware(out, ratios[::2], jobs=jobs, progress=True) and None,
+         lambda: figures.fig6_hardware(out, ratios[::2], jobs=jobs, progress=True),
          "Fig. 6 right: eqs 26-27 beside the multibody pair")
     if recordings is not None:
         folder = pathlib.Path(recordings)
