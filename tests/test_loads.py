@@ -12,7 +12,7 @@ import pytest
 from conftest import MODELS
 from inerter.cli import main
 from inerter.design import design
-from inerter.errors import InputError
+from inerter.errors import InputError, NumericalError
 from inerter.io import read_table
 from inerter.hardware import ClutchKind, GearMaterial, Hardware
 from inerter.io import load_hardware
@@ -314,3 +314,64 @@ def test_an_idle_generator_switching_on_rings_the_compliant_meshes_and_the_ringi
     rigid_peak = max(np.max(np.abs(m.tangential)) for m in rigid.meshes if m.name == "back_mesh3")
     assert peaks[0] > 1.3 * rigid_peak
     assert abs(peaks[1] - peaks[0]) < 0.02 * peaks[1]
+
+
+PAIR = MODELS / "fig4-pair-idle" / "fig4-pair-idle.toml"
+
+
+def test_refined_loads_settle_below_the_tolerance_and_report_each_peaks_change_from_the_coarser_run():
+    hardware = load_hardware(PAIR)
+    loads = simulate_loads(hardware, RICKER, duration=1.5, tolerance=0.01)
+    assert len(loads.timesteps) >= 2 and max(loads.errors.values()) < 0.01
+    assert set(loads.errors) == set(loads.peak_values())
+    # the errors are the change from single runs at the last two steps, on the same samples
+    settings = choose_settings(hardware, max_step=RICKER.max_step)
+    dt = float(loads.response.t[1] - loads.response.t[0])
+    single = [simulate_loads(hardware, RICKER, duration=1.5, dt=dt, tolerance=None,
+                             settings=dataclasses.replace(settings, timestep=h, solref=(2.0 * h, 1.0)))
+              for h in loads.timesteps[-2:]]
+    assert single[1].peak_values() == loads.peak_values()
+    for key, error in loads.errors.items():
+        coarse, fine = single[0].peak_values()[key], single[1].peak_values()[key]
+        assert error == pytest.approx(abs(fine - coarse) / abs(fine), rel=1e-12, abs=1e-15), key
+
+
+def test_the_reported_error_of_a_refined_peak_bounds_its_distance_from_a_run_at_a_quarter_of_the_step():
+    # The clutches' slip makes the peaks first order in h: p(h) = p + c h, so the change
+    # from 2h to h (the error reported) is the error of p(h), and a run at h/4 lies within
+    # it (3/4 of it for an exactly first-order peak).
+    hardware = load_hardware(PAIR)
+    loads = simulate_loads(hardware, RICKER, duration=1.5, tolerance=0.01)
+    h = loads.timesteps[-1]
+    settings = choose_settings(hardware, max_step=RICKER.max_step)
+    finer = simulate_loads(hardware, RICKER, duration=1.5, dt=float(loads.response.t[1] - loads.response.t[0]),
+                           tolerance=None, settings=dataclasses.replace(settings, timestep=h / 4, solref=(h / 2, 1.0)))
+    checked = 0
+    for key, error in loads.errors.items():
+        if error > 1e-3:  # the peaks that moved measurably
+            checked += 1
+            distance = abs(loads.peak_values()[key] - finer.peak_values()[key]) / finer.peak_values()[key]
+            assert distance <= 1.05 * error, key
+    assert checked >= 4
+
+
+def test_loads_whose_peaks_do_not_settle_are_an_error_naming_the_peak():
+    with pytest.raises(NumericalError, match=r"the peak \S+ (tangential|torque|bearing).* still changes by .*halvings"):
+        simulate_loads(load_hardware(PAIR), RICKER, duration=1.0, tolerance=1e-9, max_halvings=1)
+
+
+@pytest.mark.parametrize("bad", [0.0, 1.0, -0.1, math.nan, math.inf])
+def test_loads_refuse_a_tolerance_outside_zero_to_one(bad):
+    with pytest.raises(InputError, match="tolerance"):
+        simulate_loads(load_hardware(PAIR), RICKER, duration=1.0, tolerance=bad)
+
+
+def test_loads_command_reports_the_discretisation_error_of_every_peak(tmp_path, capsys):
+    out = tmp_path / "loads.json"
+    code = main(["loads", str(PAIR), "--motion", "ricker:ap=3,Tp=0.5,t0=0.8", "--duration", "1.5", "-o", str(out)])
+    assert code == 0
+    captured = capsys.readouterr()
+    assert "err %" in captured.out and "discretisation: runs at h = " in captured.out
+    assert "largest change of a peak" in captured.err  # one line per run of the refinement
+    document = json.loads(out.read_text())["discretisation"]
+    assert len(document["timesteps [s]"]) >= 2 and max(document["errors [-]"].values()) < 0.01

@@ -342,13 +342,26 @@ def _cmd_loads(args: argparse.Namespace) -> int:
         raise InputError("--csv: needs one kind of mesh, --meshes rigid or compliant (not both)")
     kinds = list(GearMesh) if args.meshes == "both" else [GearMesh(args.meshes)]
     settings = {kind: _settings(args, hardware, motion, kind) for kind in kinds}  # the timestep follows the mesh
-    for kind in kinds:
-        _check_work(args, hardware, motion, settings[kind], kind)
+    tolerance = None if args.no_refine else args.tolerance
+    halvings = 0 if tolerance is None else args.max_halvings
+    for kind in kinds:  # sized for every halving the refinement may need
+        _check_work(args, hardware, motion, settings[kind], kind, runs=tuple(0.5**k for k in range(halvings + 1)))
+
+    def report(loads) -> None:  # one line per run of the refinement, on stderr
+        if loads.errors is None:
+            print(f"loads: {loads.gear_mesh.value} meshes, h = {loads.timesteps[-1]:.3g} s", file=sys.stderr)
+        else:
+            worst, error = loads.worst_error
+            print(f"loads: {loads.gear_mesh.value} meshes, h = {loads.timesteps[-1]:.3g} s: largest change of a peak "
+                  f"{100.0 * error:.2f} % ({worst})", file=sys.stderr)
+
     runs = {}
     for kind in kinds:
         runs[kind] = simulate_loads(hardware, motion, gear_mesh=kind, idealisation=Idealisation(args.idealisation),
                                     settings=settings[kind], duration=args.duration, dt=args.dt,
-                                    stresses=not args.no_stresses)
+                                    stresses=not args.no_stresses, tolerance=tolerance,
+                                    max_halvings=max(halvings, 1), progress=True,
+                                    on_refine=None if args.quiet else report)
     if len(runs) == 1:
         (loads,) = runs.values()
         text, document = loads.table(), loads.to_json()
@@ -506,6 +519,7 @@ def _cmd_paper(args: argparse.Namespace) -> int:
 def _parser() -> argparse.ArgumentParser:
     from inerter.engines import Domain
     from inerter.hardware import GeneratorMode
+    from inerter.loads import LOADS_TOLERANCE, MAX_HALVINGS
     from inerter.mjcf import GearMesh, Idealisation, Integrator
     from inerter.pulsefit import PulseKind
     from inerter.reduced import Method, ReducedModel
@@ -624,6 +638,13 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--duration", type=_number, help="simulated time [s]")
     p.add_argument("--dt", type=_number, help="output time step [s]")
     p.add_argument("--no-stresses", action="store_true", help="forces only (no Lewis/Hertz stresses)")
+    p.add_argument("--tolerance", type=_number, default=LOADS_TOLERANCE,
+                   help=f"halve the step until every peak changes by less than this fraction of itself "
+                        f"(default {LOADS_TOLERANCE:g})")
+    p.add_argument("--max-halvings", type=int, default=MAX_HALVINGS,
+                   help=f"at most this many halvings, each doubling the cost of the run before (default {MAX_HALVINGS})")
+    p.add_argument("--no-refine", action="store_true", help="one run at the step, with no error estimate")
+    p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
     p.add_argument("-o", "--output", type=pathlib.Path, help="JSON of the peaks")
     p.add_argument("--csv", type=pathlib.Path, help="CSV of the load histories")
     p.add_argument("--plot", type=pathlib.Path, help="PNG of the tooth forces against time")

@@ -43,10 +43,16 @@ from inerter.multibody import IdleRule, Multibody
 from inerter.io import write_table
 from inerter.response import Response
 
-__all__ = ["ClutchLoad", "Loads", "MeshLoad", "ShaftLoad", "compare_meshes", "compute_loads", "simulate_loads"]
+__all__ = ["ClutchLoad", "Loads", "MeshLoad", "ShaftLoad", "compare_meshes", "compute_loads", "peak_changes",
+           "simulate_loads"]
 
 # A mesh "reverses" when its tooth force reaches this fraction of its peak in both senses.
 REVERSING_FRACTION = 0.05
+# simulate_loads halves the step until every peak changes by less than this fraction of
+# itself (the error of a first-order result, which the clutch's O(h) slip makes these),
+# at most MAX_HALVINGS times (each halving doubles the cost of the last run).
+LOADS_TOLERANCE = 0.01
+MAX_HALVINGS = 5
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -135,6 +141,11 @@ class Loads:
         support_force: what the frame's support carries along x [N], (n,): kf uf + cf uf'
             on a flexible frame (eq 33), frame_load less the frame's own inertia force on
             a rigid one.
+        errors: the discretisation error of each peak (`peak_changes` keys), as a
+            fraction of the peak: its change from a run at twice this run's step; None
+            for a run that was not refined.
+        timesteps: the steps of the runs of the refinement, coarsest first [s] (this
+            run's is the last, the only one of a single run).
     """
 
     response: Response
@@ -145,6 +156,34 @@ class Loads:
     clutches: tuple[ClutchLoad, ...]
     frame_load: np.ndarray
     support_force: np.ndarray
+    errors: dict[str, float] | None = None
+    timesteps: tuple[float, ...] = ()
+
+    def peak_values(self) -> dict[str, float]:
+        """The peak (largest magnitude) of every load whose size the hardware is designed
+        for, by `<part> <load>` [N or N m]: each mesh's tangential force, each shaft's
+        torque and dynamic bearing load, each clutch's torque, the frame load and the
+        support force."""
+        out = {}
+        for mesh in self.meshes:
+            out[f"{mesh.name} tangential"] = float(np.max(np.abs(mesh.tangential)))
+        for shaft in self.shafts:
+            out[f"{shaft.name} torque"] = float(np.max(np.abs(shaft.torque)))
+            out[f"{shaft.name} bearing"] = float(np.max(np.hypot(shaft.reaction_x, shaft.reaction_z)))
+        for clutch in self.clutches:
+            out[f"{clutch.name} torque"] = float(np.max(np.abs(clutch.torque)))
+        out["frame_load"] = float(np.max(np.abs(self.frame_load)))
+        out["support_force"] = float(np.max(np.abs(self.support_force)))
+        return out
+
+    @property
+    def worst_error(self) -> tuple[str, float] | None:
+        """(name, error) of the peak with the largest discretisation error, or None for a
+        run that was not refined."""
+        if not self.errors:
+            return None
+        name = max(self.errors, key=self.errors.get)
+        return name, self.errors[name]
 
     def peaks(self) -> dict:
         """Peak loads, stresses and safety factors by part (JSON-ready, SI units)."""
@@ -174,13 +213,20 @@ class Loads:
                      "bearing_with_weight [N]": peak(s.reaction_with_weight), "weight [N]": s.weight}
             for s in self.shafts
         }
-        return {
+        out = {
             "hardware": self.hardware.name, "motion": self.response.motion, "model": self.response.model,
             "gear_material": dataclasses.asdict(material),
             "meshes": meshes, "shafts": shafts,
             "clutches": {c.name: {"torque [N m]": peak(c.torque)} for c in self.clutches},
             "frame": {"frame_load [N]": peak(self.frame_load), "support_force [N]": peak(self.support_force)},
         }
+        if self.errors is not None:
+            out["discretisation"] = {
+                "timesteps [s]": list(self.timesteps),
+                "errors [-]": dict(self.errors),
+                "note": "each peak's change from the run at twice the last step, as a fraction of the peak",
+            }
+        return out
 
     def to_json(self) -> str:
         return json.dumps(self.peaks(), indent=2)
@@ -228,22 +274,38 @@ class Loads:
             return "   -  " if x is None else f"{x:6.2f}"
 
         lines.append("")
+        errors = self.errors
+
+        def err(key):  # the discretisation error of a peak, in per cent
+            return "" if errors is None else f"{100.0 * errors[key]:7.2f}"
+
         lines.append(f"{'mesh':<16}{'Wt kN':>9}{'Wr kN':>9}{'Wn kN':>9}  {'rev':>3}{'sb drv':>9}{'sb pin':>9}"
-                     f"{'sc MPa':>9}{'SF b':>7}{'SF c':>7}")
+                     f"{'sc MPa':>9}{'SF b':>7}{'SF c':>7}" + ("" if errors is None else f"{'err %':>7}"))
         for name, m in p["meshes"].items():
             lines.append(f"{name:<16}{m['tangential [N]'] / 1e3:9.2f}{m['radial [N]'] / 1e3:9.2f}{m['normal [N]'] / 1e3:9.2f}"
                          f"  {'yes' if m['reversing'] else 'no':>3}  {mpa(m['driver_bending [Pa]'])}  {mpa(m['driven_bending [Pa]'])}"
-                         f"  {mpa(m['contact [Pa]'])}{sf(m['bending_safety [-]'])} {sf(m['contact_safety [-]'])}")
+                         f"  {mpa(m['contact [Pa]'])}{sf(m['bending_safety [-]'])} {sf(m['contact_safety [-]'])}"
+                         + err(f"{name} tangential"))
         lines.append("")
-        lines.append(f"{'shaft':<16}{'torque kN m':>12}{'bearing kN':>12}{'+ weight kN':>12}")
+        lines.append(f"{'shaft':<16}{'torque kN m':>12}{'bearing kN':>12}{'+ weight kN':>12}"
+                     + ("" if errors is None else f"{'err % T':>9}{'err % B':>9}"))
         for name, s in p["shafts"].items():
             lines.append(f"{name:<16}{s['torque [N m]'] / 1e3:12.3f}{s['bearing_dynamic [N]'] / 1e3:12.2f}"
-                         f"{s['bearing_with_weight [N]'] / 1e3:12.2f}")
+                         f"{s['bearing_with_weight [N]'] / 1e3:12.2f}"
+                         + ("" if errors is None else f"  {err(name + ' torque')}  {err(name + ' bearing')}"))
         for name, c in p["clutches"].items():
-            lines.append(f"{name:<16}{c['torque [N m]'] / 1e3:12.3f}")
+            lines.append(f"{name:<16}{c['torque [N m]'] / 1e3:12.3f}" + ("" if errors is None else
+                                                                          f"{'':24}  {err(name + ' torque')}"))
         lines.append("")
         lines.append(f"frame load {p['frame']['frame_load [N]'] / 1e3:.2f} kN, support force "
-                     f"{p['frame']['support_force [N]'] / 1e3:.2f} kN (peaks)")
+                     f"{p['frame']['support_force [N]'] / 1e3:.2f} kN (peaks)"
+                     + ("" if errors is None else
+                        f", errors {100.0 * errors['frame_load']:.2f} % and {100.0 * errors['support_force']:.2f} %"))
+        if errors is not None:
+            worst, error = self.worst_error
+            steps = ", ".join(f"{h:.3g}" for h in self.timesteps)
+            lines.append(f"discretisation: runs at h = {steps} s; err % is each peak's change from the run at twice "
+                         f"the last step (largest {100.0 * error:.2f} %, {worst})")
         if material.allowable_bending_stress is None or material.allowable_contact_stress is None:
             lines.append("safety factors need allowable_bending_stress and allowable_contact_stress in [gear_material]")
         return "\n".join(lines)
@@ -334,6 +396,26 @@ def compute_loads(body: Multibody, response: Response, *, stresses: bool = True)
     return Loads(response, hardware, body.gear_mesh, tuple(meshes), tuple(shafts), tuple(clutches), total_x, support)
 
 
+def peak_changes(fine: Loads, coarse: Loads) -> dict[str, float]:
+    """How much each peak of `fine` (`Loads.peak_values`) differs from that of `coarse`, a
+    run of the same hardware and motion at twice the step, as a fraction of the peak [-].
+
+    For a first-order result (the one-way clutch's slip is O(h)) this is the error of
+    `fine` itself: p(h) = p + c h gives p(h) - p(2h) = -c h. A peak below 1e-6 of the
+    largest of its kind (forces, torques) is measured against that instead.
+    """
+    a, b = fine.peak_values(), coarse.peak_values()
+    if a.keys() != b.keys():
+        raise NumericalError("the two runs of the step refinement have different parts; report this as a bug")
+    kind = {key: key.rsplit(" ", 1)[-1] for key in a}
+    largest = {k: max(abs(a[key]) for key in a if kind[key] == k) for k in set(kind.values())}
+    out = {}
+    for key in a:
+        scale = max(abs(a[key]), 1e-6 * largest[kind[key]])
+        out[key] = 0.0 if scale == 0.0 else abs(a[key] - b[key]) / scale
+    return out
+
+
 def simulate_loads(
     hardware: Hardware,
     motion: GroundMotion,
@@ -345,20 +427,65 @@ def simulate_loads(
     dt: float | None = None,
     idle_rule: IdleRule = IdleRule.DIRECTION,
     stresses: bool = True,
+    tolerance: float | None = LOADS_TOLERANCE,
+    max_halvings: int = MAX_HALVINGS,
+    progress: bool = False,
+    on_refine=None,
 ) -> Loads:
     """Runs the multibody model of `hardware` under `motion` and returns its loads
-    (arguments as `inerter.multibody.simulate_mujoco`)."""
+    (arguments as `inerter.multibody.simulate_mujoco`).
+
+    The step refines itself: runs at `settings.timestep` (default: `choose_settings`) and
+    at half of it, halving again until every peak (`Loads.peak_values`) changes by less
+    than `tolerance` of itself [-] from the run before. The loads of the last run are
+    returned with each peak's change as its `errors`. More than `max_halvings` halvings
+    raise NumericalError naming the peak that has not settled. `tolerance=None`: one run
+    at the step, no error estimate. `on_refine(loads)` is called after each run (for a
+    progress line); `progress`: a bar on stderr for each run longer than 2 s.
+    """
     if not hardware.chains:
         raise InputError(f"hardware '{hardware.name}': has no chain, so no gear loads; add a [[chain]]")
+    if tolerance is not None and not (math.isfinite(tolerance) and 0.0 < tolerance < 1.0):
+        raise InputError(f"tolerance = {tolerance!r}: must be a fraction of the peak between 0 and 1 (e.g. 0.01)",
+                         option="tolerance")
+    if isinstance(max_halvings, bool) or not isinstance(max_halvings, int) or not 1 <= max_halvings <= 12:
+        raise InputError(f"max_halvings = {max_halvings!r}: must be an integer from 1 to 12 (each halving doubles "
+                         "the cost of the run before)", option="max_halvings")
     if stresses:
         for chain in hardware.chains:
             for j, stage in enumerate(chain.stages):
                 lewis_form_factor(round(stage.pinion_teeth), pressure_angle_deg=stage.pressure_angle_deg)
     if settings is None:
         settings = choose_settings(hardware, max_step=motion.max_step, gear_mesh=gear_mesh)
-    body = Multibody.build(hardware, settings, idealisation, idle_rule, gear_mesh)
-    response = body.simulate(motion, duration=duration, dt=dt)
-    return compute_loads(body, response, stresses=stresses)
+
+    def run(at: SolverSettings, output_step: float | None) -> Loads:
+        body = Multibody.build(hardware, at, idealisation, idle_rule, gear_mesh)
+        response = body.simulate(motion, duration=duration, dt=output_step, progress=progress)
+        return dataclasses.replace(compute_loads(body, response, stresses=stresses), timesteps=(at.timestep,))
+
+    loads = run(settings, dt)
+    if on_refine is not None:
+        on_refine(loads)
+    if tolerance is None:
+        return loads
+    # the output samples stay where the first run put them, so that only the step changes
+    output_step = float(loads.response.t[1] - loads.response.t[0]) if dt is None else dt
+    steps = [settings.timestep]
+    for _ in range(max_halvings):
+        settings = settings.halved()
+        steps.append(settings.timestep)
+        finer = run(settings, output_step)
+        errors = peak_changes(finer, loads)
+        loads = dataclasses.replace(finer, errors=errors, timesteps=tuple(steps))
+        if on_refine is not None:
+            on_refine(loads)
+        if max(errors.values()) < tolerance:
+            return loads
+    worst, error = loads.worst_error
+    raise NumericalError(
+        f"the peak {worst} still changes by {100.0 * error:.2g} % when the step halves to {steps[-1]:.3g} s "
+        f"(after {max_halvings} halvings from {steps[0]:.3g} s; {100.0 * tolerance:g} % wanted): allow more "
+        f"halvings (--max-halvings {max_halvings + 2}, each doubling the cost), or a larger tolerance (--tolerance)")
 
 
 def compare_meshes(rigid: Loads, compliant: Loads) -> str:

@@ -29,7 +29,7 @@ from inerter.motions import GroundMotion, Record
 from inerter.reduced import default_duration
 from inerter.response import Channel, Engine, Response
 
-__all__ = ["IdleRule", "Multibody", "measured_sigma", "quiet_worker", "simulate_mujoco"]
+__all__ = ["EnergyBalance", "IdleRule", "Multibody", "measured_sigma", "quiet_worker", "simulate_mujoco"]
 
 _STATE = mujoco.mjtState.mjSTATE_FULLPHYSICS
 # Steps per call of mujoco.rollout, which does not return to Python (nor hear Ctrl-C) until
@@ -41,6 +41,14 @@ CHUNK_STEPS = 20_000
 MIN_STEPS_PER_PERIOD = 20
 # Largest mesh violation accepted, as rim travel per peak rack travel.
 MESH_TOLERANCE = 1e-4
+# Largest energy residual accepted (`Multibody.energy_balance`), as a fraction of the
+# energy held and taken: a run beyond it is an error. Measured under a Ricker pulse
+# (ap = 0.5 g, Tp = T0) at the default steps: 3e-5 for the braked Fig. 4 pair, 1e-6 or
+# less without idle generators, 1e-7 or less with compliant meshes; the pair with 48-tooth
+# ratchets, whose every engagement is an impact the quadrature of the clutch's power
+# follows to 2 %, 7e-3; `implicitfast` (first order) 7e-3. The braked pair at 40 times the
+# default step gives 3.7e-2 (tested).
+ENERGY_TOLERANCE = 1e-2
 
 
 class IdleRule(enum.Enum):
@@ -132,7 +140,10 @@ class Multibody:
         if n_steps == 0:
             raise InputError(f"dt = {dt:g} s: longer than the duration {duration:g} s")
         states, switching = self.step_with_harvest(motion, n_steps, progress=progress)
-        return _outputs(self, motion, states, stride, switching)
+        balance = self.energy_balance(motion, states, switching)
+        response = _outputs(self, motion, states, stride, switching, balance)  # checks the meshes first
+        balance.check(self.model.opt.timestep)
+        return response
 
     def qpos(self, joint: str) -> int:
         return int(self.model.joint(joint).qposadr[0])
@@ -293,6 +304,78 @@ class Multibody:
                 f"the multibody state is not finite; lower the timestep (now {self.model.opt.timestep:g} s)"
             )
 
+    def energy_balance(self, motion: GroundMotion, states: np.ndarray, switching: "Switching | None" = None,
+                       ) -> "EnergyBalance":
+        """The energy balance of a run from rest, after each step: the residual E(t) - E(0)
+        + D(t) - W(t), which is zero for exact mechanics.
+
+        In the base's frame: E is the kinetic energy of the motion relative to the base,
+        1/2 v' M v' (M the inertia matrix without the base, constant for this mechanism:
+        every part turns about its own axis) plus the springs' (joints, mesh tendons); W is
+        the work of the ground motion's inertia forces, -a_b M_b.(q - q0) a step at a time
+        (a_b the base's acceleration over the step); D is what the dampers, idle
+        generators, mesh dampers and clutches took, by the trapezoidal rule on each step's
+        end states, with what was switched during the step. What the soft mesh
+        constraints hold and lose is not in E nor D: it is part of the residual.
+        `states` and `switching` as `step_with_harvest` returns them.
+        """
+        model, h = self.model, self.model.opt.timestep
+        if model.nq != model.nv:
+            raise NumericalError("the energy balance needs one position per velocity; report this as a bug")
+        nq = model.nq
+        full = np.vstack([self.initial_state()[None], states])
+        q, v = full[:, 1:1 + nq], full[:, 1 + nq:1 + 2 * nq]
+        data = mujoco.MjData(model)
+        mujoco.mj_forward(model, data)
+        inertia = np.zeros((model.nv, model.nv))
+        mujoco.mj_fullM(model, data, inertia)
+        base = self.dof("base")
+        rest = np.delete(np.arange(model.nv), base)
+        m_oo, m_bo = inertia[np.ix_(rest, rest)], inertia[base, rest]
+        kinetic = 0.5 * np.sum((v[:, rest] @ m_oo) * v[:, rest], axis=1)
+        stiff = model.jnt_stiffness  # every joint has one dof here
+        spring = 0.5 * ((q - model.qpos_spring) ** 2) @ stiff
+        jacobian = np.zeros((model.ntendon, model.nv))  # fixed tendons: sum of coef x joint, constant
+        for t in range(model.ntendon):
+            for w in range(model.tendon_adr[t], model.tendon_adr[t] + model.tendon_num[t]):
+                if model.wrap_type[w] != mujoco.mjtWrap.mjWRAP_JOINT:
+                    raise NumericalError("the energy balance needs fixed tendons; report this as a bug")
+                jacobian[t, model.jnt_dofadr[model.wrap_objid[w]]] += model.wrap_prm[w]
+        lengths = data.ten_length + (q - q[0]) @ jacobian.T
+        speeds = v @ jacobian.T
+        if model.ntendon:
+            low, high = model.tendon_lengthspring[:, 0], model.tendon_lengthspring[:, 1]
+            stretch = np.where(lengths < low, lengths - low, np.where(lengths > high, lengths - high, 0.0))
+            spring = spring + 0.5 * (stretch**2) @ model.tendon_stiffness
+        energy = kinetic + spring
+        a_base = np.diff(v[:, base]) / h
+        work = np.cumsum(-a_base * (np.diff(q[:, rest], axis=0) @ m_bo))
+        # the dampers of each step: the model's, with idle generators switched as in the run
+        n = len(states)
+        damping = np.broadcast_to(model.dof_damping, (n, model.nv)).copy()
+        for i, g in enumerate(self.idle_generators):
+            damping[:, g.dofs] = np.where(switching.generators_on[:, i, None], g.damping, 0.0)
+        power = np.sum(damping * v[:-1] ** 2, axis=1), np.sum(damping * v[1:] ** 2, axis=1)
+        power = [p + (speeds[sl] ** 2) @ model.tendon_damping for p, sl in zip(power, (slice(0, -1), slice(1, None)))]
+        dissipated = 0.5 * h * (power[0] + power[1])  # per step
+        for a in range(1, model.nu):  # the clutches (actuator 0 is the shaker, on the base)
+            rate = np.full(n, model.actuator_biasprm[a, 2])
+            for i, r in enumerate(self.ratchets):
+                if r.actuator == a:
+                    rate = np.where(switching.pawls_seated[:, i], r.rate, 0.0)
+            tendon = int(model.actuator_trnid[a, 0])
+            gear = model.actuator_gear[a, 0]
+            ends = []
+            for sl in (slice(0, -1), slice(1, None)):
+                velocity = gear * speeds[sl, tendon]
+                force = rate * velocity
+                if model.actuator_forcelimited[a]:
+                    force = np.clip(force, *model.actuator_forcerange[a])
+                ends.append(-force * velocity)
+            dissipated = dissipated + _clutch_quadrature(ends[0], ends[1], h)
+        dissipated = np.cumsum(dissipated)
+        return EnergyBalance(energy[1:] - energy[0] + dissipated - work, energy[1:] + dissipated, dissipated)
+
     def _step_switched(self, motion: GroundMotion, n_steps: int, data: mujoco.MjData, model: mujoco.MjModel,
                        bar):
         """Steps with idle generators and ratchet pawls decided on the state at the start of
@@ -405,6 +488,49 @@ class Multibody:
         return seats, lambda r: (float(tooth[r]) if seats[r] else lock, float(lows[r]))
 
 
+def _clutch_quadrature(start: np.ndarray, end: np.ndarray, h: float) -> np.ndarray:
+    """The energy a viscous clutch takes over each step [J], from its power at the step's
+    two ends [W], (n,) each.
+
+    Its rate b = I/h makes its slip relax within a step or two (an engagement is an
+    impact), where the power falls geometrically: the integral of such a power is h times
+    the logarithmic mean of its ends, exact for an exponential and, like the trapezoid,
+    second order for a smooth power. Where an end is zero (the clutch free), the trapezoid.
+    """
+    both = (start > 0.0) & (end > 0.0) & (start != end)
+    ratio = np.log(np.where(both, start, 1.0) / np.where(both, end, 1.0))
+    logarithmic = np.where(both, (start - end) / np.where(both, ratio, 1.0), 0.0)
+    return h * np.where(both, logarithmic, 0.5 * (start + end))
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class EnergyBalance:
+    """The energy balance of a multibody run (`Multibody.energy_balance`), after each step.
+
+    Attributes:
+        residual: E(t) - E(0) + D(t) - W(t) [J], (n_steps,).
+        through: E(t) + D(t) [J], (n_steps,): the energy held and taken so far.
+        dissipated: D(t) [J], (n_steps,): what dampers, generators and clutches took.
+    """
+
+    residual: np.ndarray
+    through: np.ndarray
+    dissipated: np.ndarray
+
+    @property
+    def relative(self) -> float:
+        """The largest |residual| as a fraction of the largest energy held and taken [-]."""
+        scale = float(np.max(self.through)) if len(self.through) else 0.0
+        return float(np.max(np.abs(self.residual))) / scale if scale > 0.0 else 0.0
+
+    def check(self, timestep: float) -> None:
+        """Raises NumericalError if `relative` exceeds ENERGY_TOLERANCE."""
+        if self.relative > ENERGY_TOLERANCE:
+            raise NumericalError(
+                f"the multibody run's energy balance is off by {self.relative:.2g} of the energy that passed "
+                f"through it ({ENERGY_TOLERANCE:g} allowed): lower the timestep (now {timestep:g} s)")
+
+
 @dataclasses.dataclass(frozen=True)
 class Switching:
     """What the engine switched, per step: idle generators' harvest (n_idle, n_steps) [J],
@@ -476,7 +602,7 @@ def simulate_mujoco(
 
 
 def _outputs(body: Multibody, motion: GroundMotion, states: np.ndarray, stride: int,
-             switching: "Switching | None" = None) -> Response:
+             switching: "Switching | None" = None, balance: "EnergyBalance | None" = None) -> Response:
     """Measures the outputs at every `stride`-th state (and at t = 0)."""
     model = body.run_model()  # switched below, sample by sample, as during the steps
     data = mujoco.MjData(model)
@@ -573,6 +699,10 @@ def _outputs(body: Multibody, motion: GroundMotion, states: np.ndarray, stride: 
             else:
                 energy = _cumulative_trapezoid(power, t)
             add(f"{c}_harvested_energy", "J", f"energy the generator of chain {c} has taken", energy)
+    if balance is not None:
+        add("energy_residual", "J", "energy balance E - E0 + dissipated - ground work (zero for exact mechanics; "
+            "the soft mesh constraints and the quadrature of switched dampers leave a small part)",
+            np.r_[0.0, balance.residual[stride - 1::stride]])
     scale = max(float(np.max(np.abs(u_pos))), 1e-300)
     radius = min((s.pinion_radius for c in hardware.chains for s in c.stages), default=1.0)
     if violation * radius / scale > MESH_TOLERANCE and violation > 0.0:
