@@ -64,3 +64,35 @@ def test_explicit_solution_within_a_step_equals_the_step_map():
         step = first_order_hold(system, tau)
         expected = step.phi @ x0 + step.g0 * g0 + step.g1 * (g0 + slope * tau)
         np.testing.assert_allclose(out, expected, rtol=1e-12, atol=1e-15)
+
+
+def test_an_overdamped_stiff_frame_does_not_set_the_substeps_of_a_switched_run():
+    # At lambda/T0 = 1e-5 the engaged flexible pair has a real mode at -2e8 1/s (the frame's
+    # decay). Real modes cannot hide a double zero crossing nor a crest between samples, so
+    # the substeps follow the oscillations, as for the rigid pair (5775 a sample before).
+    from inerter.design import design
+    from inerter.exact import substeps
+    from inerter.reduced import ReducedModel, switched_system
+
+    stiff = switched_system(design(1.0, 1.0, lambda_ratio=1e-5, tau_ratio=0.01, pair=True), ReducedModel.FLEXIBLE_PAIR)
+    rigid = switched_system(design(1.0, 1.0, pair=True), ReducedModel.PAIR)
+    assert min(np.min(np.linalg.eigvals(m.A).real) for m in stiff.modes) < -1e8
+    for h in (1e-5, 1e-3):
+        assert substeps(stiff, h) == substeps(rigid, h)
+
+
+def test_the_flexible_pair_approaches_the_rigid_pair_as_its_frame_stiffens():
+    # kf = M_R / lambda^2 -> infinity (lambda -> 0 at a fixed tau_f/T0): eqs 52-53 go over
+    # to eqs 26-27. The exact engine runs lambda/T0 = 1e-5 in about a second.
+    from inerter.design import design
+    from inerter.engines import simulate
+    from inerter.motions import RickerPulse
+
+    motion = RickerPulse(0.5 * 9.80665, 1.0, 1.5)
+    rigid = simulate(design(1.0, 1.0, pair=True), motion, duration=3.0)
+    gaps = []
+    for ratio in (1e-3, 1e-4, 1e-5):
+        r = simulate(design(1.0, 1.0, lambda_ratio=ratio, tau_ratio=0.01, pair=True), motion, duration=3.0)
+        gaps.append(np.max(np.abs(r.u - rigid.u)) / np.max(np.abs(rigid.u)))
+    assert gaps[2] < 1e-3
+    assert gaps[2] < gaps[1] < gaps[0]

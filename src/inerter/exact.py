@@ -608,13 +608,23 @@ class SwitchedRun:
 
 
 def fastest_rate(system: StateSpace) -> float:
-    """max |eigenvalue of A| [1/s]."""
-    return float(np.max(np.abs(np.linalg.eigvals(system.A))))
+    """The largest |eigenvalue| of A among its oscillatory modes [1/s] (0 if it has none).
+
+    A real mode, such as the overdamped decay of a stiff frame (rate ~ tau_f / lambda^2,
+    2e8 1/s at lambda/T0 = 1e-5), is left out: the maps are exact over any step, and a
+    real exponential cannot make a response cross zero twice nor crest between samples
+    (beside a slow part s, a decay at rate r moves an extremum by |s'| / r at most). Only
+    oscillations set how finely switching functions and peaks must be sampled.
+    """
+    lam = np.linalg.eigvals(system.A)
+    oscillatory = np.abs(lam.imag) > 1e-9 * np.abs(lam)
+    return float(np.max(np.abs(lam[oscillatory]))) if oscillatory.any() else 0.0
 
 
 def substeps(system: Switched, h: float, *, continuous: bool = False, tolerance: float = 1e-6) -> int:
-    """Substeps per sample: 16 per period of the fastest mode, so that a switching function
-    cannot cross zero twice unseen within one; with `continuous`, also `peak_substeps`."""
+    """Substeps per sample: 16 per period of the fastest oscillatory mode (`fastest_rate`),
+    so that a switching function cannot cross zero twice unseen within one; with
+    `continuous`, also `peak_substeps`."""
     fastest = max(fastest_rate(m) for m in system.modes)
     n = max(1, int(math.ceil(h * fastest / (2.0 * math.pi) * 16.0)))
     return max(n, peak_substeps(fastest, h, tolerance=tolerance)) if continuous else n
