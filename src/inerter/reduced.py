@@ -612,10 +612,13 @@ def state_space(hardware: Hardware, model: ReducedModel, *, zeta_d: float | None
     """The reduced model as x' = A x + b ag, y = C x + d ag, per unit storey mass.
 
     States: [u, u'] (eqs 15, 26, 28); [u, u', Fd/m] (eqs 44-46); on a flexible frame
-    [u, u', uf, w'] (eqs 31-43), with uf the frame's deflection and w' = u' - uf' the rack's
-    speed on the frame. These states need no ag', so a step in ag (a record that does not
-    start or end at zero) is exact: F1 = kf uf + cf (u' - w') (eq 33) and M_R w'' = F1
-    (eq 35) are eq 38 before uf is eliminated. `engaged` picks the mode of a ratcheted pair
+    [u, u', uf, s] (eqs 31-43), with uf the frame's deflection and s = u' - w' the storey's
+    speed less w', the rack's speed on the frame (s = uf' while the chain is engaged).
+    These states need no ag', so a step in ag (a record that does not start or end at
+    zero) is exact: F1 = kf uf + cf s (eq 33) and M_R w'' = F1 (eq 35) are eq 38 before uf
+    is eliminated. s rather than w' keeps F1 and F1' well conditioned on a stiff frame:
+    with w', F1 = cf (u' - w') + kf uf cancels u' in cf u' (at lambda/T0 = 1e-5, 8 of 16
+    digits lost in F1, all of them in F1'). `engaged` picks the mode of a ratcheted pair
     (eps of eq 26; F1 = 0 while free, eq 53). Outputs: `OUTPUTS`.
     """
     storey = hardware.storey
@@ -627,14 +630,14 @@ def state_space(hardware: Hardware, model: ReducedModel, *, zeta_d: float | None
         kf, cf = hardware.frame.stiffness / storey.mass, hardware.frame.damping / storey.mass
         if not engaged:  # eq 53: F1 = 0
             kf = cf = 0.0
-        force = np.array([0.0, cf, kf, -cf])  # F1/m, eq 33
+        force = np.array([0.0, 0.0, kf, cf])  # F1/m = kf uf + cf s, eq 33
         A = np.zeros((4, 4))
         A[0, 1] = 1.0
         A[1] = np.array([-(w0**2), -c0, 0.0, 0.0]) - force  # eq 43
         if engaged:
-            A[2] = [0.0, 1.0, 0.0, -1.0]  # uf' = u' - w'
-        A[3] = force / sigma  # eq 35: w'' = F1 / M_R
-        b = np.array([0.0, -1.0, 0.0, 0.0])
+            A[2] = [0.0, 0.0, 0.0, 1.0]  # uf' = s
+        A[3] = A[1] - force / sigma  # s' = u'' - w'', eq 35: w'' = F1 / M_R
+        b = np.array([0.0, -1.0, 0.0, -1.0])
     elif model is ReducedModel.MAXWELL:
         tau = maxwell_time_constant(hardware, zeta_d)
         A = np.array([[0.0, 1.0, 0.0], [-(w0**2), -c0, -1.0], [0.0, 2.0 * zeta_d * w0 / tau, -1.0 / tau]])  # eq 44
@@ -672,9 +675,10 @@ def switched_system(hardware: Hardware, model: ReducedModel) -> Switched:
     R = np.eye(n)
     if model is ReducedModel.FLEXIBLE_PAIR:
         Q[2, 2] = hardware.frame.stiffness / hardware.storey.mass  # kf uf^2 / 2 (massless frame)
-        Q[3, 3] = hardware.sigma  # M_R w'^2 / 2
+        w = np.array([0.0, 1.0, 0.0, -1.0])  # w' = u' - s
+        Q += hardware.sigma * np.outer(w, w)  # M_R w'^2 / 2
         R[2, 2] = 0.0  # takes hold with the frame relaxed (uf = 0) ...
-        R[3] = [0.0, 1.0, 0.0, 0.0]  # ... and its flywheels turning with the rack (w' = u')
+        R[3, 3] = 0.0  # ... and its flywheels turning with the rack (w' = u', s = 0)
     else:
         Q[1, 1] = hardware.sigma  # M_R u'^2 / 2
     return Switched((free, engaged), Q, R, model is ReducedModel.FLEXIBLE_PAIR, model.equations)
