@@ -13,6 +13,7 @@ from inerter.design import design
 from inerter.mjcf import Idealisation, choose_settings
 from inerter.motions import RickerPulse
 from inerter.multibody import Multibody, _outputs
+from inerter.reduced import SAMPLES_PER_PERIOD
 
 __all__ = ["run_benchmarks"]
 
@@ -33,7 +34,7 @@ def engine_overhead(hardware, *, repeats: int = 3, duration: float = 10.0) -> di
     settings = choose_settings(hardware, max_step=motion.max_step)
     body = Multibody.build(hardware, settings, Idealisation.HARDWARE)
     n_steps = int(round(duration / settings.timestep))
-    stride = max(1, int(round(hardware.T0 / 200.0 / settings.timestep)))
+    stride = max(1, int(round(hardware.T0 / SAMPLES_PER_PERIOD / settings.timestep)))
     data = mujoco.MjData(body.model)
     state0 = body.initial_state()
     controls = body.controls(motion, n_steps)[None]

@@ -53,6 +53,8 @@ __all__ = [
 ]
 
 RTOL = 1e-10
+# The default output step resolves the storey period T0 with this many samples.
+SAMPLES_PER_PERIOD = 200
 
 
 class Method(enum.Enum):
@@ -154,11 +156,12 @@ def default_duration(hardware: Hardware, motion: GroundMotion) -> float:
 
 
 def default_step(hardware: Hardware, motion: GroundMotion) -> float:
-    """T0/200 or the motion's step, whichever is smaller; for a record, its step divided by
-    the smallest whole number that reaches T0/200 [s]."""
+    """T0 / SAMPLES_PER_PERIOD or the motion's step, whichever is smaller; for a record, its
+    step divided by the smallest whole number that reaches T0 / SAMPLES_PER_PERIOD [s]."""
+    target = hardware.T0 / SAMPLES_PER_PERIOD
     if isinstance(motion, Record):
-        return motion.time_step / max(1, math.ceil(motion.time_step / (hardware.T0 / 200.0) - 1e-9))
-    return min(hardware.T0 / 200.0, motion.max_step)
+        return motion.time_step / max(1, math.ceil(motion.time_step / target - 1e-9))
+    return min(target, motion.max_step)
 
 
 def _time_grid(hardware: Hardware, motion: GroundMotion, duration: float | None, dt: float | None) -> np.ndarray:
