@@ -9,6 +9,7 @@ from __future__ import annotations
 import pathlib
 
 import mujoco
+import numpy as np
 import pytest
 
 from inerter.constants import G
@@ -42,6 +43,36 @@ CASES = {
 def elcentro():
     """The 1940 El Centro record, 180 component (5372 samples at 0.01 s) [m/s^2]."""
     return load_at2(ELCENTRO_PATH)
+
+
+# The paper's spectra on a coarse grid of T0/Tp [-] (the paper plots 0-6).
+PAPER_RATIOS = np.linspace(0.25, 6.0, 24)
+
+
+@pytest.fixture(scope="session")
+def fig6(tmp_path_factory):
+    """(folder, spectra) of `inerter.paper.figures.fig6` with the paper's set-up on PAPER_RATIOS."""
+    from inerter.paper import figures
+
+    out = tmp_path_factory.mktemp("fig6")
+    return out, figures.fig6(out, PAPER_RATIOS, jobs=2)
+
+
+@pytest.fixture(scope="session")
+def fig8(tmp_path_factory):
+    """(folder, spectra) of `inerter.paper.figures.fig8`, single chains only, on PAPER_RATIOS."""
+    from inerter.paper import figures
+
+    out = tmp_path_factory.mktemp("fig8")
+    return out, figures.fig8(out, PAPER_RATIOS, jobs=2, pair=False)
+
+
+# The model folders whose meshes the geometry and meshing tests check: a rigid frame, one-way
+# clutches (pinion 1 on its own hinge), a flexible frame (the rack moves by u - uf).
+MESHED_MODELS = ["fig4-single", "fig4-pair", "fig8-single-lambda0p02"]
+# MuJoCo stores mesh vertices as float32: 2^-24 of coordinates below 1 m, with room for the
+# transforms composed in double [m].
+FLOAT32_M = 1e-7
 
 
 def meshed_models(hardware):

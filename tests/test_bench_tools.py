@@ -187,10 +187,18 @@ def test_missing_tool_raises_import_error_naming_the_bench_extra(monkeypatch, to
 
 
 def test_time_tool_returns_the_best_of_repeats_after_a_warm_up():
+    import time
+
     calls = []
-    best = bench_tools.time_tool(lambda x: calls.append(x), 7, repeats=3)
+    pauses = iter([0.3, 0.15, 0.01, 0.15])  # the untimed warm-up is the slowest call [s]
+
+    def work(x):
+        calls.append(x)
+        time.sleep(next(pauses))
+
+    best = bench_tools.time_tool(work, 7, repeats=3)
     assert calls == [7, 7, 7, 7]
-    assert isinstance(best, float) and best >= 0.0
+    assert isinstance(best, float) and 0.01 <= best < 0.15  # the fastest timed call, not the warm-up
 
 
 def test_synthetic_record_is_reproducible_with_the_requested_size_and_a_0_3g_peak():

@@ -19,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from scipy.integrate import solve_ivp
 
 from conftest import DATA
 from inerter.cli import main
@@ -53,6 +54,20 @@ def ricker(t: np.ndarray) -> np.ndarray:
     """Eq 29: ap (1 - 2 pi^2 s^2 / Tp^2) exp(-pi^2 s^2 / Tp^2), s = t - t0."""
     u = (math.pi * (t - T0_PULSE) / TP) ** 2
     return AP * (1.0 - 2.0 * u) * np.exp(-u)
+
+
+def eq15_solution(t: np.ndarray, *, sigma: float, zeta: float, zeta_d: float = 0.0,
+                  w0: float = 2.0 * math.pi) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """u, u', u'' at `t` of (1 + sigma) u'' + 2 (zeta + zeta_d) w0 u' + w0^2 u = -ag (eqs 15
+    and 28 divided by m) under the Ricker pulse of eq 29, from rest: integrated here by
+    DOP853 at rtol 1e-12, independently of the engines."""
+    def accel(tt, u, v):
+        return (-ricker(tt) - 2.0 * (zeta + zeta_d) * w0 * v - w0**2 * u) / (1.0 + sigma)
+
+    sol = solve_ivp(lambda tt, y: [y[1], accel(tt, y[0], y[1])], (0.0, t[-1]), [0.0, 0.0], t_eval=t,
+                    method="DOP853", rtol=1e-12, atol=1e-15, max_step=TP / 50)
+    u, v = sol.y
+    return u, v, accel(t, u, v)
 
 
 @pytest.fixture
@@ -176,13 +191,12 @@ def test_simulate_csv_holds_the_ricker_pulse_in_m_per_s2_and_obeys_eq_15(designe
     assert t[0] == 0.0
     assert np.diff(t) == pytest.approx(np.full(len(t) - 1, t[1] - t[0]), rel=1e-6)
     assert c["ag"] == pytest.approx(ricker(t), abs=1e-8 * AP)
-    assert c["total_acc"] == pytest.approx(c["a"] + c["ag"], abs=1e-8 * AP)
-    # eq 15 divided by m: (1 + sigma) u'' + 2 zeta w0 u' + w0^2 u = -ag, with sigma 0.5, zeta 0.05
-    w0 = 2.0 * math.pi
-    residual = 1.5 * c["a"] + 2.0 * 0.05 * w0 * c["v"] + w0**2 * c["u"] + c["ag"]
-    assert np.max(np.abs(residual)) < 1e-6 * AP
+    # eq 15 with sigma 0.5, zeta 0.05, integrated here: the columns are its u, u', u'' and u'' + ag
+    u, v, a = eq15_solution(t, sigma=0.5, zeta=0.05)
+    for name, expected in (("u", u), ("v", v), ("a", a), ("total_acc", a + ricker(t))):
+        assert np.max(np.abs(c[name] - expected)) < 1e-7 * np.max(np.abs(expected)), name
     # eq 24: the inerter pushes on its support with M_R u'', M_R = 0.5 m = 5e4 kg
-    assert c["frame_force"] == pytest.approx(0.5 * 1.0e5 * c["a"], rel=1e-6, abs=1e-6 * 5e4 * AP)
+    assert np.max(np.abs(c["frame_force"] - 0.5 * 1.0e5 * a)) < 1e-7 * 5e4 * np.max(np.abs(a))
 
 
 def test_simulate_damper_model_uses_zeta_d_and_reports_the_damper_force(designed, tmp_path, capsys):
@@ -191,12 +205,13 @@ def test_simulate_damper_model_uses_zeta_d_and_reports_the_damper_force(designed
                            "--zeta-d", "0.2", "-o", out_csv, "--json")
     assert status == 0 and err == ""
     c = read_csv(out_csv)
-    w0, m = 2.0 * math.pi, 1.0e5
-    damper_force = 2.0 * 0.2 * w0 * m * c["v"]  # cd u', cd = 2 zeta_d w0 m
-    assert c["damper_force"] == pytest.approx(damper_force, rel=1e-6, abs=1e-9 * np.max(np.abs(damper_force)))
-    # eq 28 divided by m: u'' + 2 (zeta + zeta_d) w0 u' + w0^2 u = -ag
-    residual = c["a"] + 2.0 * (0.05 + 0.2) * w0 * c["v"] + w0**2 * c["u"] + c["ag"]
-    assert np.max(np.abs(residual)) < 1e-6 * AP
+    # eq 28 divided by m, u'' + 2 (zeta + zeta_d) w0 u' + w0^2 u = -ag, integrated here: the
+    # damper model leaves the inerter out (sigma = 0)
+    u, v, a = eq15_solution(c["t"], sigma=0.0, zeta=0.05, zeta_d=0.2)
+    for name, expected in (("u", u), ("v", v), ("a", a)):
+        assert np.max(np.abs(c[name] - expected)) < 1e-7 * np.max(np.abs(expected)), name
+    damper_force = 2.0 * 0.2 * (2.0 * math.pi) * 1.0e5 * v  # cd u', cd = 2 zeta_d w0 m
+    assert np.max(np.abs(c["damper_force"] - damper_force)) < 1e-7 * np.max(np.abs(damper_force))
     peaks = json.loads(out)
     assert peaks["peak_damper_force"] == pytest.approx(np.max(np.abs(c["damper_force"])), rel=1e-6)
 
@@ -213,19 +228,17 @@ def test_frequency_domain_peaks_equal_time_domain_peaks_of_damped_hardware(desig
         assert frequency[key] == pytest.approx(time[key], rel=1e-5), key
 
 
-def test_frequency_domain_on_undamped_hardware_agrees_with_time_domain_or_refuses(tmp_path, capsys):
+def test_frequency_domain_refuses_undamped_hardware_whose_free_vibration_never_dies_out(tmp_path, capsys):
+    # Undamped, the storey rings for ever: the FFT's padded window would wrap it around.
     path = tmp_path / "undamped.toml"
     assert run(capsys, "design", "--period", "1", "--sigma", "0.5", "-o", path)[0] == 0
-    status, out, _ = run(capsys, "simulate", path, "--motion", RICKER, "--json", "--domain", "frequency")
-    if status != 0:
-        return
-    frequency = json.loads(out)
-    status, out, _ = run(capsys, "simulate", path, "--motion", RICKER, "--json")
-    assert status == 0
-    assert frequency["peak_u"] == pytest.approx(json.loads(out)["peak_u"], rel=1e-3)
+    status, out, err = run(capsys, "simulate", path, "--motion", RICKER, "--json", "--domain", "frequency")
+    assert status == 1 and out == "" and err.count("\n") == 1, err
+    assert "has not died out" in err and "add damping" in err
+    assert run(capsys, "simulate", path, "--motion", RICKER, "--json")[0] == 0  # the time domain runs it
 
 
-def test_simulate_a_record_for_a_given_duration(designed, tmp_path, capsys):
+def test_simulate_a_record_writes_it_interpolated_in_m_per_s2_over_the_given_duration(designed, tmp_path, capsys):
     out_csv = tmp_path / "out.csv"
     status, out, err = run(capsys, "simulate", designed, "--motion", PACOIMA, "--duration", "5", "-o", out_csv, "--json")
     assert status == 0 and err == ""
@@ -402,7 +415,8 @@ def test_reduced_only_options_are_refused_by_the_mujoco_engine(designed, tmp_pat
     assert status == 2 and "--model" in err and not out.exists()
 
 
-def test_bench_reports_overhead_ratio(capsys):
+@pytest.mark.slow
+def test_bench_prints_the_overhead_as_the_ratio_of_the_two_rates_it_measured(capsys):
     status, stdout, err = run(capsys, "bench", "multibody", "--repeats", "1")
     assert status == 0, err
     lines = stdout.splitlines()
@@ -474,7 +488,10 @@ def test_an_output_under_a_file_is_refused(designed, tmp_path, capsys):
 ELCENTRO = DATA / "RSN6_IMPVALL.I_I-ELC180-hor1.AT2"
 
 
-def test_spectrum_writes_the_tidy_csv_with_units_and_psa_equal_to_w0_squared_sd(tmp_path, capsys):
+def test_spectrum_writes_the_tidy_csv_of_the_librarys_spectrum_with_units(tmp_path, capsys):
+    from inerter.motions import load_at2
+    from inerter.spectra import parse_design, response_spectrum
+
     out = tmp_path / "spec.csv"
     status, stdout, err = run(capsys, "spectrum", "--motion", ELCENTRO, "--periods", "0.1,0.5,2", "--design", "bare",
                               "--design", "pair:sigma=1", "-o", out, "--plot", tmp_path / "spec.png")
@@ -483,10 +500,12 @@ def test_spectrum_writes_the_tidy_csv_with_units_and_psa_equal_to_w0_squared_sd(
     header = lines.index("record,design,period,sd,psa,sa_total,frame_force")  # the units line just above it
     assert lines[header - 1].startswith("# units:") and "psa [m/s^2]" in lines[header - 1]
     rows = [line.split(",") for line in lines[header + 1:]]
-    assert len(rows) == 2 * 3
-    for row in rows:
-        period, sd, psa = float(row[2]), float(row[3]), float(row[4])
-        assert psa == pytest.approx((2 * math.pi / period) ** 2 * sd, rel=1e-9)
+    assert [(row[1], float(row[2])) for row in rows] == [(d, p) for d in ("bare", "pair:sigma=1") for p in (0.1, 0.5, 2)]
+    # the numbers are those of `response_spectrum` (whose PSA is checked against PEER's), to the bit
+    direct = response_spectrum(load_at2(ELCENTRO), np.array([0.1, 0.5, 2.0]),
+                               designs=[parse_design(d, zeta=0.05) for d in ("bare", "pair:sigma=1")])
+    for k, name in enumerate(("sd", "psa", "sa_total", "frame_force"), start=3):
+        assert np.array([float(row[k]) for row in rows]).tobytes() == direct.quantities()[name][0].ravel().tobytes(), name
     assert (tmp_path / "spec.png").stat().st_size > 10_000
 
 
@@ -499,7 +518,7 @@ def test_spectrum_of_several_records_adds_geomean_and_percentile_rows(tmp_path, 
     assert records.count("geomean") == 2 and records.count("p16") == 2 and records.count("p84") == 2
 
 
-def test_spectrum_rotd50_runs_on_two_components(tmp_path, capsys):
+def test_spectrum_rotd50_of_two_components_gives_one_psa_per_period(tmp_path, capsys):
     h2 = DATA / "RSN8883_14383980_13849090.AT2"
     h1 = DATA / "RSN8883_14383980_13849360.AT2"
     status, out, err = run(capsys, "spectrum", "--motion", h1, "--motion-pair", h2, "--rotd", "50", "--periods",

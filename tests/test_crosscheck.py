@@ -29,11 +29,14 @@ def test_multibody_difference_shrinks_when_the_timestep_halves():
         assert fine.difference[channel] < 0.6 * coarse.difference[channel], channel
 
 
-def test_rk4_is_more_accurate_than_implicitfast_at_the_same_timestep():
-    # Why choose_settings picks RK4: first-order implicitfast is ~100x further off.
+def test_rk4_is_accurate_to_1e5_of_the_peak_where_implicitfast_is_off_by_1e3_at_the_same_timestep():
+    # Why choose_settings picks RK4 (its docstring's numbers): first-order implicitfast is
+    # two orders of magnitude further off (measured 4.2e-6 against 1.95e-3 in u).
     hardware, motion = CASES["fig6-ricker-T1-sigma0.5"]
     settings = choose_settings(hardware, max_step=motion.max_step)
     rk4 = compare(hardware, motion, settings=settings, duration=4.0)
     implicit = compare(hardware, motion, settings=dataclasses.replace(settings, integrator=Integrator.IMPLICITFAST),
                        duration=4.0)
+    assert max(rk4.difference.values()) < 1e-5
+    assert 3e-4 < implicit.difference["u"] < 3e-3
     assert implicit.difference["u"] > 30 * rk4.difference["u"]

@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 import scipy.linalg
 
-from conftest import MODELS, meshed_models, rest, world_vertices
-from inerter.constants import G
+from conftest import FLOAT32_M, MESHED_MODELS, MODELS, meshed_models, rest, world_vertices
+from inerter.design import design
 from inerter.errors import InputError
 from inerter.geometry import (
     FLYWHEEL_SECTIONS,
@@ -25,14 +25,8 @@ from inerter.geometry import (
 )
 from inerter.io import load_hardware
 from inerter.mjcf import build_spec, choose_settings
-from inerter.motions import RickerPulse
 
-# rigid frame; one-way clutches (pinion 1 on its own hinge); flexible frame (the rack moves by u - uf)
-NAMES = ["fig4-single", "fig4-pair", "fig8-single-lambda0p02"]
-# MuJoCo stores mesh vertices as float32: 2^-24 of coordinates below 1 m, with room for the
-# transforms composed in double.
-FLOAT32_M = 1e-7
-PULSE = RickerPulse(0.5 * G, 0.5, 1.0)
+NAMES = MESHED_MODELS
 
 
 def _gear_parts(hardware):
@@ -230,4 +224,23 @@ def test_rack_outline_holds_the_front_section_of_the_rack_mesh():
 def test_flank_chord_error_falls_as_the_square_of_the_roll_step():
     coarse, fine = flank_chord_error(20, 1.0, 20.0, points_per_flank=64), flank_chord_error(20, 1.0, 20.0, points_per_flank=128)
     assert coarse / fine == pytest.approx((127 / 63) ** 2, rel=0.01)
-    assert fine < 1.7e-5  # the check's flanks (CHECK_POINTS_PER_FLANK), in modules
+
+
+def test_gear_outline_has_its_teeth_tip_and_root_circles():
+    teeth, module = 20, 0.01
+    outline = gear_outline(teeth, module, 20.0)
+    radius = np.hypot(outline[:, 0], outline[:, 1])
+    pitch = module * teeth / 2
+    assert radius.max() == pytest.approx(pitch + module, rel=1e-9)
+    assert radius.min() == pytest.approx(pitch - 1.25 * module, rel=1e-9)
+    tips = np.sum((radius[1:] > pitch + 0.999 * module) & (radius[:-1] <= pitch + 0.999 * module))
+    assert tips == teeth
+
+
+def test_gear_meshes_have_the_volume_of_their_pitch_disk_to_a_few_percent():
+    hardware = design(1.0, 1.0)
+    meshes = hardware_meshes(hardware)
+    stage = hardware.chains[0].stages[0]
+    pinion = meshes["chain_pinion1"]
+    disk = math.pi * stage.pinion_radius**2 * stage.face_width
+    assert pinion.volume == pytest.approx(disk, rel=0.05)

@@ -4,7 +4,9 @@ Expected values are computed here by hand from the paper's definitions (Makris &
 2016): M_R = sum_j I_j (theta_j' / u')^2 with theta_1' = u' / rho_1 and
 theta_{j+1}' = theta_j' R_j / rho_{j+1} (eq 20, generalised to pinions and shafts), a
 uniform disk having I = m r^2 / 2; sigma = M_R / m, lambda = sqrt(M_R / kf) (eq 39),
-tau_f = cf / kf, N = kf / k and T0 = 2 pi sqrt(m / k).
+N = kf / k and T0 = 2 pi sqrt(m / k). That the reduced models' sigma, lambda and tau_f are
+those of the frame's kf, cf and the chain's M_R is checked against the mechanics of eqs
+31-35 in tests/test_reduced.py (the two-DOF formulation, in time and in frequency).
 """
 
 from __future__ import annotations
@@ -154,10 +156,6 @@ def test_shaft_speed_ratios_follow_eqs_1_and_10():
 
 def test_lambda_is_sqrt_of_rotational_mass_over_frame_stiffness():
     assert parse_hardware(VALID).lambda_ == pytest.approx(math.sqrt(hand_rotational_mass() / KF), rel=REL)
-
-
-def test_tau_f_is_frame_damping_over_frame_stiffness():
-    assert parse_hardware(VALID).tau_f == pytest.approx(CF / KF, rel=REL)
 
 
 def test_N_is_frame_stiffness_over_storey_stiffness():

@@ -9,20 +9,18 @@ import mujoco
 import numpy as np
 import pytest
 
-from conftest import MODELS, meshed_models, world_vertices
+from conftest import FLOAT32_M, MESHED_MODELS, MODELS, meshed_models, world_vertices
 from inerter.constants import G
 from inerter.errors import InputError
 from inerter.hardware import ClutchKind
 from inerter.io import load_hardware
-from inerter.meshing import mesh_penetration, outline_overlap
+from inerter.geometry import flank_chord_error
+from inerter.meshing import CHECK_POINTS_PER_FLANK, mesh_penetration, outline_overlap
 from inerter.motions import RickerPulse
 from inerter.multibody import simulate_mujoco
 from inerter.response import Channel, Engine, Response
 
-NAMES = ["fig4-single", "fig4-pair", "fig8-single-lambda0p02"]
-# MuJoCo stores mesh vertices as float32: 2^-24 of coordinates below 1 m, with room for the
-# transforms composed in double.
-FLOAT32_M = 1e-7
+NAMES = MESHED_MODELS
 PULSE = RickerPulse(0.5 * G, 0.5, 1.0)
 
 
@@ -71,6 +69,12 @@ def _kinematic(hardware, u):
 
 def _modules(hardware):
     return {f"{c.name}_mesh{j + 1}": s.module for c in hardware.chains for j, s in enumerate(c.stages)}
+
+
+def test_the_checks_flanks_lie_within_1_7e_5_modules_of_the_involute():
+    # inerter.meshing's premise: chords within 1.7e-5 modules (20 teeth, 20 deg), so an
+    # overlap deeper than twice that cannot hide between them
+    assert flank_chord_error(20, 1.0, 20.0, points_per_flank=CHECK_POINTS_PER_FLANK) < 1.7e-5
 
 
 @pytest.mark.parametrize("points_per_flank", [8, 128])

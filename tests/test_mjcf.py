@@ -4,6 +4,7 @@ field, and the solver settings chosen from the hardware's fastest dynamics."""
 from __future__ import annotations
 
 import mujoco
+import numpy as np
 import pytest
 
 from inerter.design import design
@@ -59,3 +60,28 @@ def test_a_one_way_clutch_on_a_massless_flexible_frame_is_refused():
     hardware = HARDWARE["flexible-pair"]
     with pytest.raises(InputError, match="one-way clutch on a massless flexible frame"):
         build_spec(hardware, choose_settings(hardware), idealisation=Idealisation.PAPER)
+
+
+def test_one_way_clutches_on_a_flexible_frame_need_a_step_of_lambda_over_80_to_follow_eqs_52_53():
+    # choose_settings' rule "80 under one-way clutches": the clutch slips while it drives by
+    # an amount that falls with the step, and at the frame's own lambda / 20 the braked pair
+    # on the flexible frame is off eqs 52-53 by 3.4e-2 of the peak (measured; 1.1e-2 at
+    # lambda / 80, where the slip is 2.4e-2 of the pinion's speed against 8.9e-2).
+    from inerter.constants import G
+    from inerter.motions import RickerPulse
+    from inerter.multibody import simulate_mujoco
+    from inerter.reduced import simulate_reduced
+
+    motion = RickerPulse(0.5 * G, 0.5, 1.0)
+    hardware = design(1.0, 1.0, zeta=0.02, pair=True, generator="idle", lambda_ratio=0.02, tau_ratio=0.01)
+    assert choose_settings(hardware, max_step=motion.max_step).timestep == pytest.approx(hardware.lambda_ / 80)
+    eqs_52_53 = simulate_reduced(hardware, motion, duration=3.0, dt=5e-3)
+    error, slip = {}, {}
+    for steps in (20, 80):
+        settings = SolverSettings(timestep=hardware.lambda_ / steps, integrator=Integrator.RK4)
+        r = simulate_mujoco(hardware, motion, duration=3.0, dt=5e-3, settings=settings)
+        error[steps] = float(np.max(np.abs(r.u - eqs_52_53.u)) / np.max(np.abs(eqs_52_53.u)))
+        slip[steps] = max(float(np.max(np.abs(r[f"{c.name}_pinion_omega"] - r[f"{c.name}_omega1"])[
+            r[f"{c.name}_clutch_torque"] > 0.0])) for c in hardware.chains) / float(np.max(np.abs(r["front_pinion_omega"])))
+    assert error[20] > 2e-2 > error[80]  # 2e-2: what tests/test_multibody.py allows at the chosen step
+    assert slip[80] < 0.35 * slip[20]  # about proportional to the step

@@ -167,7 +167,8 @@ def test_scene_includes_its_model_and_its_keyframe_is_a_displaced_pose_at_rest(s
     model = mujoco.MjModel.from_xml_path(str(scene))
     alone = mujoco.MjModel.from_xml_path(str(scene.parent / included[0]))
     assert (model.nq, model.nv, model.nu, model.neq) == (alone.nq, alone.nv, alone.nu, alone.neq)
-    assert model.camera("front").id >= 0 and model.nlight >= 1 and model.geom("floor").id >= 0
+    assert mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, "front") >= 0  # -1 where there is none
+    assert mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, "floor") >= 0 and model.nlight >= 1
     data = mujoco.MjData(model)
     mujoco.mj_resetDataKeyframe(model, data, model.key("displaced").id)
     assert data.qpos[model.joint("u").qposadr[0]] == pytest.approx(0.05)

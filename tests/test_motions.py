@@ -268,7 +268,7 @@ def test_record_is_zero_outside_its_window():
     np.testing.assert_allclose(rec.breakpoints, [0.0, 0.2])
 
 
-def test_record_peak_max_step_and_label():
+def test_record_peak_is_its_largest_sample_its_step_the_max_step_and_its_label_names_it():
     rec = Record("X.AT2", 0.005, [0.1, -0.4 * G, 0.2])
     assert rec.peak == pytest.approx(0.4 * G)
     assert rec.max_step == 0.005
@@ -339,6 +339,15 @@ def write(tmp_path: Path, name: str, text: str) -> Path:
     return path
 
 
+def assert_refused(reader, tmp_path: Path, name: str, text: str, match: str) -> None:
+    """`reader` refuses a file `name` holding `text` with one line that names the record
+    and matches `match`."""
+    path = write(tmp_path, name, text)
+    with raises_one_line(rf"^record {re.escape(name)}: ") as info:
+        reader(path)
+    assert re.search(match, str(info.value)), str(info.value)
+
+
 @pytest.mark.parametrize(
     "text, match",
     [
@@ -357,10 +366,7 @@ def write(tmp_path: Path, name: str, text: str) -> Path:
     ],
 )
 def test_load_at2_rejects_bad_files_naming_file_and_problem(tmp_path, text, match):
-    path = write(tmp_path, "bad.AT2", text)
-    with raises_one_line(r"^record bad\.AT2: ") as info:
-        load_at2(path)
-    assert re.search(match, str(info.value)), str(info.value)
+    assert_refused(load_at2, tmp_path, "bad.AT2", text, match)
 
 
 def test_load_at2_missing_file_says_it_cannot_be_read(tmp_path):
@@ -426,10 +432,7 @@ def test_csv_accepts_comments_blank_lines_and_spaces(tmp_path):
     ],
 )
 def test_load_csv_rejects_bad_files_naming_file_line_and_problem(tmp_path, text, match):
-    path = write(tmp_path, "bad.csv", text)
-    with raises_one_line(r"^record bad\.csv: ") as info:
-        load_csv(path)
-    assert re.search(match, str(info.value)), str(info.value)
+    assert_refused(load_csv, tmp_path, "bad.csv", text, match)
 
 
 def test_load_csv_missing_file_says_it_cannot_be_read(tmp_path):

@@ -141,7 +141,7 @@ def test_kind_given_as_string_is_the_enum_and_period_ratio_is_t0_over_tp():
     record, _ = synthetic(AntisymmetricRickerPulse, noise=0.0)
     fit = fit_pulse(record, "ricker-anti")
     assert fit.kind is PulseKind.RICKER_ANTI
-    assert fit.period_ratio(2.0) == pytest.approx(2.0 / fit.Tp)
+    assert fit.period_ratio(2.0) == pytest.approx(2.0 / TP, rel=1e-6)  # T0 / Tp of the pulse in the record
     assert fit.record == "synthetic"
 
 
@@ -258,6 +258,16 @@ def test_pacoima_fault_normal_pulse_has_tp_near_1_3_s_early_and_beats_noise_fits
         nulls.append(Record("surrogate", fn.time_step, np.fft.irfft(spectrum * phase, fn.npts)))
     null_residuals = [fit_pulse(r, PulseKind.RICKER_ANTI).residual for r in nulls]
     assert fit.residual < min(null_residuals) - 0.03
+
+
+@pytest.mark.parametrize("kind", list(PulseKind))
+def test_pacoima_fitted_tp_changes_by_less_than_half_a_percent_across_the_strikes_uncertainty(pacoima, kind):
+    # pulsefit's note on the strike: other sources put it at N70-73W, within Whitcomb's
+    # N67(+-6)W; fault normals of 197 and 203 deg give Tp within 0.5 % (measured 0.19 %, 0.28 %).
+    r164, r254, _ = pacoima
+    tp = [fit_pulse(rotate(r164, 164.0, r254, 254.0, azimuth), kind).Tp for azimuth in (197.0, 203.0)]
+    assert SAN_FERNANDO_1971_FAULT_NORMAL_DEG == 203.0
+    assert abs(tp[0] / tp[1] - 1.0) < 5e-3
 
 
 def test_fault_normal_pacoima_has_the_larger_pulse_than_the_254_component(pacoima):

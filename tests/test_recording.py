@@ -11,7 +11,6 @@ from rerun.chunk import RrdReader
 
 from inerter.constants import G
 from inerter.design import design
-from inerter.geometry import gear_outline, hardware_meshes
 from inerter.mjcf import Idealisation
 from inerter.motions import SinePulse
 from inerter.multibody import simulate_mujoco
@@ -82,23 +81,3 @@ def test_recording_samples_about_the_requested_frame_rate(recorded):
     # the frame interval is the multiple of the output step closest to 1/60 s
     assert abs(np.mean(np.diff(t)) - 1 / 60.0) <= dt / 2 + 1e-12
     assert len(t) < len(response.t) / 2
-
-
-def test_gear_outline_has_its_teeth_tip_and_root_circles():
-    teeth, module = 20, 0.01
-    outline = gear_outline(teeth, module, 20.0)
-    radius = np.hypot(outline[:, 0], outline[:, 1])
-    pitch = module * teeth / 2
-    assert radius.max() == pytest.approx(pitch + module, rel=1e-9)
-    assert radius.min() == pytest.approx(pitch - 1.25 * module, rel=1e-9)
-    tips = np.sum((radius[1:] > pitch + 0.999 * module) & (radius[:-1] <= pitch + 0.999 * module))
-    assert tips == teeth
-
-
-def test_gear_meshes_have_the_volume_of_their_pitch_disk_to_a_few_percent():
-    hardware = design(1.0, 1.0)
-    meshes = hardware_meshes(hardware)
-    stage = hardware.chains[0].stages[0]
-    pinion = meshes["chain_pinion1"]
-    disk = math.pi * stage.pinion_radius**2 * stage.face_width
-    assert pinion.volume == pytest.approx(disk, rel=0.05)

@@ -46,17 +46,24 @@ def test_single_inerter_matches_closed_form_one_sine_response(sigma):
     W = 2 * math.pi / Tp
     A = ap / (1 + sigma)
     t = r.t
-    u_in = -A / (w**2 - W**2) * (np.sin(W * t) - W / w * np.sin(w * t))
-    v_in = -A / (w**2 - W**2) * (W * np.cos(W * t) - W * np.cos(w * t))
-    uT = -A / (w**2 - W**2) * (np.sin(W * Tp) - W / w * np.sin(w * Tp))
-    vT = -A / (w**2 - W**2) * (W * np.cos(W * Tp) - W * np.cos(w * Tp))
+    c = -A / (w**2 - W**2)
+    u_in = c * (np.sin(W * t) - W / w * np.sin(w * t))
+    v_in = c * (W * np.cos(W * t) - W * np.cos(w * t))
+    a_in = c * (-(W**2) * np.sin(W * t) + W * w * np.sin(w * t))
+    uT = c * (np.sin(W * Tp) - W / w * np.sin(w * Tp))
+    vT = c * (W * np.cos(W * Tp) - W * np.cos(w * Tp))
     s = t - Tp
     u_free = uT * np.cos(w * s) + vT / w * np.sin(w * s)
     u = np.where(t <= Tp, u_in, u_free)
+    a = np.where(t <= Tp, a_in, -(w**2) * u_free)  # u'' of the closed form, differentiated by hand
     assert _rel(r.u, u) < 1e-8
     assert _rel(r.v[t <= Tp], v_in[t <= Tp]) < 1e-8
-    # eq 24: F1 = sigma m u''
-    np.testing.assert_allclose(r.frame_force, sigma * hw.storey.mass * r.a, rtol=0, atol=1e-9 * hw.storey.mass * ap)
+    assert _rel(r.a, a) < 1e-8  # measured <= 1.8e-10
+    # eq 24: F1 = sigma m u'', with u'' of the closed form (not the engine's own u'')
+    if sigma == 0.0:
+        assert np.max(np.abs(r.frame_force)) == 0.0
+    else:
+        assert _rel(r.frame_force, sigma * hw.storey.mass * a) < 1e-8
 
 
 def test_viscous_damper_matches_damped_free_vibration_closed_form():
@@ -68,9 +75,14 @@ def test_viscous_damper_matches_damped_free_vibration_closed_form():
     i = int(np.searchsorted(r.t, Tp))
     t0, u0, v0 = r.t[i], r.u[i], r.v[i]
     s = r.t[i:] - t0
-    u = np.exp(-zeta_d * w0 * s) * (u0 * np.cos(wd * s) + (v0 + zeta_d * w0 * u0) / wd * np.sin(wd * s))
+    b = (v0 + zeta_d * w0 * u0) / wd
+    decay = np.exp(-zeta_d * w0 * s)
+    u = decay * (u0 * np.cos(wd * s) + b * np.sin(wd * s))
+    v = decay * ((wd * b - zeta_d * w0 * u0) * np.cos(wd * s) - (zeta_d * w0 * b + wd * u0) * np.sin(wd * s))
     assert _rel(r.u[i:], u) < 1e-8
-    np.testing.assert_allclose(r.damper_force, 2 * zeta_d * w0 * hw.storey.mass * r.v)
+    assert _rel(r.v[i:], v) < 1e-8
+    # eq 28: Fd = 2 zeta_d w0 m u', with u' of the closed form (not the engine's own u')
+    assert _rel(r.damper_force[i:], 2 * zeta_d * w0 * hw.storey.mass * v) < 1e-8
 
 
 # ------------------------------------------------------------- second formulation
@@ -119,24 +131,65 @@ def test_frequency_domain_matches_time_domain(kwargs, model, zeta_d):
     motion = RickerPulse(0.5 * G, 0.5, 1.5)
     td = simulate_reduced(hw, motion, model=model, zeta_d=zeta_d, duration=8.0, dt=2e-3)
     fd = simulate_frequency_domain(hw, motion, model=model, zeta_d=zeta_d, duration=8.0, dt=2e-3, pad_factor=16)
-    # FFT of the sampled pulse: the error is that of sampling at dt = 2 ms, not of the model.
-    assert _rel(fd.u, td.u) < 1e-4
-    assert _rel(fd.total_acc, td.total_acc) < 1e-3
-    assert _rel(fd.frame_force, td.frame_force) < 1e-3
+    # The FFT interpolates the pulse's samples band-limited, which for a smooth pulse is as
+    # exact as the time domain's own: measured <= 2.7e-9 in every channel, at dt = 2 ms as
+    # at 1 ms (the sampling is not what limits it).
+    assert _rel(fd.u, td.u) < 1e-8
+    assert _rel(fd.total_acc, td.total_acc) < 1e-8
+    assert _rel(fd.frame_force, td.frame_force) < 1e-8
 
 
-def test_frequency_response_of_rigid_frame_is_eq15_resonance():
-    hw = design(1.0, 1.0, zeta=0.02)
+def test_frequency_response_of_rigid_frame_has_eq15s_static_resonant_and_inertial_limits():
+    sigma, zeta = 1.0, 0.02
+    hw = design(1.0, sigma, zeta=zeta)
     w0 = hw.storey.omega0
-    w = np.linspace(0.1, 3 * w0, 2000)
-    h = frequency_response(hw, w)
-    expected = -1.0 / (w0**2 - (1 + hw.sigma) * w**2 + 2j * 0.02 * w0 * w)
-    np.testing.assert_allclose(h, expected, rtol=1e-12)
+    wn = w0 / math.sqrt(1 + sigma)  # eq 15: the inerter lengthens the period by sqrt(1 + sigma)
+    h0, hn, high = frequency_response(hw, np.array([0.0, wn, 1e6 * w0]))
+    assert h0 == pytest.approx(-1 / w0**2, rel=1e-12)  # static: the storey's spring alone
+    assert abs(hn.real) < 1e-12 * abs(hn)  # 90 deg out of phase at the lengthened period ...
+    assert abs(hn) == pytest.approx(1 / (2 * zeta * w0 * wn), rel=1e-12)  # ... where only damping resists
+    assert high * (1e6 * w0) ** 2 == pytest.approx(1 / (1 + sigma), rel=1e-6)  # fast: the mass m + M_R
+    # the resonance peak, on a fine grid, where a damped oscillator of ratio zeta / sqrt(1 + sigma) has it
+    w = np.linspace(0.5 * wn, 1.5 * wn, 200_001)
+    peak = w[np.argmax(np.abs(frequency_response(hw, w)))]
+    assert peak == pytest.approx(wn * math.sqrt(1 - 2 * zeta**2 / (1 + sigma)), rel=1e-7)
+
+
+def _two_dof_frequency_response(hw: Hardware, omega: np.ndarray) -> np.ndarray:
+    """U / Ag of eqs 31-35 in the rack travel w (as `_two_dof`), by solving the 4x4 system
+    (i omega - A) x = b at each frequency: no eq 50."""
+    m, k, c = hw.storey.mass, hw.storey.stiffness, hw.storey.damping
+    kf, cf, MR = hw.frame.stiffness, hw.frame.damping, hw.rotational_mass
+    A = np.array([[0.0, 1.0, 0.0, 0.0],
+                  [-(k + kf) / m, -(c + cf) / m, kf / m, cf / m],
+                  [0.0, 0.0, 0.0, 1.0],
+                  [kf / MR, cf / MR, -kf / MR, -cf / MR]])
+    b = np.array([0.0, -1.0, 0.0, 0.0])
+    return np.array([np.linalg.solve(1j * x * np.eye(4) - A, b)[0] for x in omega])
+
+
+@pytest.mark.parametrize("lam,tau,sigma", [(0.01, 0.01, 1.0), (0.04, 0.001, 0.5), (0.02, 0.0, 1.0)])
+def test_flexible_frame_eq50_matches_the_two_dof_system_solved_at_each_frequency(lam, tau, sigma):
+    hw = design(1.0, sigma, zeta=0.02, lambda_ratio=lam, tau_ratio=tau)
+    w = np.geomspace(0.01, 30.0, 500) / hw.lambda_
+    expected = _two_dof_frequency_response(hw, w)
+    assert np.max(np.abs(frequency_response(hw, w) - expected) / np.abs(expected)) < 1e-9  # measured <= 1.2e-12
+
+
+def test_undamped_frame_and_flywheels_are_a_tuned_absorber_at_one_over_lambda():
+    # M_R on the spring kf has the frequency sqrt(kf / M_R) = 1 / lambda (eq 39): there the
+    # branch holds the storey still; far above it the spring isolates the flywheels.
+    hw = design(1.0, 1.0, zeta=0.02, lambda_ratio=0.02, tau_ratio=0.0)
+    h0 = abs(frequency_response(hw, np.array([0.0]))[0])
+    near = frequency_response(hw, np.array([1 - 1e-6, 1 + 1e-6]) / hw.lambda_)
+    assert np.all(np.abs(near) < 1e-6 * h0)  # measured 3.2e-8
+    fast = 1e3 / hw.lambda_
+    assert frequency_response(hw, np.array([fast]))[0] * fast**2 == pytest.approx(1.0, rel=1e-5)  # m alone
 
 
 # ------------------------------------------------------------------------ limits
 
-def test_stiff_frame_recovers_eq15():
+def test_stiff_frame_recovers_eq15_as_its_departure_falls_like_lambda_squared():
     motion = RickerPulse(0.5 * G, 0.5, 1.5)
     rigid = simulate_reduced(design(1.0, 1.0, zeta=0.02), motion, duration=5.0, dt=1e-3)
     errors = []
@@ -190,6 +243,7 @@ def test_flexible_pair_on_undamped_frame_converges_to_rigid_pair_as_the_frame_st
     # (and 2.6e-3 at lambda/T0 = 1e-5, where restarts cascade by the thousand)
     assert errors[0] > errors[1] > errors[2]
     assert errors[2] < errors[0] / 10
+    assert errors[2] > errors[0] / 1e4  # slower than lambda^2, which gains 1e4 over two decades
 
 
 # ------------------------------------------------------------------ energy balance
@@ -268,7 +322,17 @@ def test_ratcheted_pair_obeys_eq27_at_every_sample():
     a0 = -r.ag - 2 * 0.05 * w0 * r.v - w0**2 * r.u
     decided = np.abs(r.v * a0) > 1e-9 * np.max(np.abs(r.v * a0))
     assert np.all(r.engaged[decided] == (r.v * a0 >= 0)[decided])
-    np.testing.assert_allclose(r.a, a0 / (1 + hw.sigma * r.engaged), rtol=1e-12, atol=1e-12)
+    # eq 26 on the trajectory: u'' from the samples of u' by a five-point stencil (error
+    # h^4 |u^(5)| / 30, ~1e-9 of the peak here), three samples clear of every switch
+    h = r.t[1] - r.t[0]
+    k = np.arange(2, len(r.t) - 2)
+    rate = (r.v[k - 2] - 8 * r.v[k - 1] + 8 * r.v[k + 1] - r.v[k + 2]) / (12 * h)
+    switch = np.flatnonzero(np.diff(r.engaged.astype(int)))
+    clear = np.all(np.abs(k[:, None] - switch[None, :]) > 3, axis=1)
+    assert switch.size > 10 and np.mean(clear) > 0.9
+    residual = (1 + hw.sigma * r.engaged[k]) * rate - a0[k]
+    assert np.max(np.abs(residual[clear])) < 1e-8 * np.max(np.abs(a0))  # measured 6.5e-10
+    assert np.max(np.abs(rate - r.a[k])[clear]) < 1e-8 * np.max(np.abs(r.a))  # the u'' channel is u''
 
 
 def test_ratcheted_pair_switching_converges_without_chattering(monkeypatch):
@@ -373,6 +437,7 @@ def test_exact_engine_matches_dop853_to_1e9_of_peak_on_pulses(name, motion):
     assert exact.switches == check.switches or name == "flexible-pair"
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["bare", "single", "damper", "pair"])
 def test_exact_engine_matches_dop853_to_1e9_of_peak_on_el_centro(name):
     make, model, zeta_d = MODELS[name]
@@ -380,7 +445,7 @@ def test_exact_engine_matches_dop853_to_1e9_of_peak_on_el_centro(name):
     exact = simulate_reduced(hw, ELCENTRO, model=model, zeta_d=zeta_d)
     check = simulate_reduced(hw, ELCENTRO, model=model, zeta_d=zeta_d, method=Method.DOP853)
     assert max(_departure(exact, check).values()) < 1e-9  # measured <= 1.3e-13
-    assert exact.switches == check.switches  # 395 for the pair
+    assert exact.switches == check.switches  # (measured: 395 for the pair)
 
 
 @pytest.mark.slow
@@ -404,6 +469,7 @@ def test_switch_instants_of_the_exact_pair_match_the_located_events_of_dop853():
     assert np.max(np.abs(times - np.array(located))) < 1e-9
 
 
+@pytest.mark.slow
 def test_a_record_starting_and_ending_away_from_zero_agrees_in_both_formulations_of_the_frame():
     # Eq 38 carries tau_f times the jerk: a step dag in ag makes F1' jump by -cf dag. The
     # DOP853 path (states F1, F1') applies that jump; the exact engine's states (uf, w')
@@ -419,3 +485,18 @@ def test_a_record_starting_and_ending_away_from_zero_agrees_in_both_formulations
     end = int(round(record.end_time / dt))
     rate = exact["F1_rate"]
     assert abs(rate[end]) > 0.01 * np.max(np.abs(rate))  # the step is not negligible here
+
+
+@pytest.mark.parametrize("pair", [False, True], ids=["single", "pair"])
+def test_the_frame_force_rate_of_a_stiff_frame_is_the_derivative_of_the_frame_force(pair):
+    # At lambda/T0 = 1e-5 (kf/m = 1e10 1/s^2, cf/m = 1e8 1/s) the exact engine's F1' is
+    # kf s + cf s' from states that do not cancel (s = u' - w'): with w' as the state it
+    # was round-off, 7 % of its peak off the derivative of F1 (now 1.2e-4 single, 2.4e-7
+    # pair; the rest follows the first-order hold's kinks in ag, at every sample).
+    from inerter.engines import simulate
+
+    hardware = design(1.0, 1.0, lambda_ratio=1e-5, tau_ratio=0.01, pair=pair)
+    r = simulate(hardware, RickerPulse(0.5 * G, 1.0, 1.5), duration=3.0, dt=5e-4)
+    rate = r["F1_rate"]
+    derivative = np.gradient(r["frame_force"], r.t)
+    assert np.median(np.abs(rate - derivative)) < 1e-3 * np.max(np.abs(rate))

@@ -7,6 +7,7 @@ import dataclasses
 import numpy as np
 import pytest
 
+from inerter.constants import G
 from inerter.design import design
 from inerter.engines import simulate
 from inerter.errors import InputError
@@ -49,12 +50,18 @@ def test_multibody_response_round_trips_with_every_shaft_channel(tmp_path):
 
 
 def test_channels_carry_units_and_descriptions_and_index_by_name():
-    r = simulate(design(1.0, 1.0, lambda_ratio=0.02, tau_ratio=0.01), RICKER)
+    r = simulate(design(1.0, 1.0, lambda_ratio=0.02, tau_ratio=0.01), RICKER, dt=1e-3)
     units = {c.name: c.unit for c in r.channels}
     assert units["u"] == "m" and units["frame_force"] == "N" and units["F1_rate"] == "N/s"
     assert all(c.description for c in r.channels)
-    np.testing.assert_array_equal(r["total_acc"], r.a + r.ag)
     assert r["u"] is r.u
+    # "total_acc" is the absolute acceleration: the rate of u' + ug', ug' = ap s exp(-pi^2 s^2 / Tp^2)
+    # (s = t - t0) the ground velocity of the Ricker pulse, by a five-point stencil (h^4 error)
+    s = r.t - 1.5
+    absolute = r.v + 0.5 * G * s * np.exp(-((np.pi * s / 0.5) ** 2))
+    k = np.arange(2, len(r.t) - 2)
+    rate = (absolute[k - 2] - 8 * absolute[k - 1] + 8 * absolute[k + 1] - absolute[k + 2]) / (12 * 1e-3)
+    assert np.max(np.abs(rate - r["total_acc"][k])) < 1e-7 * np.max(np.abs(r["total_acc"]))  # measured 2.4e-9
     with pytest.raises(KeyError, match="has the channels t, u, v"):
         r["uf_acc"]
 

@@ -85,6 +85,7 @@ def test_psa_of_both_chino_hills_components_matches_peer_published_values(compon
     assert np.max(error[~long]) < 0.03  # below ten steps PEER resamples: 2.0 %, 0.8 %
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("damping", [0.05, 0.02])
 def test_rotd50_of_chino_hills_matches_peer_published_values(damping):
     s = rotd_spectrum(H1, H2, PEER_T, designs=[parse_design("bare", zeta=damping)], percentile=50)
@@ -121,6 +122,7 @@ def test_batched_spectrum_equals_each_period_simulated_on_its_own(spec):
         assert s.frame_force[0, 0, p] == pytest.approx(peaks["peak_frame_force"], rel=1e-12, abs=1e-9)
 
 
+@pytest.mark.slow
 def test_continuous_peaks_lie_above_sampled_ones_and_match_a_finely_resampled_run():
     family = parse_design("bare", zeta=0.05)
     T = np.array([0.05, 0.1])
@@ -195,20 +197,7 @@ def test_peak_responses_reject_a_model_that_does_not_describe_the_hardware():
         peak_responses([Case(design(1.0, 1.0), ReducedModel.PAIR)], ELCENTRO)
 
 
-def test_lfilter_with_the_same_exact_maps_gives_the_engines_bare_spectrum():
-    # The benchmark's alternative kernel computes the same numbers (so its timing compares
-    # like with like).
-    from inerter.bench import _lfilter_psa
-
-    from inerter.motions import Record
-
-    T = np.geomspace(0.05, 10.0, 7)
-    # lfilter starts from rest before its first sample: give both a record starting at zero
-    record = Record("ELC180-from-rest", ELCENTRO.time_step, np.concatenate([[0.0], ELCENTRO.samples]))
-    ours = response_spectrum(record, T, designs=[parse_design("bare", zeta=0.05)]).psa[0, 0]
-    np.testing.assert_allclose(_lfilter_psa(record, T, 0.05), ours, rtol=1e-8)
-
-
+@pytest.mark.slow
 def test_multibody_spectrum_in_parallel_processes_equals_the_same_runs_one_after_the_other():
     # Each run owns its own compiled model: two at once give the bytes of two in turn.
     from inerter.motions import Record

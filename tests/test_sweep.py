@@ -103,7 +103,7 @@ def test_case_keys_are_stable_and_change_with_every_input(tmp_path):
     path = write_study(tmp_path / "s.toml", [record, "ricker:ap=0.5g,Tp=0.5,t0=1.5"], ["bare", "inerter:sigma=1"])
     keys = [c.key for c in load_study(path).cases()]
     assert keys == [c.key for c in load_study(path).cases()] and len(set(keys)) == 4
-    assert all(len(k) == 16 and int(k, 16) >= 0 for k in keys)
+    assert all(len(k) == 16 and set(k) <= set("0123456789abcdef") for k in keys)  # 64 bits in hex
     write_study(path, [record, "ricker:ap=0.5g,Tp=0.5,t0=1.5"], ["bare", "inerter:sigma=1"], extra="zeta = 0.02\n")
     assert not set(keys) & {c.key for c in load_study(path).cases()}
     write_study(path, [record, "ricker:ap=0.5g,Tp=0.5,t0=1.5"], ["bare", "inerter:sigma=1"], periods="[0.5, 1.1]")

@@ -28,20 +28,23 @@ def departure(hardware: Hardware, motion: GroundMotion) -> dict[str, float]:
     return {k: float(np.max(np.abs(a[k])) / np.max(np.abs(b[k])) - 1.0) for k in CHANNELS}
 
 
-def fig8_pulse(period: float, ratio: float) -> RickerPulse:
-    """The Fig. 8 pulse for T0/Tp = `ratio`: symmetric Ricker, ap = 0.5 g."""
+def fig8_pulse(period: float, ratio: float, *, ap: float = 0.5 * G) -> RickerPulse:
+    """The Fig. 8 pulse for a storey of period T0 = `period` [s] at T0/Tp = `ratio` [-]: the
+    symmetric Ricker of eq 29 of amplitude `ap` [m/s^2] (Fig. 8: 0.5 g), centred at 2 Tp."""
     Tp = period / ratio
-    return RickerPulse(0.5 * G, Tp, 2.0 * Tp)
+    return RickerPulse(ap, Tp, 2.0 * Tp)
 
 
-def braking_approach(braking_ratios, motions: dict[str, GroundMotion]) -> list[dict[str, float]]:
-    """For each braking time tau_g/T0 of `idle` generators, max |u - u(eqs 26-27)| / peak
-    of the multibody pair (T0 = 1 s, sigma = 1, rigid frame, paper masses), per motion and
-    per switching rule: rows of {"braking_ratio": .., "<motion>, <rule>": ..}."""
+def braking_approach(braking_ratios, motions: dict[str, GroundMotion], *, period: float = 1.0,
+                     sigma: float = 1.0) -> list[dict[str, float]]:
+    """For each braking time tau_g/T0 [-] of `idle` generators, max |u - u(eqs 26-27)| /
+    peak [-] of the multibody pair (storey period `period` [s], `sigma` [-]; Figs. 4 and 6
+    right: T0 = 1 s, sigma = 1; rigid frame, paper masses), per motion and per switching
+    rule: rows of {"braking_ratio": .., "<motion>, <rule>": ..}."""
     rows = []
     for ratio in braking_ratios:
         row = {"braking_ratio": float(ratio)}
-        hardware = design(1.0, 1.0, pair=True, generator="idle", braking_ratio=ratio)
+        hardware = design(period, sigma, pair=True, generator="idle", braking_ratio=ratio)
         for name, motion in motions.items():
             for rule in IdleRule:
                 r = simulate_mujoco(hardware, motion, idealisation=Idealisation.PAPER, idle_rule=rule)

@@ -27,25 +27,45 @@ from inerter.spectra import DesignFamily, PulseSpectrum, pulse_spectra
 
 __all__ = ["fig4", "fig5", "fig6", "fig6_hardware", "fig8"]
 
-SIGMAS = (0.5, 1.0)
-DAMPER_ZETAS_FIG6 = (0.1, 0.2, 0.3)
-DAMPER_ZETAS_FIG8 = (0.1, 0.3)
-LAMBDA_RATIOS = (0.01, 0.02, 0.04)
-FIG8_ZETA = 0.02
-FIG8_TAU_RATIO = 0.01
 AXES = ("peak_total_acc/ap", "peak_u/(ap(Tp/2pi)^2)", "peak_frame_force/(m ap)")
 _YLABELS = ("$S_a / a_p$", r"$S_d / (a_p (T_p/2\pi)^2)$", "$F_{max} / (m a_p)$")
 
 
-def fig4(out_dir: pathlib.Path, *, sigma: float = 1.0) -> dict[str, Response]:
-    """Fig. 4: T0 = 1 s, one-sine pulse ap = 0.5 g, Tp = 0.5 s; single inerter and pair."""
-    motion = SinePulse(0.5 * G, 0.5, 0.0)
+def _mass_text(mass: float) -> str:
+    """A storey mass [kg] as the CSV comments give it: 1e5, 2.5e4."""
+    return np.format_float_scientific(mass, trim="-", exp_digits=1).replace("e+", "e")
+
+
+def fig4(
+    out_dir: pathlib.Path,
+    *,
+    sigma: float = 1.0,  # Fig. 4: sigma = 1
+    period: float = 1.0,  # Fig. 4: T0 = 1.0 s
+    ap: float = 0.5 * G,  # Fig. 4: a one-sine pulse of ap = 0.5 g ...
+    Tp: float = 0.5,  # ... and Tp = 0.5 s
+    duration: float = 4.0,  # Fig. 4's time axis: 0-4 s
+    dt: float = 1e-3,
+    mass: float = 1.0e5,
+) -> dict[str, Response]:
+    """Fig. 4: the single inerter (eq 15) and the ratcheted pair (eqs 26-27) under a
+    one-sine pulse, each as four time histories (u, u', F1, total acceleration).
+
+    Args:
+        sigma: sigma = M_R / m of the chain [-].
+        period: storey period T0 [s].
+        ap: amplitude of the one-sine pulse [m/s^2].
+        Tp: period of the one-sine pulse [s].
+        duration: simulated time [s].
+        dt: output step [s].
+        mass: storey mass m [kg].
+    """
+    motion = SinePulse(ap, Tp, 0.0)
     responses = {
-        "single": simulate_reduced(design(1.0, sigma), motion, duration=4.0, dt=1e-3),
-        "pair": simulate_reduced(design(1.0, sigma, pair=True), motion, duration=4.0, dt=1e-3),
+        "single": simulate_reduced(design(period, sigma, mass=mass), motion, duration=duration, dt=dt),
+        "pair": simulate_reduced(design(period, sigma, mass=mass, pair=True), motion, duration=duration, dt=dt),
     }
     fig, axes = new_figure(4, 2, figsize=(10, 9), sharex=True)
-    m = 1.0e5
+    m = mass
     for col, (key, r) in enumerate(responses.items()):
         rows = (
             (r.u * 100, "u [cm]"),
@@ -66,7 +86,7 @@ def fig4(out_dir: pathlib.Path, *, sigma: float = 1.0) -> dict[str, Response]:
             f"{'Single inerter (eq 15)' if key == 'single' else 'Ratcheted pair (eqs 26-27)'}, sigma = {sigma:g}"
         )
         axes[-1, col].set_xlabel("t [s]")
-    fig.suptitle("Fig. 4: T0 = 1.0 s, one-sine pulse ap = 0.5 g, Tp = 0.5 s "
+    fig.suptitle(f"Fig. 4: T0 = {period!r} s, one-sine pulse ap = {ap / G:g} g, Tp = {Tp:g} s "
                  "(shaded: the flywheels drive the storey)")
     fig.tight_layout()
     save_png(fig, out_dir / "fig4.png")
@@ -76,14 +96,15 @@ def fig4(out_dir: pathlib.Path, *, sigma: float = 1.0) -> dict[str, Response]:
             name = channel.name if channel.name == "t" else f"{key}_{channel.name}"
             if name not in columns:
                 columns[name], units[name] = channel.values, channel.unit
-    write_table(out_dir / "fig4.csv", columns, units, comments=["Fig. 4 time histories; storey m = 1e5 kg"])
+    write_table(out_dir / "fig4.csv", columns, units, comments=[f"Fig. 4 time histories; storey m = {_mass_text(mass)} kg"])
     return responses
 
 
 # ------------------------------------------------------------------ Figs. 6 and 8
 
-def _spectra(families: dict[str, DesignFamily], ratios: np.ndarray, jobs: int, progress: bool) -> dict[str, PulseSpectrum]:
-    return pulse_spectra(families, ratios, jobs=jobs, progress=progress)
+def _spectra(families: dict[str, DesignFamily], ratios: np.ndarray, jobs: int, progress: bool, ap: float,
+             Tp: float) -> dict[str, PulseSpectrum]:
+    return pulse_spectra(families, ratios, ap=ap, Tp=Tp, jobs=jobs, progress=progress)
 
 
 def _plot_spectra(path: pathlib.Path, title: str, panels: dict[str, dict[str, PulseSpectrum]]) -> None:
@@ -124,16 +145,36 @@ def _write_spectra_csv(path: pathlib.Path, title: str, spectra: dict[str, PulseS
                           f"m = {first.mass:g} kg; values are normalised as their names say"])
 
 
-def fig6(out_dir: pathlib.Path, ratios: np.ndarray, *, jobs: int = 1, progress: bool = False) -> dict[str, PulseSpectrum]:
-    """Fig. 6: rigid frame, symmetric Ricker; left single inerter, right ratcheted pair."""
+def fig6(
+    out_dir: pathlib.Path,
+    ratios: np.ndarray,
+    *,
+    jobs: int = 1,
+    progress: bool = False,
+    sigmas: tuple[float, ...] = (0.5, 1.0),  # Fig. 6: sigma = 0.5, 1.0 (solid lines)
+    damper_zetas: tuple[float, ...] = (0.1, 0.2, 0.3),  # Fig. 6: zeta_d = 0.1, 0.2, 0.3 (dashed, eq 28)
+    ap: float = 0.5 * G,
+    Tp: float = 1.0,
+) -> dict[str, PulseSpectrum]:
+    """Fig. 6: rigid frame, symmetric Ricker (eq 29); left single inerter, right ratcheted pair.
+
+    Args:
+        ratios: the values of T0/Tp, (n,) [-].
+        jobs: worker processes.
+        progress: show progress bars.
+        sigmas: sigma = M_R / m of the inerters [-], each as a single chain and as a pair.
+        damper_zetas: added damping ratios zeta_d of the comparison dampers [-].
+        ap: peak ground acceleration of the pulse [m/s^2] (the axes divide it out).
+        Tp: period of the pulse [s] (the axes divide it out).
+    """
     families = {"bare": DesignFamily(0.0, label="bare storey")}
-    for sigma in SIGMAS:
+    for sigma in sigmas:
         families[f"single_sigma{sigma:g}"] = DesignFamily(sigma, label=f"inerter sigma={sigma:g}")
         families[f"pair_sigma{sigma:g}"] = DesignFamily(sigma, pair=True, label=f"pair sigma={sigma:g}")
-    for zeta_d in DAMPER_ZETAS_FIG6:
+    for zeta_d in damper_zetas:
         families[f"damper_zeta{zeta_d:g}"] = DesignFamily(model=ReducedModel.DAMPER, zeta_d=zeta_d,
                                                           label=f"damper zeta_d={zeta_d:g}")
-    spectra = _spectra(families, ratios, jobs, progress)
+    spectra = _spectra(families, ratios, jobs, progress, ap, Tp)
     left = {k: s for k, s in spectra.items() if not k.startswith("pair")}
     right = {k: s for k, s in spectra.items() if not k.startswith("single")}
     _plot_spectra(out_dir / "fig6.png", "Fig. 6: rigid frame, symmetric Ricker pulse",
@@ -143,48 +184,101 @@ def fig6(out_dir: pathlib.Path, ratios: np.ndarray, *, jobs: int = 1, progress: 
     return spectra
 
 
-def fig8(out_dir: pathlib.Path, ratios: np.ndarray, *, jobs: int = 1, progress: bool = False,
-         pair: bool = True) -> dict[str, PulseSpectrum]:
-    """Fig. 8: flexible frame (zeta = 0.02, tau_f/T0 = 0.01); left single, right pair."""
-    common = dict(zeta=FIG8_ZETA, tau_ratio=FIG8_TAU_RATIO)
-    families = {"bare": DesignFamily(0.0, zeta=FIG8_ZETA, label="bare storey, zeta=0.02")}
-    for sigma in SIGMAS:
-        for lam in LAMBDA_RATIOS:
+def fig8(
+    out_dir: pathlib.Path,
+    ratios: np.ndarray,
+    *,
+    jobs: int = 1,
+    progress: bool = False,
+    pair: bool = True,
+    sigmas: tuple[float, ...] = (0.5, 1.0),  # Fig. 8: sigma = 0.5, 1.0
+    lambda_ratios: tuple[float, ...] = (0.01, 0.02, 0.04),  # Fig. 8: lambda/T0 = 0.01, 0.02, 0.04 (eq 41)
+    zeta: float = 0.02,  # Fig. 8: zeta = 2 % ("say 2 %", before eq 43)
+    tau_ratio: float = 0.01,  # Fig. 8: tau_f/T0 = 0.01 (eq 42)
+    damper_zetas: tuple[float, ...] = (0.1, 0.3),  # Fig. 8: zeta_d = 0.1, 0.3 (eq 44)
+    damper_lambda_ratio: float = 0.02,  # eq 46: the dampers' frame, as stiff as sigma = 1's at lambda/T0 = 0.02
+    damper_frame_sigma: float = 1.0,
+    ap: float = 0.5 * G,
+    Tp: float = 1.0,
+) -> dict[str, PulseSpectrum]:
+    """Fig. 8: flexible frame (eqs 38-43), symmetric Ricker (eq 29); left single inerter,
+    right ratcheted pair (eqs 52-53), both against Maxwell dampers (eq 44).
+
+    Args:
+        ratios: the values of T0/Tp, (n,) [-].
+        jobs: worker processes.
+        progress: show progress bars.
+        pair: compute the ratcheted pairs too (the right panel).
+        sigmas: sigma = M_R / m of the inerters [-].
+        lambda_ratios: the frames' lambda / T0 [-] (eq 41).
+        zeta: storey damping ratio [-].
+        tau_ratio: the frames' tau_f / T0 [-] (eq 42).
+        damper_zetas: added damping ratios zeta_d of the Maxwell dampers [-].
+        damper_lambda_ratio: lambda / T0 [-] of the inerter whose frame the dampers share (eq 46).
+        damper_frame_sigma: sigma [-] of that inerter.
+        ap: peak ground acceleration of the pulse [m/s^2] (the axes divide it out).
+        Tp: period of the pulse [s] (the axes divide it out).
+    """
+    common = dict(zeta=zeta, tau_ratio=tau_ratio)
+    families = {"bare": DesignFamily(0.0, zeta=zeta, label=f"bare storey, zeta={zeta:g}")}
+    for sigma in sigmas:
+        for lam in lambda_ratios:
             families[f"single_sigma{sigma:g}_lambda{lam:g}"] = DesignFamily(
                 sigma, lambda_ratio=lam, label=f"sigma={sigma:g}, lambda/T0={lam:g}", **common)
             if pair:
                 families[f"pair_sigma{sigma:g}_lambda{lam:g}"] = DesignFamily(
                     sigma, lambda_ratio=lam, pair=True, label=f"pair sigma={sigma:g}, lambda/T0={lam:g}", **common)
-    for zeta_d in DAMPER_ZETAS_FIG8:
+    for zeta_d in damper_zetas:
         families[f"maxwell_zeta{zeta_d:g}"] = DesignFamily(
-            model=ReducedModel.MAXWELL, zeta_d=zeta_d, lambda_ratio=0.02, frame_sigma=1.0,
-            label=f"damper zeta_d={zeta_d:g} (frame of sigma=1, lambda/T0=0.02)", **common)
-    spectra = _spectra(families, ratios, jobs, progress)
+            model=ReducedModel.MAXWELL, zeta_d=zeta_d, lambda_ratio=damper_lambda_ratio,
+            frame_sigma=damper_frame_sigma,
+            label=f"damper zeta_d={zeta_d:g} (frame of sigma={damper_frame_sigma:g}, "
+                  f"lambda/T0={damper_lambda_ratio:g})", **common)
+    spectra = _spectra(families, ratios, jobs, progress, ap, Tp)
     panels = {"Single inerter (eqs 38-43) vs Maxwell damper (eq 44)":
               {k: s for k, s in spectra.items() if not k.startswith("pair")}}
     if pair:
         panels["Ratcheted pair (eqs 52-53) vs Maxwell damper (eq 44)"] = {
             k: s for k, s in spectra.items() if not k.startswith("single")}
-    _plot_spectra(out_dir / "fig8.png", "Fig. 8: flexible frame, zeta = 0.02, tau_f/T0 = 0.01, symmetric Ricker",
-                  panels)
+    _plot_spectra(out_dir / "fig8.png",
+                  f"Fig. 8: flexible frame, zeta = {zeta:g}, tau_f/T0 = {tau_ratio:g}, symmetric Ricker", panels)
     _write_spectra_csv(out_dir / "fig8.csv", "Fig. 8 spectra (flexible frame)", spectra)
     return spectra
 
 
-def fig6_hardware(out_dir: pathlib.Path, ratios: np.ndarray, *, jobs: int = 1, progress: bool = False,
-                  sigma: float = 1.0) -> dict[str, PulseSpectrum]:
+def fig6_hardware(
+    out_dir: pathlib.Path,
+    ratios: np.ndarray,
+    *,
+    jobs: int = 1,
+    progress: bool = False,
+    sigma: float = 1.0,  # Fig. 6 right: sigma = 1
+    braking_ratio: float = DEFAULT_BRAKING_RATIO,
+    ap: float = 0.5 * G,
+    Tp: float = 1.0,
+) -> dict[str, PulseSpectrum]:
     """Fig. 6 right, the idealisation (eqs 26-27) beside the multibody ratcheted pair with
-    no generators, generators always on, and idle generators (real masses, rigid frame)."""
+    no generators, generators always on, and idle generators (real masses, rigid frame).
+
+    Args:
+        ratios: the values of T0/Tp, (n,) [-].
+        jobs: worker processes (the multibody points are computed one by one).
+        progress: show progress bars.
+        sigma: sigma = M_R / m of each chain [-].
+        braking_ratio: the generators' braking time of a free chain per T0 [-] (`inerter.design`).
+        ap: peak ground acceleration of the pulse [m/s^2].
+        Tp: period of the pulse [s].
+    """
+    hardware = dict(pair=True, engine=Engine.MUJOCO, braking_ratio=braking_ratio)
     families = {
         "idealisation": DesignFamily(sigma, pair=True, label=f"eqs 26-27, sigma={sigma:g}"),
-        "hardware_none": DesignFamily(sigma, pair=True, engine=Engine.MUJOCO,
-                                      label="multibody, no generators"),
-        "hardware_always": DesignFamily(sigma, pair=True, engine=Engine.MUJOCO, generator=GeneratorMode.ALWAYS,
-                                        label="multibody, generators always on"),
-        "hardware_idle": DesignFamily(sigma, pair=True, engine=Engine.MUJOCO, generator=GeneratorMode.IDLE,
-                                      label="multibody, idle generators"),
+        "hardware_none": DesignFamily(sigma, label="multibody, no generators", **hardware),
+        "hardware_always": DesignFamily(sigma, generator=GeneratorMode.ALWAYS, label="multibody, generators always on",
+                                        **hardware),
+        "hardware_idle": DesignFamily(sigma, generator=GeneratorMode.IDLE, label="multibody, idle generators",
+                                      **hardware),
     }
-    spectra = _spectra(families, ratios, jobs, progress)
+    spectra = _spectra(families, ratios, jobs, progress, ap, Tp)
     fig, axes = new_figure(3, 1, figsize=(7.5, 10), sharex=True)
     styles = {"idealisation": dict(color="k", lw=2.0), "hardware_none": dict(color="tab:red", ls="--"),
               "hardware_always": dict(color="tab:blue", ls="-."), "hardware_idle": dict(color="tab:green", ls=":",
@@ -200,7 +294,7 @@ def fig6_hardware(out_dir: pathlib.Path, ratios: np.ndarray, *, jobs: int = 1, p
     axes[0].legend(fontsize=8)
     axes[-1].set_xlabel("$T_0 / T_p$")
     fig.suptitle(f"Fig. 6 right, ratcheted pair (sigma = {sigma:g}): the idealisation and the hardware\n"
-                 f"symmetric Ricker; generators brake a free chain in {DEFAULT_BRAKING_RATIO:g} T0")
+                 f"symmetric Ricker; generators brake a free chain in {braking_ratio:g} T0")
     fig.tight_layout()
     save_png(fig, out_dir / "fig6_hardware.png")
     _write_spectra_csv(out_dir / "fig6_hardware.csv", "Fig. 6 right, idealisation and multibody pair", spectra)

@@ -10,7 +10,7 @@ import pathlib
 import numpy as np
 
 from inerter.io import write_table
-from inerter.paper.figures import AXES, LAMBDA_RATIOS, SIGMAS
+from inerter.paper.figures import AXES
 from inerter.spectra import PulseSpectrum
 
 __all__ = ["Finding", "Verdict", "findings", "format_findings", "write_findings"]
@@ -55,17 +55,25 @@ def _last_below(ratios: np.ndarray, mask: np.ndarray) -> str:
     return f"{ratios[stop - 1]:.2f}"
 
 
+def _values(spectra: dict[str, PulseSpectrum], prefix: str, field: str) -> list[float]:
+    """The distinct `field` of the families whose keys start with `prefix`, in their order."""
+    return list(dict.fromkeys(getattr(s.family, field) for k, s in spectra.items() if k.startswith(prefix)))
+
+
 def findings(fig6_spectra: dict[str, PulseSpectrum], *, fig8_spectra: dict[str, PulseSpectrum] | None = None) -> list[Finding]:
     """Checks the paper's findings (end of equations.md) on computed spectra.
 
     Each claim is turned into a rule stated in its row: "suppressed" means lower than the
     bare storey (same zeta) and, for accelerations, lower than every comparison damper too.
+    The sigmas and frames checked are those the spectra were computed for (`figures.fig6`,
+    `figures.fig8`); the claims that name sigma = 1 against zeta_d = 0.3 need those two.
     """
     out = []
     s = fig6_spectra
     bare = s["bare"]
     dampers = [v for k, v in s.items() if k.startswith("damper")]
-    for sigma in SIGMAS:
+    sigmas = _values(s, "single_", "sigma")
+    for sigma in sigmas:
         inerter = s[f"single_sigma{sigma:g}"]
         band = _where(bare, 1.5, np.inf)
         ratio = inerter.peak_u[band] / bare.peak_u[band]
@@ -93,7 +101,7 @@ def findings(fig6_spectra: dict[str, PulseSpectrum], *, fig8_spectra: dict[str, 
         "Fig 6: ... but its frame force is appreciably higher (> 1.2x)",
         f"F1/(m ap) {inerter[AXES[2]]:.3f} vs damper Fd/(m ap) {damper[AXES[2]]:.3f} ({ratio:.2f}x)",
         Verdict.YES if ratio > 1.2 else Verdict.NO))
-    for sigma in SIGMAS:
+    for sigma in sigmas:
         single, pair = s[f"single_sigma{sigma:g}"], s[f"pair_sigma{sigma:g}"]
         lower = pair.peak_u <= single.peak_u
         out.append(Finding(
@@ -112,21 +120,25 @@ def findings(fig6_spectra: dict[str, PulseSpectrum], *, fig8_spectra: dict[str, 
         s = fig8_spectra
         bare = s["bare"]
         band = _where(bare, 1.5, 3.0)
+        sigmas, lambdas = _values(s, "single_", "sigma"), _values(s, "single_", "lambda_ratio")
         shares = {}
-        for lam in LAMBDA_RATIOS:
+        for lam in lambdas:
             below = np.concatenate([
                 s[f"single_sigma{sigma:g}_lambda{lam:g}"].peak_total_acc[band] < bare.peak_total_acc[band]
-                for sigma in SIGMAS])
+                for sigma in sigmas])
             shares[lam] = float(np.mean(below))
             out.append(Finding(
                 f"Fig 8: lambda/T0 = {lam:g} suppresses Sa for 1.5 < T0/Tp < 3",
-                f"Sa < Sa_bare (zeta = 0.02) at {shares[lam]:.0%} of the band, sigma = 0.5 and 1",
+                f"Sa < Sa_bare (zeta = {bare.family.zeta:g}) at {shares[lam]:.0%} of the band, sigma = "
+                + " and ".join(f"{sigma:g}" for sigma in sigmas),
                 _share(below)))
-        values = [shares[lam] for lam in LAMBDA_RATIOS]
-        shrinking = values[0] >= values[1] > values[2]
+        values = [shares[lam] for lam in lambdas]
+        # the claim: stiff frames (lambda/T0 <= 0.02) suppress, the softest does not
+        shrinking = (len(values) >= 2 and all(a >= b for a, b in zip(values, values[1:-1]))
+                     and values[-2] > values[-1])
         out.append(Finding(
             "Fig 8: that suppression holds only for stiff frames (lambda/T0 <= 0.02)",
-            "share of the band suppressed at lambda/T0 = 0.01, 0.02, 0.04: "
+            "share of the band suppressed at lambda/T0 = " + ", ".join(f"{lam:g}" for lam in lambdas) + ": "
             + ", ".join(f"{v:.0%}" for v in values),
             Verdict.YES if shrinking else Verdict.NO))
     return out

@@ -22,32 +22,55 @@ from inerter.paper.findings import Finding, findings, format_findings, write_fin
 from inerter.pulsefit import SAN_FERNANDO_1971_FAULT_NORMAL_DEG, PulseFit, PulseKind, rotate
 from inerter.recording import record
 
-__all__ = ["MANIFEST", "PACOIMA", "fig4_recordings", "fig5_pacoima", "reproduce"]
-
-# The 1971 San Fernando record at Pacoima Dam (PEER RSN77): its two components and azimuths [deg].
-PACOIMA = ("RSN77_SFERN_PUL164-hor1.AT2", 164.0, "RSN77_SFERN_PUL254-hor2.AT2", 254.0)
+__all__ = ["MANIFEST", "fig4_recordings", "fig5_pacoima", "reproduce"]
 
 
-def fig4_recordings(folder: pathlib.Path) -> list[pathlib.Path]:
-    """The Fig. 4 set-ups in full mechanics (T0 = 1 s, sigma = 1, the one-sine pulse of
-    ap = 0.5 g, Tp = 0.5 s), as Rerun recordings in `folder`; their paths."""
-    motion = SinePulse(0.5 * G, 0.5)
+def fig4_recordings(folder: pathlib.Path, *, period: float = 1.0, sigma: float = 1.0, ap: float = 0.5 * G,
+                    Tp: float = 0.5, duration: float = 4.0) -> list[pathlib.Path]:
+    """The Fig. 4 set-ups in full mechanics, the single chain and the pair with idle
+    generators, as Rerun recordings in `folder`; their paths.
+
+    Args:
+        folder: where the recordings go.
+        period: storey period T0 [s] (Fig. 4: 1.0 s).
+        sigma: sigma = M_R / m of each chain [-] (Fig. 4: 1).
+        ap: amplitude of the one-sine pulse [m/s^2] (Fig. 4: 0.5 g).
+        Tp: period of the one-sine pulse [s] (Fig. 4: 0.5 s).
+        duration: simulated time [s] (Fig. 4: 4 s).
+    """
+    motion = SinePulse(ap, Tp)
     out = []
-    for name, hardware in (("fig4-single", design(1.0, 1.0, name="fig4-single")),
-                           ("fig4-pair-idle", design(1.0, 1.0, pair=True, generator="idle", name="fig4-pair-idle"))):
+    for name, hardware in (("fig4-single", design(period, sigma, name="fig4-single")),
+                           ("fig4-pair-idle", design(period, sigma, pair=True, generator="idle",
+                                                     name="fig4-pair-idle"))):
         path = pathlib.Path(folder) / f"{name}.rrd"
-        record(simulate_mujoco(hardware, motion, duration=4.0), path)
+        record(simulate_mujoco(hardware, motion, duration=duration), path)
         out.append(path)
     return out
 
 
-def fig5_pacoima(out: pathlib.Path) -> dict[str, PulseFit]:
-    """Fig. 5: Ricker wavelets fitted to the 1971 San Fernando record at Pacoima Dam, both
-    components rotated to the fault normal (the paper's Fig. 5 also fits 1992 Erzincan NS,
-    which the project does not hold)."""
+def fig5_pacoima(
+    out: pathlib.Path,
+    *,
+    # The 1971 San Fernando record at Pacoima Dam (PEER RSN77): its two components, each
+    # with the azimuth [deg] it is positive towards (Fig. 5's near-fault record).
+    components: tuple[tuple[str, float], tuple[str, float]] = (("RSN77_SFERN_PUL164-hor1.AT2", 164.0),
+                                                               ("RSN77_SFERN_PUL254-hor2.AT2", 254.0)),
+    azimuth_deg: float = SAN_FERNANDO_1971_FAULT_NORMAL_DEG,
+) -> dict[str, PulseFit]:
+    """Fig. 5: Ricker wavelets (eqs 29, 30) fitted to the 1971 San Fernando record at
+    Pacoima Dam, both components rotated to the fault normal (the paper's Fig. 5 also fits
+    1992 Erzincan NS, which the project does not hold).
+
+    Args:
+        out: the folder for fig5.png and fig5.csv.
+        components: the two horizontal components, as (file in `inerter/data`, azimuth
+            [deg clockwise from north] of its positive direction).
+        azimuth_deg: the direction the record is rotated to [deg clockwise from north].
+    """
     folder = resources.files("inerter") / "data"
-    h1, h2 = (load_at2(folder / PACOIMA[0]), load_at2(folder / PACOIMA[2]))
-    normal = rotate(h1, PACOIMA[1], h2, PACOIMA[3], SAN_FERNANDO_1971_FAULT_NORMAL_DEG)
+    (first, first_azimuth), (second, second_azimuth) = components
+    normal = rotate(load_at2(folder / first), first_azimuth, load_at2(folder / second), second_azimuth, azimuth_deg)
     return figures.fig5(out, {"Pacoima Dam fault normal (antisymmetric)": (normal, PulseKind.RICKER_ANTI),
                               "Pacoima Dam fault normal (symmetric)": (normal, PulseKind.RICKER)})
 
@@ -95,19 +118,24 @@ class _Manifest:
 
 
 def reproduce(out: pathlib.Path, *, points: int = 60, jobs: int = 2, recordings: pathlib.Path | None = None,
-              fig8: bool = True, log: Callable[[str], None] = print) -> list[Finding]:
+              fig8: bool = True, log: Callable[[str], None] = print,
+              ratio_range: tuple[float, float] = (0.1, 6.0)) -> list[Finding]:
     """Figs. 4, 5, 6 (with its multibody twin) and 8 and the findings into `out`, the Rerun
-    recordings of Fig. 4 into `recordings` (none if None), `points` values of T0/Tp in
-    0.1-6 per spectrum over `jobs` processes; `log` gets a line per file. Returns the findings.
+    recordings of Fig. 4 into `recordings` (none if None), `points` values of T0/Tp [-] in
+    `ratio_range` (the abscissa of Figs. 6 and 8: 0.1-6) per spectrum over `jobs`
+    processes, every other one for the multibody twin; `log` gets a line per file. Returns
+    the findings.
 
     `out/manifest.json` records what is complete (`complete` turns true at the end); a rerun
-    with the same `points`, `fig8` and recordings folder after an interruption redoes only
-    the steps that are missing."""
+    with the same `points`, `ratio_range`, `fig8` and recordings folder after an
+    interruption redoes only the steps that are missing."""
     out = pathlib.Path(out)
-    ratios = np.linspace(0.1, 6.0, points)
+    ratios = np.linspace(*ratio_range, points)
     start = time.perf_counter()
-    manifest = _Manifest(out, {"points": points, "fig8": fig8,
-                               "recordings": None if recordings is None else str(recordings)})
+    settings = {"points": points, "fig8": fig8, "recordings": None if recordings is None else str(recordings)}
+    if tuple(ratio_range) != (0.1, 6.0):  # the paper's range leaves the manifest as it was
+        settings["ratio_range"] = [float(x) for x in ratio_range]
+    manifest = _Manifest(out, settings)
     if manifest.steps:
         log(f"Resuming in {out}/: {', '.join(manifest.steps)} done before")
     log(f"Reproducing Makris & Kampas (2016) from the reduced models into {out}/ ...")

@@ -4,8 +4,10 @@ import pytest
 
 from inerter.constants import G
 from inerter.design import design
-from inerter.motions import SinePulse
+from inerter.motions import RickerPulse, SinePulse
+from inerter.multibody import IdleRule
 from inerter.paper.experiments import braking_approach, departure, fig8_pulse
+from inerter.spectra import _pulse
 
 
 def test_real_masses_on_a_flexible_frame_move_the_peaks():
@@ -13,14 +15,25 @@ def test_real_masses_on_a_flexible_frame_move_the_peaks():
     # frame, the response departs from the paper's massless-frame model.
     hardware = design(1.0, 1.0, zeta=0.02, lambda_ratio=0.04, tau_ratio=0.01)
     change = departure(hardware, fig8_pulse(1.0, 2.0))
+    assert set(change) == {"u", "total_acc", "frame_force"}
     assert max(abs(v) for v in change.values()) > 0.01
     rigid = departure(design(1.0, 1.0, zeta=0.02), fig8_pulse(1.0, 2.0))
     # On a rigid frame the shafts ride on the ground: their mass changes nothing.
     assert max(abs(v) for v in rigid.values()) < 1e-6
 
 
+@pytest.mark.parametrize("period, ratio", [(1.0, 2.0), (2.5, 0.5)])
+def test_fig8_pulse_is_the_ricker_of_the_fig8_spectra_at_that_period_ratio(period, ratio):
+    # eq 29, ap = 0.5 g, Tp = T0 / (T0/Tp), centred at 2 Tp: the pulse `pulse_spectra` runs
+    Tp = period / ratio
+    assert fig8_pulse(period, ratio) == RickerPulse(0.5 * G, Tp, 2.0 * Tp) == _pulse("ricker", 0.5 * G, Tp)
+    assert fig8_pulse(period, ratio, ap=0.2 * G) == RickerPulse(0.2 * G, Tp, 2.0 * Tp)
+
+
 @pytest.mark.slow
 def test_braking_approach_shrinks_as_the_idle_generators_brake_faster():
     rows = braking_approach([0.2, 0.02], {"sine": SinePulse(0.5 * G, 0.5)})
+    assert [row["braking_ratio"] for row in rows] == [0.2, 0.02]
+    assert set(rows[0]) == {"braking_ratio"} | {f"sine, {rule.value}" for rule in IdleRule}
     key = "sine, direction"
     assert rows[1][key] < rows[0][key]
