@@ -1,7 +1,7 @@
 """Shared paths, fixtures and helpers of the test suite.
 
 `pytest` runs every test, slow ones included; `pytest -m "not slow"` leaves out those that
-take more than about 20 s each (the whole `inerter paper`, long DOP853 checks).
+take more than about 5 s each on a quiet 2-core machine (the whole `inerter paper`, long DOP853 checks).
 """
 
 from __future__ import annotations
