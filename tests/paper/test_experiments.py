@@ -37,3 +37,20 @@ def test_braking_approach_shrinks_as_the_idle_generators_brake_faster():
     assert set(rows[0]) == {"braking_ratio"} | {f"sine, {rule.value}" for rule in IdleRule}
     key = "sine, direction"
     assert rows[1][key] < rows[0][key]
+
+
+def test_the_departure_grows_with_the_frames_flexibility_at_every_pulse():
+    # Stiffer frames carry the shafts' masses with less motion of their own: the departure
+    # from the massless frame grows with lambda/T0 (the `inerter departure` table).
+    from inerter.paper.experiments import departure_table
+
+    rows = departure_table([2.0], lambda_ratios=(0.01, 0.04))
+    assert [r["lambda_ratio"] for r in rows] == [0.01, 0.04]
+    assert abs(rows[1]["total_acc"]) > 3 * abs(rows[0]["total_acc"]) > 0.0
+
+
+def test_the_braking_pulses_are_the_papers_fig4_and_fig6_pulses():
+    from inerter.paper.experiments import braking_motions
+
+    motions = list(braking_motions().values())
+    assert motions == [SinePulse(0.5 * G, 0.5), RickerPulse(0.5 * G, 0.5, 1.0)]

@@ -11,11 +11,11 @@ from inerter.crosscheck import CHANNELS, _channels
 from inerter.design import design
 from inerter.hardware import Hardware
 from inerter.mjcf import Idealisation, choose_settings
-from inerter.motions import GroundMotion, RickerPulse
+from inerter.motions import GroundMotion, RickerPulse, SinePulse
 from inerter.multibody import IdleRule, simulate_mujoco
 from inerter.reduced import simulate_reduced
 
-__all__ = ["braking_approach", "departure", "fig8_pulse"]
+__all__ = ["braking_approach", "braking_motions", "departure", "departure_table", "fig8_pulse"]
 
 
 def departure(hardware: Hardware, motion: GroundMotion) -> dict[str, float]:
@@ -26,6 +26,27 @@ def departure(hardware: Hardware, motion: GroundMotion) -> dict[str, float]:
     real = simulate_mujoco(hardware, motion, settings=settings, idealisation=Idealisation.HARDWARE)
     a, b = _channels(real), _channels(paper)
     return {k: float(np.max(np.abs(a[k])) / np.max(np.abs(b[k])) - 1.0) for k in CHANNELS}
+
+
+def departure_table(ratios, *, lambda_ratios=(0.01, 0.02, 0.04), period: float = 1.0, sigma: float = 1.0,
+                    zeta: float = 0.02, tau_ratio: float = 0.01) -> list[dict[str, float]]:
+    """`departure` of the Fig. 8 set-up (T0 = `period` [s], `sigma`, storey `zeta`, frames of
+    lambda/T0 in `lambda_ratios` and tau_f/T0 = `tau_ratio`; the paper: 1 s, 1, 0.02, 0.01)
+    under the Fig. 8 pulse at each T0/Tp in `ratios`: rows of {"lambda_ratio", "ratio",
+    "u", "total_acc", "frame_force"} (the departures, fractions)."""
+    rows = []
+    for lam in lambda_ratios:
+        hardware = design(period, sigma, zeta=zeta, lambda_ratio=lam, tau_ratio=tau_ratio)
+        for ratio in ratios:
+            rows.append({"lambda_ratio": float(lam), "ratio": float(ratio),
+                         **departure(hardware, fig8_pulse(period, ratio))})
+    return rows
+
+
+def braking_motions(*, ap: float = 0.5 * G, Tp: float = 0.5) -> dict[str, GroundMotion]:
+    """The pulses of `inerter braking`: Fig. 4 right's one-sine and Fig. 6 right's Ricker at
+    T0/Tp = 2 for T0 = 1 s (amplitude `ap` [m/s^2], period `Tp` [s]; the paper: 0.5 g, 0.5 s)."""
+    return {"Fig. 4 right (one-sine)": SinePulse(ap, Tp), "Fig. 6 right, T0/Tp = 2": RickerPulse(ap, Tp, 2.0 * Tp)}
 
 
 def fig8_pulse(period: float, ratio: float, *, ap: float = 0.5 * G) -> RickerPulse:
