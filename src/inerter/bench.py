@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import functools
 import time
 
 import mujoco
@@ -190,7 +191,8 @@ def spectra_benchmark(*, repeats: int = 5, dop853_periods: int = 3):
         for design_label, spec in SPECTRUM_DESIGNS.items():
             family = parse_design(spec, zeta=0.05)
             yield measured(f"inerter: {design_label}",
-                           time_tool(response_spectrum, record, periods, [family], repeats=repeats))
+                           time_tool(functools.partial(response_spectrum, designs=[family]), record, periods,
+                                     repeats=repeats))
         bare = parse_design("bare", zeta=0.05)
         if record.npts < 20_000:
             few = periods[:: max(1, len(periods) // dop853_periods)][:dop853_periods]
