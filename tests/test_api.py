@@ -76,9 +76,9 @@ DATA_FLOW = [
     "errors", "constants", "hardware", "io", "gearing", "design", "motions", "layout",  # descriptions
     "response",  # the one result type
     "exact", "reduced", "mjcf", "multibody", "engines", "models",  # engines
-    "crosscheck", "loads", "spectra", "plots", "pulsefit", "geometry", "meshing", "recording", "sweep",  # analyses
+    "crosscheck", "loads", "clutch_trial", "spectra", "plots", "pulsefit", "geometry", "meshing", "recording", "sweep",  # analyses
     "paper", "paper.figures", "paper.findings", "paper.experiments", "paper.reproduce",  # the paper
-    "bench_tools", "bench", "cli",  # tools
+    "bench_tools", "bench", "doctables", "cli",  # tools (doctables times with bench)
 ]
 
 

@@ -51,8 +51,8 @@ def test_the_raw_rollout_steps_the_engines_states_unless_the_engine_switches(lab
     n = 2000
     engine = body.step(motion, n)
     raw, _ = rollout.rollout(body.model, mujoco.MjData(body.model), body.initial_state(), body.controls(motion, n)[None])
-    switched = bool(body.idle_generators or body.ratchets)
-    assert switched == ("idle generators" in label)
+    switched = bool(body.idle_generators or body.ratchets or body.locks)
+    assert switched == ("switched" in label)
     assert (engine.tobytes() == raw[0].tobytes()) is not switched
 
 

@@ -395,7 +395,11 @@ def test_build_of_a_ratcheted_pair_writes_two_clutches(tmp_path, capsys):
     status, stdout, err = run(capsys, "build", path, "-o", out)
     assert status == 0, err
     model = mujoco.MjModel.from_xml_path(str(out))
-    assert [model.actuator(i).name for i in range(model.nu)] == ["shaker", "front_clutch", "back_clutch"]
+    assert [model.actuator(i).name for i in range(model.nu)] == ["shaker"]
+    # the clutches are joint equalities (locks), after every mesh; the engine switches them
+    names = [model.equality(i).name for i in range(model.neq)]
+    assert names[-2:] == ["front_clutch", "back_clutch"]
+    assert all(model.eq_type[model.equality(n).id] == mujoco.mjtEq.mjEQ_JOINT for n in names[-2:])
 
 
 def test_verify_prints_differences_at_dt_and_half_dt(designed, capsys):

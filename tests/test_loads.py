@@ -17,7 +17,7 @@ from inerter.io import read_table
 from inerter.hardware import ClutchKind, GearMaterial, Hardware
 from inerter.io import load_hardware
 from inerter.loads import compute_loads, simulate_loads
-from inerter.mjcf import GearMesh, Idealisation, choose_settings, mesh_modes
+from inerter.mjcf import ClutchModel, GearMesh, Idealisation, choose_settings, mesh_modes
 from inerter.motions import RickerPulse, SinePulse
 from inerter.multibody import Multibody
 from inerter.reduced import simulate_reduced
@@ -336,16 +336,26 @@ def test_refined_loads_settle_below_the_tolerance_and_report_each_peaks_change_f
         assert error == pytest.approx(abs(fine - coarse) / abs(fine), rel=1e-12, abs=1e-15), key
 
 
-def test_the_reported_error_of_a_refined_peak_bounds_its_distance_from_a_run_at_a_quarter_of_the_step():
-    # The clutches' slip makes the peaks first order in h: p(h) = p + c h, so the change
-    # from 2h to h (the error reported) is the error of p(h), and a run at h/4 lies within
-    # it (3/4 of it for an exactly first-order peak).
+@pytest.mark.parametrize("clutch", list(ClutchModel), ids=lambda c: c.value)
+def test_the_reported_error_of_a_refined_peak_bounds_its_distance_from_a_run_at_a_quarter_of_the_step(clutch):
+    # The viscous clutches' slip makes the peaks first order in h: p(h) = p + c h, so the
+    # change from 2h to h (the error reported) is the error of p(h), and a run at h/4 lies
+    # within it (3/4 of it for an exactly first-order peak). With the locks every change is
+    # below 1e-3, but what is left is the timing of the switches (engagements decided at
+    # step ends: O(h), its coefficient depending on where the event falls in a step), so
+    # the change need not bound the distance (front chain: 7.9e-4 reported, 2.0e-3 from
+    # h/4, measured); every peak is still within the tolerance of the run at h/4.
     hardware = load_hardware(PAIR)
-    loads = simulate_loads(hardware, RICKER, duration=1.5, tolerance=0.01)
+    settings = choose_settings(hardware, max_step=RICKER.max_step, clutch=clutch)
+    loads = simulate_loads(hardware, RICKER, duration=1.5, tolerance=0.01, settings=settings)
     h = loads.timesteps[-1]
-    settings = choose_settings(hardware, max_step=RICKER.max_step)
     finer = simulate_loads(hardware, RICKER, duration=1.5, dt=float(loads.response.t[1] - loads.response.t[0]),
                            tolerance=None, settings=dataclasses.replace(settings, timestep=h / 4, solref=(h / 2, 1.0)))
+    if clutch is ClutchModel.LOCK:
+        assert max(loads.errors.values()) < 1e-3
+        for key, value in loads.peak_values().items():
+            assert abs(value - finer.peak_values()[key]) < 0.01 * abs(finer.peak_values()[key]), key
+        return
     checked = 0
     for key, error in loads.errors.items():
         if error > 1e-3:  # the peaks that moved measurably

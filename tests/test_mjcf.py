@@ -3,6 +3,8 @@ field, and the solver settings chosen from the hardware's fastest dynamics."""
 
 from __future__ import annotations
 
+import dataclasses
+
 import mujoco
 import numpy as np
 import pytest
@@ -10,7 +12,7 @@ import pytest
 from inerter.design import design
 from inerter.errors import InputError
 from inerter.hardware import FrameKind
-from inerter.mjcf import GearMesh, Idealisation, Integrator, SolverSettings, build_spec, choose_settings
+from inerter.mjcf import ClutchModel, GearMesh, Idealisation, Integrator, SolverSettings, build_spec, choose_settings
 
 HARDWARE = {
     "single": design(1.0, 1.0, stages=3),
@@ -45,7 +47,9 @@ def test_step_resolves_the_storey_period_with_2000_steps_and_the_frame_with_20()
     assert choose_settings(rigid).timestep == pytest.approx(rigid.T0 / 2000)
     assert flexible.frame.kind is FrameKind.FLEXIBLE
     assert choose_settings(flexible).timestep == pytest.approx(min(flexible.T0 / 2000, flexible.lambda_ / 20))
-    assert choose_settings(HARDWARE["flexible-pair"]).timestep == pytest.approx(HARDWARE["flexible-pair"].lambda_ / 80)
+    pair = HARDWARE["flexible-pair"]
+    assert choose_settings(pair).timestep == pytest.approx(min(pair.T0 / 2000, pair.lambda_ / 20))  # clutch locks
+    assert choose_settings(pair, clutch=ClutchModel.VISCOUS).timestep == pytest.approx(pair.lambda_ / 80)
     assert choose_settings(rigid, max_step=1e-3).timestep == pytest.approx(2e-4)  # a record's step / 5
     assert choose_settings(rigid).integrator is Integrator.RK4
 
@@ -62,11 +66,14 @@ def test_a_one_way_clutch_on_a_massless_flexible_frame_is_refused():
         build_spec(hardware, choose_settings(hardware), idealisation=Idealisation.PAPER)
 
 
-def test_one_way_clutches_on_a_flexible_frame_need_a_step_of_lambda_over_80_to_follow_eqs_52_53():
-    # choose_settings' rule "80 under one-way clutches": the clutch slips while it drives by
-    # an amount that falls with the step, and at the frame's own lambda / 20 the braked pair
-    # on the flexible frame is off eqs 52-53 by 3.4e-2 of the peak (measured; 1.1e-2 at
-    # lambda / 80, where the slip is 2.4e-2 of the pinion's speed against 8.9e-2).
+@pytest.mark.parametrize("clutch", list(ClutchModel), ids=lambda c: c.value)
+def test_one_way_clutches_on_a_flexible_frame_need_lambda_over_80_only_when_viscous(clutch):
+    # choose_settings' rule "80 under viscous one-way clutches": the viscous sprag slips
+    # while it drives by an amount that falls with the step, and at the frame's own
+    # lambda / 20 the braked pair on the flexible frame is off eqs 52-53 by 3.4e-2 of the
+    # peak (measured; 1.1e-2 at lambda / 80, where the slip is 2.4e-2 of the pinion's speed
+    # against 8.9e-2). The locks slip only by their softness (3e-5 at lambda / 20): 8.1e-3
+    # off at both steps, the real masses' departure.
     from inerter.constants import G
     from inerter.motions import RickerPulse
     from inerter.multibody import simulate_mujoco
@@ -74,14 +81,32 @@ def test_one_way_clutches_on_a_flexible_frame_need_a_step_of_lambda_over_80_to_f
 
     motion = RickerPulse(0.5 * G, 0.5, 1.0)
     hardware = design(1.0, 1.0, zeta=0.02, pair=True, generator="idle", lambda_ratio=0.02, tau_ratio=0.01)
-    assert choose_settings(hardware, max_step=motion.max_step).timestep == pytest.approx(hardware.lambda_ / 80)
     eqs_52_53 = simulate_reduced(hardware, motion, duration=3.0, dt=5e-3)
     error, slip = {}, {}
     for steps in (20, 80):
-        settings = SolverSettings(timestep=hardware.lambda_ / steps, integrator=Integrator.RK4)
+        settings = SolverSettings(timestep=hardware.lambda_ / steps, integrator=Integrator.RK4, clutch=clutch)
         r = simulate_mujoco(hardware, motion, duration=3.0, dt=5e-3, settings=settings)
         error[steps] = float(np.max(np.abs(r.u - eqs_52_53.u)) / np.max(np.abs(eqs_52_53.u)))
         slip[steps] = max(float(np.max(np.abs(r[f"{c.name}_pinion_omega"] - r[f"{c.name}_omega1"])[
-            r[f"{c.name}_clutch_torque"] > 0.0])) for c in hardware.chains) / float(np.max(np.abs(r["front_pinion_omega"])))
-    assert error[20] > 2e-2 > error[80]  # 2e-2: what tests/test_multibody.py allows at the chosen step
-    assert slip[80] < 0.35 * slip[20]  # about proportional to the step
+            r[f"{c.name}_engaged"] > 0.5])) for c in hardware.chains) / float(np.max(np.abs(r["front_pinion_omega"])))
+    if clutch is ClutchModel.VISCOUS:
+        assert error[20] > 2e-2 > error[80]  # 2e-2: what tests/test_multibody.py allows at the chosen step
+        assert slip[80] < 0.35 * slip[20]  # about proportional to the step
+    else:
+        assert error[20] < 2e-2 and abs(error[20] - error[80]) < 1e-3 * error[80]
+        assert slip[20] < 1e-4
+
+
+def test_a_clutch_lock_is_the_last_equality_and_names_its_field():
+    hardware = HARDWARE["pair-idle"]
+    model = build_spec(hardware, choose_settings(hardware)).compile()
+    names = [model.equality(i).name for i in range(model.neq)]
+    assert names[-2:] == ["front_clutch", "back_clutch"] and model.nu == 1  # no clutch actuators
+    assert all(model.eq_active0) and model.eq_type[-1] == mujoco.mjtEq.mjEQ_JOINT
+    spec = build_spec(hardware, choose_settings(hardware))
+    assert "front" in spec.equality("front_clutch").info and "clutch" in spec.equality("front_clutch").info
+    viscous = build_spec(hardware, choose_settings(hardware, clutch=ClutchModel.VISCOUS)).compile()
+    assert viscous.neq == model.neq - 2 and viscous.nu == 3
+    ratchets = dataclasses.replace(hardware, chains=tuple(dataclasses.replace(c, ratchet_teeth=24)
+                                                          for c in hardware.chains))
+    assert build_spec(ratchets, choose_settings(ratchets)).compile().nu == 3  # ratchets stay viscous

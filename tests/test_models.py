@@ -200,6 +200,8 @@ def test_load_model_is_the_engine_of_the_folders_hardware_with_its_switching(fol
     idle = [c for c in hardware.chains if c.generator is GeneratorMode.IDLE]
     assert len(body.idle_generators) == len(idle)
     assert len(body.ratchets) == sum(c.ratchet_teeth is not None for c in hardware.chains)
+    one_way = [c for c in hardware.chains if c.clutch.value == "one-way" and c.ratchet_teeth is None]
+    assert [body.model.equality(lock.equality).name for lock in body.locks] == [f"{c.name}_clutch" for c in one_way]
     assert body.model.opt.timestep == choose_settings(hardware).timestep
     short = RickerPulse(0.3 * G, 0.1, 0.2)  # max_step / 5 = 1e-4 s, below every default step
     assert load_model(folder, max_step=short.max_step).model.opt.timestep == pytest.approx(short.max_step / 5.0)
@@ -219,7 +221,8 @@ def test_a_run_from_load_model_equals_simulate_mujoco(folder):
 @pytest.mark.parametrize("folder", FOLDERS, ids=[p.name for p in FOLDERS])
 def test_the_xml_alone_lacks_exactly_the_switching(folder):
     """Stepped without the engine, the XML gives the engine's storey displacement to its 6
-    digits where nothing is switched, and a different one where idle generators are."""
+    digits where nothing is switched, and a different one where idle generators, pawls or
+    clutch locks are."""
     body = load_model(folder)
     n = int(round(2.0 / body.model.opt.timestep))
     u = 1 + body.qpos("u")
@@ -231,7 +234,7 @@ def test_the_xml_alone_lacks_exactly_the_switching(folder):
     mujoco.mj_getState(xml, data, start, _STATE)
     alone = rollout.rollout(xml, data, start, body.controls(RICKER, n)[None])[0][0][:, u]
     misfit = np.max(np.abs(alone - engine)) / np.max(np.abs(engine))
-    if body.idle_generators or body.ratchets:
+    if body.idle_generators or body.ratchets or body.locks:
         assert misfit > 0.1
     else:
         assert misfit < 1e-4

@@ -15,7 +15,7 @@ from inerter.constants import G
 from inerter.design import design
 from inerter.errors import InputError, NumericalError
 from inerter.io import load_hardware
-from inerter.mjcf import GearMesh, Idealisation, Integrator, SolverSettings, build_spec, choose_settings
+from inerter.mjcf import ClutchModel, GearMesh, Idealisation, Integrator, SolverSettings, build_spec, choose_settings
 from inerter.motions import RickerPulse, SinePulse
 from inerter.multibody import Multibody, measured_sigma, simulate_mujoco
 
@@ -112,9 +112,10 @@ from inerter.reduced import simulate_reduced  # noqa: E402
 FIG4 = SinePulse(0.5 * G, 0.5)
 
 
-def _pair_run(generator="idle", braking_ratio=0.05, motion=FIG4, rule=IdleRule.DIRECTION, duration=4.0, **kwargs):
+def _pair_run(generator="idle", braking_ratio=0.05, motion=FIG4, rule=IdleRule.DIRECTION, duration=4.0,
+              clutch=ClutchModel.LOCK, **kwargs):
     hardware = design(1.0, 1.0, pair=True, generator=generator, braking_ratio=braking_ratio, **kwargs)
-    settings = choose_settings(hardware, max_step=motion.max_step)
+    settings = choose_settings(hardware, max_step=motion.max_step, clutch=clutch)
     dt = settings.timestep * 4
     return hardware, simulate_mujoco(hardware, motion, duration=duration, dt=dt, idealisation=Idealisation.PAPER,
                                      idle_rule=rule, settings=settings)
@@ -127,7 +128,7 @@ def _slip(hardware, r, chain):
 
 
 def test_clutch_never_transmits_torque_in_its_free_sense():
-    hardware, r = _pair_run(generator="none")
+    hardware, r = _pair_run(generator="none", clutch=ClutchModel.VISCOUS)
     for chain in hardware.chains:
         torque = r[f"{chain.name}_clutch_torque"]
         slip = _slip(hardware, r, chain)
@@ -136,11 +137,83 @@ def test_clutch_never_transmits_torque_in_its_free_sense():
         assert np.max(torque) > 1e4  # and it does drive the chain when locked
 
 
+def test_the_clutch_lock_transmits_no_negative_torque_and_none_while_free():
+    hardware, r = _pair_run()  # the braked pair, locks (the default)
+    for chain in hardware.chains:
+        torque = r[f"{chain.name}_clutch_torque"]
+        locked = r[f"{chain.name}_engaged"] > 0.5
+        assert np.min(torque) >= 0.0  # at the samples: released where it would turn negative
+        assert np.all(torque[~locked] == 0.0)
+        assert np.max(torque) > 1e4 and 0.05 < locked.mean() < 0.95  # it drives the chain, part of the time
+
+
+def test_a_locked_clutch_slips_only_by_the_constraints_softness():
+    # While locked the pinion and gearwheel 1 turn together to 1e-4 of the pinion's peak
+    # speed (5e-6 measured; the viscous sprag slips 1.3e-2 at the same step), and the
+    # relative angle holds where the lock was seated to 1e-6 rad.
+    hardware, r = _pair_run()
+    scale = np.max(np.abs(r["front_pinion_omega"]))
+    for chain in hardware.chains:
+        locked = r[f"{chain.name}_engaged"] > 0.5
+        assert np.max(np.abs(_slip(hardware, r, chain)[locked])) < 1e-4 * scale
+    viscous = _pair_run(clutch=ClutchModel.VISCOUS)[1]
+    locked = viscous["front_clutch_torque"] > 0.0
+    assert np.max(np.abs(_slip(hardware, viscous, hardware.chains[0])[locked])) > 1e-3 * scale
+
+
+def _stretches(mask: np.ndarray) -> list[tuple[int, int]]:
+    edges = np.flatnonzero(np.diff(np.r_[0, mask.astype(int), 0]))
+    return list(zip(edges[::2], edges[1::2]))
+
+
+def test_each_engagement_seats_the_lock_where_the_shafts_are():
+    hardware = design(1.0, 1.0, pair=True, generator="idle")
+    body = Multibody.build(hardware, choose_settings(hardware, max_step=FIG4.max_step), Idealisation.HARDWARE)
+    states, switching = body.step_with_harvest(FIG4, int(round(2.5 / body.model.opt.timestep)))
+    full = np.vstack([body.initial_state()[None], states])
+    stretches = 0
+    for i, lock in enumerate(body.locks):
+        c = full[:, 1 + lock.pinion_qpos] - full[:, 1 + lock.gear_qpos]
+        on = switching.locks_on[:, i]
+        seats = []
+        for start, stop in _stretches(on):
+            offset = switching.lock_offsets[start:stop, i]
+            assert np.ptp(offset) == 0.0  # one seat per engagement
+            assert abs(offset[0] - c[start]) < 1e-12  # where the shafts were when it locked
+            assert np.max(np.abs(c[start:stop] - offset[0])) < 1e-6  # and the relative angle holds there
+            seats.append(float(offset[0]))
+        # the chain overran between engagements (by 0.4 rad and more here), so each lock was
+        # seated at a new angle: a lock that kept its first offset would pull the shafts back
+        assert np.all(np.abs(np.diff(seats[1:])) > 1e-2)
+        stretches += len(seats)
+        assert np.all(switching.impact_losses[~on, i] == 0.0)  # losses only where a lock engaged
+    assert stretches >= 4
+    assert np.all(switching.impact_losses >= 0.0) and np.sum(switching.impact_losses) > 0.0
+
+
+def test_the_braked_three_stage_pairs_first_mesh_load_is_converged_at_the_default_step_with_locks():
+    # The braked three-stage pair on its flexible frame (the loads' example): the peak
+    # tooth force of each first mesh changes by less than 1e-3 from h0 to h0 / 2 with the
+    # clutch locks (1e-4 measured), where the viscous sprag's changes by 1 % (first order).
+    hardware = design(1.0, 1.0, stages=3, zeta=0.02, lambda_ratio=0.02, tau_ratio=0.01, pair=True, generator="idle")
+    motion = RickerPulse(0.5 * G, 1.0, 2.0)
+    changes = {}
+    for clutch in ClutchModel:
+        settings = choose_settings(hardware, max_step=motion.max_step, clutch=clutch)
+        peaks = []
+        for s in (settings, settings.halved()):
+            r = simulate_mujoco(hardware, motion, duration=3.0, dt=20 * settings.timestep, settings=s)
+            peaks.append(np.array([np.max(np.abs(r[f"{c.name}_mesh1_force"])) for c in hardware.chains]))
+        changes[clutch] = np.max(np.abs(peaks[1] / peaks[0] - 1.0))
+    assert changes[ClutchModel.LOCK] < 1e-3
+    assert changes[ClutchModel.VISCOUS] > 5e-3
+
+
 def test_clutch_slip_while_driving_vanishes_as_the_timestep_shrinks():
     slips = []
     for halvings in (0, 1):
         hardware = design(1.0, 1.0, pair=True)
-        settings = choose_settings(hardware, max_step=FIG4.max_step)
+        settings = choose_settings(hardware, max_step=FIG4.max_step, clutch=ClutchModel.VISCOUS)
         for _ in range(halvings):
             settings = settings.halved()
         r = simulate_mujoco(hardware, FIG4, duration=0.5, dt=2e-3, settings=settings, idealisation=Idealisation.PAPER)
@@ -221,12 +294,28 @@ def test_idle_braking_switched_by_direction_approaches_eqs_26_27_as_braking_grow
 
 
 @pytest.mark.slow
-def test_idle_braking_switched_by_clutch_state_departs_more_as_braking_grows():
-    # A finding: braking whenever the clutch is free catches the chain released at
-    # u'' = 0 at once, and chain and brake then ride the decelerating storey as a damper.
-    errors = {ratio: _u_difference(*_pair_run(braking_ratio=ratio, rule=IdleRule.CLUTCH_FREE), FIG4)
+def test_idle_braking_switched_by_clutch_state_departs_more_as_braking_grows_with_the_viscous_sprag():
+    # A finding of the viscous sprag: braking whenever the clutch is free catches the chain
+    # released at u'' = 0 at once, and the sprag, chattering about release, passes the
+    # brake's torque to the storey through its slip: chain and brake ride it as a damper.
+    errors = {ratio: _u_difference(*_pair_run(braking_ratio=ratio, rule=IdleRule.CLUTCH_FREE,
+                                              clutch=ClutchModel.VISCOUS), FIG4)
               for ratio in (0.05, 0.01)}
     assert errors[0.01] > errors[0.05] > 0.02
+
+
+def test_idle_braking_switched_by_clutch_state_slides_at_zero_clutch_torque_with_locks():
+    # With locks the chain braked below the pinion's speed slides on the edge of release:
+    # its brake takes the share of its damping that leaves the lock no torque, so the
+    # storey moves as if the chain were free and the pair approaches eqs 26-27 as braking
+    # grows (1.4e-2 at tau_g = 0.01 T0 measured, where the viscous sprag is off by 0.6).
+    hardware, r = _pair_run(braking_ratio=0.01, rule=IdleRule.CLUTCH_FREE)
+    assert _u_difference(hardware, r, FIG4) < 2e-2
+    on = r["front_generator_on"] > 0.5
+    power = r["front_generator_power"]
+    locked = r["front_engaged"] > 0.5
+    assert np.any(locked & on & (power > 0.0))  # the brake holds a locked chain: the sliding
+    assert np.max(r["front_clutch_torque"][locked & on]) < 1e-6 * np.max(r["front_clutch_torque"])
 
 
 def test_unbraked_pair_locks_once_and_then_rings():
@@ -317,20 +406,26 @@ def test_one_way_clutch_on_a_massless_flexible_frame_is_refused():
         build_spec(hardware, choose_settings(hardware), idealisation=Idealisation.PAPER)
 
 
-def test_flexible_pair_with_real_masses_converges_to_eqs_52_53_as_the_step_shrinks():
+@pytest.mark.parametrize("clutch", list(ClutchModel), ids=lambda c: c.value)
+def test_flexible_pair_with_real_masses_follows_eqs_52_53_as_the_step_shrinks(clutch):
     # The hardware (shafts' real masses on the frame, idle generators) approaches the literal
-    # reading of eqs 52-53 (restart from a relaxed frame), not eqs 26-27.
+    # reading of eqs 52-53 (restart from a relaxed frame), not eqs 26-27. The viscous sprag
+    # approaches it as its slip falls with the step; the locks are there at the default
+    # step, off by the real masses' 8.1e-3 (measured; the sprag's limit too).
     motion = RickerPulse(0.5 * G, 0.5, 1.0)
     hardware = design(1.0, 1.0, zeta=0.02, pair=True, generator="idle", lambda_ratio=0.02, tau_ratio=0.01)
     flexible = simulate_reduced(hardware, motion, duration=3.0, dt=5e-3)
     rigid = simulate_reduced(design(1.0, 1.0, zeta=0.02, pair=True), motion, duration=3.0, dt=5e-3)
-    settings = choose_settings(hardware, max_step=motion.max_step)
+    settings = choose_settings(hardware, max_step=motion.max_step, clutch=clutch)
     errors = []
     for s in (settings, settings.halved()):
         r = simulate_mujoco(hardware, motion, duration=3.0, dt=5e-3, settings=s)
         n = min(len(r.t), len(flexible.t))
         errors.append(np.max(np.abs(r.u[:n] - flexible.u[:n])) / np.max(np.abs(flexible.u)))
-    assert errors[1] < 0.8 * errors[0]
+    if clutch is ClutchModel.VISCOUS:
+        assert errors[1] < 0.8 * errors[0]
+    else:
+        assert abs(errors[1] - errors[0]) < 1e-2 * errors[0]  # converged in the step
     assert errors[0] < 2e-2
     to_rigid = np.max(np.abs(r.u[:n] - rigid.u[:n])) / np.max(np.abs(rigid.u))
     assert to_rigid > 2 * errors[1]
@@ -344,8 +439,10 @@ def _with_teeth(hardware, teeth):
 
 
 def test_ratchet_with_fine_teeth_converges_to_the_sprag():
+    # a ratchet is a viscous clutch with a pawl: against the viscous sprag at the same step
     hardware = design(1.0, 1.0, pair=True, generator="idle")
-    sprag = simulate_mujoco(hardware, FIG4, duration=3.0, idealisation=Idealisation.PAPER)
+    viscous = choose_settings(hardware, max_step=FIG4.max_step, clutch=ClutchModel.VISCOUS)
+    sprag = simulate_mujoco(hardware, FIG4, duration=3.0, idealisation=Idealisation.PAPER, settings=viscous)
     differences = []
     for teeth in (1000, 100_000):
         r = simulate_mujoco(_with_teeth(hardware, teeth), FIG4, duration=3.0, idealisation=Idealisation.PAPER)
@@ -396,14 +493,15 @@ def _same_bytes(a, b):
     return all(x.name == y.name and x.values.tobytes() == y.values.tobytes() for x, y in zip(a.channels, b.channels))
 
 
-def test_two_runs_of_one_model_in_threads_give_the_bytes_of_the_runs_one_after_the_other():
+@pytest.mark.parametrize("switched", ["ratchets", "locks"])
+def test_two_runs_of_one_model_in_threads_give_the_bytes_of_the_runs_one_after_the_other(switched):
     import concurrent.futures
 
-    hardware = _switched_pair()
+    hardware = _switched_pair() if switched == "ratchets" else design(1.0, 1.0, pair=True, generator="idle")
     body = Multibody.build(hardware, choose_settings(hardware), Idealisation.HARDWARE)
-    assert body.idle_generators and body.ratchets
+    assert body.idle_generators and (body.ratchets if switched == "ratchets" else body.locks)
     motions = (RickerPulse(0.5 * G, 0.5, 0.8), SinePulse(0.3 * G, 0.4))
-    pristine = (body.model.dof_damping.copy(), body.model.actuator_biasprm.copy())
+    pristine = (body.model.dof_damping.copy(), body.model.actuator_biasprm.copy(), body.model.eq_data.copy())
     serial = [body.simulate(m, duration=2.0) for m in motions]
     with concurrent.futures.ThreadPoolExecutor(2) as pool:
         threaded = list(pool.map(lambda m: body.simulate(m, duration=2.0), motions))
@@ -411,6 +509,7 @@ def test_two_runs_of_one_model_in_threads_give_the_bytes_of_the_runs_one_after_t
     # the compiled model is never switched: every run switched a copy of its own
     assert np.array_equal(body.model.dof_damping, pristine[0])
     assert np.array_equal(body.model.actuator_biasprm, pristine[1])
+    assert np.array_equal(body.model.eq_data, pristine[2])  # the locks' offsets, rewritten in a copy
 
 
 def test_two_runs_in_processes_give_the_bytes_of_the_runs_one_after_the_other():

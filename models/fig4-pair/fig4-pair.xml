@@ -71,11 +71,11 @@
     <joint name="front_mesh2" joint1="front_theta2" joint2="front_theta1" polycoef="0 -3.8 0 0 0" solref="0.001" solimp="0.9999 0.9999"/>
     <joint name="back_mesh1" joint1="back_pinion" joint2="u" polycoef="0 3.125 0 0 0" solref="0.001" solimp="0.9999 0.9999"/>
     <joint name="back_mesh2" joint1="back_theta2" joint2="back_theta1" polycoef="0 -3.8 0 0 0" solref="0.001" solimp="0.9999 0.9999"/>
+    <joint name="front_clutch" joint1="front_pinion" joint2="front_theta1" solref="0.001" solimp="0.9999 0.9999"/>
+    <joint name="back_clutch" joint1="back_pinion" joint2="back_theta1" solref="0.001" solimp="0.9999 0.9999"/>
   </equality>
 
   <actuator>
     <general name="shaker" joint="base" ctrllimited="false" gear="1.12178e+11"/>
-    <general name="front_clutch" tendon="front_clutch" ctrllimited="false" forcelimited="true" forcerange="-1e+30 0" biastype="affine" gainprm="0" biasprm="0 0 -1.02398e+07"/>
-    <general name="back_clutch" tendon="back_clutch" ctrllimited="false" forcelimited="true" forcerange="0 1e+30" biastype="affine" gainprm="0" biasprm="0 0 -1.02398e+07"/>
   </actuator>
 </mujoco>

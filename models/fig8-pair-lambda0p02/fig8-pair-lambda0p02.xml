@@ -2,11 +2,11 @@
 <mujoco model="fig8-pair-lambda0p02">
   <compiler angle="radian" inertiafromgeom="false"/>
 
-  <option timestep="0.00025" tolerance="1e-12" gravity="0 0 0" integrator="RK4" iterations="200" ls_iterations="100"/>
+  <option timestep="0.0005" tolerance="1e-12" gravity="0 0 0" integrator="RK4" iterations="200" ls_iterations="100"/>
 
   <worldbody>
     <body name="base">
-      <inertial pos="0 0 0" mass="1.12193e+11" diaginertia="1.12193e+11 1.12193e+11 1.12193e+11"/>
+      <inertial pos="0 0 0" mass="1.1224e+11" diaginertia="1.1224e+11 1.1224e+11 1.1224e+11"/>
       <joint name="base" type="slide" axis="1 0 0"/>
       <geom name="ground" size="2 1 0.05" pos="0 0 -0.05" type="box" contype="0" conaffinity="0"/>
       <body name="storey" pos="0 0 2.5">
@@ -17,7 +17,7 @@
         <geom name="back_rack" size="1.2 0.16 0.032" pos="0 0.64 -0.232" type="box" contype="0" conaffinity="0" rgba="0.6 0.5 0.3 1"/>
       </body>
       <body name="frame" pos="0 0 0.5">
-        <inertial pos="0 0 0" mass="15.625" diaginertia="15.625 15.625 15.625"/>
+        <inertial pos="0 0 0" mass="62.5" diaginertia="62.5 62.5 62.5"/>
         <joint name="uf" type="slide" stiffness="2.5e+08" damping="2.5e+06" axis="1 0 0"/>
         <geom name="frame" size="0.1 0.4 0.5" type="box" contype="0" conaffinity="0" rgba="0.3 0.3 0.3 1"/>
         <body name="front_shaft1" pos="0 0 1.48">
@@ -62,14 +62,14 @@
       <joint joint="uf" coef="-1"/>
       <joint joint="front_pinion" coef="-0.32"/>
     </fixed>
-    <fixed name="front_clutch" springlength="0">
-      <joint joint="front_pinion" coef="1"/>
-      <joint joint="front_theta1" coef="-1"/>
-    </fixed>
     <fixed name="back_rack" springlength="0">
       <joint joint="u" coef="1"/>
       <joint joint="uf" coef="-1"/>
       <joint joint="back_pinion" coef="-0.32"/>
+    </fixed>
+    <fixed name="front_clutch" springlength="0">
+      <joint joint="front_pinion" coef="1"/>
+      <joint joint="front_theta1" coef="-1"/>
     </fixed>
     <fixed name="back_clutch" springlength="0">
       <joint joint="back_pinion" coef="1"/>
@@ -79,16 +79,16 @@
 
   <equality>
 
-    <tendon name="front_mesh1" tendon1="front_rack" polycoef="0 0 0 0 0" solref="0.0005" solimp="0.9999 0.9999"/>
-    <joint name="front_mesh2" joint1="front_theta2" joint2="front_theta1" polycoef="0 -3.8 0 0 0" solref="0.0005" solimp="0.9999 0.9999"/>
+    <tendon name="front_mesh1" tendon1="front_rack" polycoef="0 0 0 0 0" solref="0.001" solimp="0.9999 0.9999"/>
+    <joint name="front_mesh2" joint1="front_theta2" joint2="front_theta1" polycoef="0 -3.8 0 0 0" solref="0.001" solimp="0.9999 0.9999"/>
 
-    <tendon name="back_mesh1" tendon1="back_rack" polycoef="0 0 0 0 0" solref="0.0005" solimp="0.9999 0.9999"/>
-    <joint name="back_mesh2" joint1="back_theta2" joint2="back_theta1" polycoef="0 -3.8 0 0 0" solref="0.0005" solimp="0.9999 0.9999"/>
+    <tendon name="back_mesh1" tendon1="back_rack" polycoef="0 0 0 0 0" solref="0.001" solimp="0.9999 0.9999"/>
+    <joint name="back_mesh2" joint1="back_theta2" joint2="back_theta1" polycoef="0 -3.8 0 0 0" solref="0.001" solimp="0.9999 0.9999"/>
+    <joint name="front_clutch" joint1="front_pinion" joint2="front_theta1" solref="0.001" solimp="0.9999 0.9999"/>
+    <joint name="back_clutch" joint1="back_pinion" joint2="back_theta1" solref="0.001" solimp="0.9999 0.9999"/>
   </equality>
 
   <actuator>
-    <general name="shaker" joint="base" ctrllimited="false" gear="1.12194e+11"/>
-    <general name="front_clutch" tendon="front_clutch" ctrllimited="false" forcelimited="true" forcerange="-1e+30 0" biastype="affine" gainprm="0" biasprm="0 0 -4.58055e+06"/>
-    <general name="back_clutch" tendon="back_clutch" ctrllimited="false" forcelimited="true" forcerange="0 1e+30" biastype="affine" gainprm="0" biasprm="0 0 -4.58055e+06"/>
+    <general name="shaker" joint="base" ctrllimited="false" gear="1.1224e+11"/>
   </actuator>
 </mujoco>

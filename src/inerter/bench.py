@@ -57,11 +57,11 @@ def engine_overhead(hardware, *, repeats: int = 3, duration: float = 10.0) -> di
 CASES = {
     "Fig. 8 single chain (sigma = 1, lambda/T0 = 0.02)":
         dict(period=1.0, sigma=1.0, zeta=0.02, lambda_ratio=0.02, tau_ratio=0.01),
-    "ratcheted pair, clutches, no generators (rollout)":
+    "ratcheted pair, clutch locks, no generators (locks switched a step at a time)":
         dict(period=1.0, sigma=1.0, zeta=0.02, pair=True),
-    "ratcheted pair, clutches, idle generators (chunked rollout, switched between chunks)":
+    "ratcheted pair, clutch locks, idle generators (locks and generators switched a step at a time)":
         dict(period=1.0, sigma=1.0, zeta=0.02, pair=True, generator="idle"),
-    "ratcheted pair, 1000-tooth ratchets, idle generators (chunked rollout)":
+    "ratcheted pair, 1000-tooth ratchets, idle generators (chunked rollout, switched between chunks)":
         dict(period=1.0, sigma=1.0, zeta=0.02, pair=True, generator="idle", ratchet_teeth=1000),
 }
 

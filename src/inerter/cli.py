@@ -40,6 +40,13 @@ MIN_STEP = 1e-7
 # --force: 1e8 steps are about an hour at the engine's speed, and the states are kept.
 MAX_STEPS = 1e8
 MAX_STATE_BYTES = 2 << 30
+# The fewest frames per simulated second of a Rerun recording: one per longest storey
+# period (MAX_PERIOD = 1000 s) and no fewer.
+MIN_FPS = 1e-3
+# The most T0/Tp values of `inerter paper`'s spectra and repeats of `inerter bench`: each is
+# a run of every curve of every figure, or of every benchmark.
+MAX_POINTS = 1000
+MAX_REPEATS = 100
 
 
 def _positive_int(text: str) -> int:
@@ -68,11 +75,14 @@ def _check_ratios(ratios: list[float], what: str, low: float, high: float) -> No
 
 def _check_steps(args: argparse.Namespace) -> None:
     """Refuses, where the command line is read, a --timestep or --dt that is not a finite
-    number of at least MIN_STEP."""
+    number of at least MIN_STEP, and a --fps that is not a finite number of at least MIN_FPS."""
     for name in ("timestep", "dt"):
         value = getattr(args, name, None)
         if value is not None and not (math.isfinite(value) and value >= MIN_STEP):
             raise InputError(f"--{name} {value:g} s: allowed {MIN_STEP:g} s and longer")
+    fps = getattr(args, "fps", None)
+    if fps is not None and not (math.isfinite(fps) and fps >= MIN_FPS):
+        raise InputError(f"--fps {fps:g}: allowed {MIN_FPS:g} frames per simulated second and more")
 
 
 def _timestep_source(hardware, motion, settings, gear_mesh) -> str:
@@ -194,6 +204,29 @@ def _cmd_info(args: argparse.Namespace) -> int:
     return 0
 
 
+# The most output samples the reduced engine gives (inerter.reduced allows 2e7).
+MAX_SAMPLES = 2e7
+
+
+def _check_output_step(args: argparse.Namespace, step: float, rule: str, default_duration: float | None = None) -> None:
+    """With no --dt, refuses a --duration that the output step the engine chooses (`step`
+    [s], by `rule`) does not fit in, or a duration (given, or `default_duration`) that it
+    divides into more than MAX_SAMPLES samples (for the reduced engine, which gives a
+    `default_duration`), naming the duration (the engines would name the dt that the user
+    never gave)."""
+    duration = default_duration if args.duration is None else args.duration
+    if args.dt is not None or duration is None or not (math.isfinite(duration) and duration > 0.0):
+        return  # a given --dt, or a bad --duration, the engine names
+    span = (f"--duration {duration:g} s" if args.duration is not None else
+            f"the default duration {duration:.3g} s (the motion and 3 periods of the slowest mode)")
+    if step > duration * (1.0 + 1e-9):
+        raise InputError(f"{span}: shorter than the output step {step:.3g} s ({rule}); give a "
+                         f"longer --duration, or --dt {duration:g} or shorter")
+    if default_duration is not None and duration / step > MAX_SAMPLES:  # the reduced engine's bound
+        raise InputError(f"{span}: gives {duration / step:.3g} samples at the output step {step:.3g} s ({rule}), "
+                         f"beyond the {MAX_SAMPLES:.0e} allowed; give a shorter --duration or a longer --dt")
+
+
 def _cmd_simulate(args: argparse.Namespace) -> int:
     from inerter.engines import simulate
     from inerter.io import load_hardware
@@ -207,7 +240,16 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         from inerter.mjcf import GearMesh
 
         gear_mesh = GearMesh(args.meshes or GearMesh.RIGID.value)
-        _check_work(args, hardware, motion, _settings(args, hardware, motion, gear_mesh), gear_mesh)
+        settings = _settings(args, hardware, motion, gear_mesh)
+        _check_work(args, hardware, motion, settings, gear_mesh)
+        if gear_mesh is GearMesh.RIGID:  # compliant meshes are sampled finer: the engine checks those
+            h = settings.timestep
+            _check_output_step(args, h * max(1, int(round(hardware.T0 / 200.0 / h))), "T0/200 in whole timesteps")
+    else:
+        from inerter.reduced import default_duration, default_step
+
+        _check_output_step(args, default_step(hardware, motion), "T0/200 or the motion's step",
+                           default_duration(hardware, motion))
     try:
         response = simulate(hardware, motion, engine=args.engine, duration=args.duration, dt=args.dt,
                             model=args.model, zeta_d=args.zeta_d, method=args.method, domain=args.domain,
@@ -242,14 +284,16 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
 
 
 def _settings(args: argparse.Namespace, hardware, motion, gear_mesh=None):
-    from inerter.mjcf import GearMesh, Integrator, SolverSettings, choose_settings
+    from inerter.mjcf import ClutchModel, GearMesh, Integrator, SolverSettings, choose_settings
 
     settings = choose_settings(hardware, max_step=None if motion is None else motion.max_step,
-                               gear_mesh=GearMesh.RIGID if gear_mesh is None else gear_mesh)
+                               gear_mesh=GearMesh.RIGID if gear_mesh is None else gear_mesh,
+                               clutch=ClutchModel(getattr(args, "clutch", None) or ClutchModel.LOCK.value))
     if args.timestep is not None:
-        settings = SolverSettings(timestep=args.timestep, integrator=settings.integrator)
+        settings = SolverSettings(timestep=args.timestep, integrator=settings.integrator, clutch=settings.clutch)
     if getattr(args, "integrator", None):
-        settings = SolverSettings(timestep=settings.timestep, integrator=Integrator(args.integrator))
+        settings = SolverSettings(timestep=settings.timestep, integrator=Integrator(args.integrator),
+                                  clutch=settings.clutch)
     return settings
 
 
@@ -298,28 +342,22 @@ def _cmd_verify(args: argparse.Namespace) -> int:
 
 
 def _cmd_departure(args: argparse.Namespace) -> int:
-    from inerter.paper.experiments import departure, fig8_pulse
-    from inerter.design import design
+    from inerter.paper.experiments import departure_table
 
     _check_ratios(args.ratios, "T0/Tp", 0.01, 100.0)
     print("| lambda/T0 | T0/Tp | peak u | peak total acc | peak F1 |")
     print("| --- | --- | --- | --- | --- |")
-    for lam in (0.01, 0.02, 0.04):
-        hardware = design(1.0, 1.0, zeta=0.02, lambda_ratio=lam, tau_ratio=0.01)
-        for ratio in args.ratios:
-            d = departure(hardware, fig8_pulse(1.0, ratio))
-            print(f"| {lam:g} | {ratio:g} | {d['u']:+.1%} | {d['total_acc']:+.1%} | {d['frame_force']:+.1%} |")
+    for d in departure_table(args.ratios):
+        print(f"| {d['lambda_ratio']:g} | {d['ratio']:g} | {d['u']:+.1%} | {d['total_acc']:+.1%} "
+              f"| {d['frame_force']:+.1%} |")
     return 0
 
 
 def _cmd_braking(args: argparse.Namespace) -> int:
-    from inerter.paper.experiments import braking_approach
-    from inerter.motions import RickerPulse, SinePulse
+    from inerter.paper.experiments import braking_approach, braking_motions
 
     _check_ratios(args.ratios, "tau_g/T0", 1e-3, 10.0)
-    g = G
-    motions = {"Fig. 4 right (one-sine)": SinePulse(0.5 * g, 0.5), "Fig. 6 right, T0/Tp = 2": RickerPulse(0.5 * g, 0.5, 1.0)}
-    rows = braking_approach(args.ratios, motions)
+    rows = braking_approach(args.ratios, braking_motions())
     keys = [k for k in rows[0] if k != "braking_ratio"]
     print("max |u - u(eqs 26-27)| / peak, ratcheted pair with idle generators (T0 = 1 s, sigma = 1):")
     print("| tau_g/T0 | " + " | ".join(keys) + " |")
@@ -396,6 +434,9 @@ def _cmd_meshes(args: argparse.Namespace) -> int:
 def _cmd_bench(args: argparse.Namespace) -> int:
     from inerter.bench import run_benchmarks, spectra_benchmark
 
+    if args.repeats > MAX_REPEATS:
+        raise InputError(f"--repeats {args.repeats}: allowed 1 to {MAX_REPEATS} (each repeat runs every benchmark)")
+
     if args.what in ("all", "multibody"):
         for line in run_benchmarks(repeats=args.repeats):
             print(line, flush=True)
@@ -407,6 +448,29 @@ def _cmd_bench(args: argparse.Namespace) -> int:
 
         for line in multibody_spectrum_benchmark():
             print(line, flush=True)
+    return 0
+
+
+def _cmd_tables(args: argparse.Namespace) -> int:
+    from inerter.doctables import TABLES, find_root, regenerate
+
+    if args.list:
+        for table in TABLES.values():
+            print(f"{table.name:<26} {table.path:<30} {'timing' if table.timing else 'checked':<8} {table.summary}")
+        return 0
+
+    def report(result) -> None:
+        if args.check and result.timing:
+            state = "timing, not checked"
+        else:
+            state = ("differs" if args.check else "rewritten") if result.changed else "unchanged"
+        print(f"{result.name:<26} {result.path:<30} {result.seconds:7.1f} s  {state}", flush=True)
+
+    results = regenerate(find_root(start=args.root), names=args.names or None, check=args.check, on_table=report)
+    stale = [r.name for r in results if args.check and r.changed]
+    if stale:
+        print(f"out of date: {', '.join(stale)} (run: inerter tables {' '.join(stale)})")
+        return 1
     return 0
 
 
@@ -483,7 +547,7 @@ def _cmd_fit_pulse(args: argparse.Namespace) -> int:
     window = None
     if args.window is not None:
         window = tuple(args.window)
-    fit = fit_pulse(record, PulseKind(args.kind), window=window)
+    fit = fit_pulse(record, PulseKind(args.kind), window=window, progress=True)
     if args.plot is not None:
         plot_fit(fit, record, args.plot)
     if args.json:
@@ -510,6 +574,10 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
 
 def _cmd_paper(args: argparse.Namespace) -> int:
     from inerter.paper.reproduce import reproduce
+
+    if args.points > MAX_POINTS:
+        raise InputError(f"--points {args.points}: allowed 1 to {MAX_POINTS} T0/Tp values per spectrum (the paper's "
+                         "figures have 60)")
 
     reproduce(pathlib.Path(args.output), points=args.points, jobs=args.jobs, recordings=pathlib.Path(args.recordings),
               fig8=not args.skip_fig8, log=lambda line: print(line, flush=True))
@@ -641,6 +709,9 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--tolerance", type=_number, default=LOADS_TOLERANCE,
                    help=f"halve the step until every peak changes by less than this fraction of itself "
                         f"(default {LOADS_TOLERANCE:g})")
+    p.add_argument("--clutch", choices=["lock", "viscous"], default="lock",
+                   help="one-way clutches as switched locks (lock, the default) or viscous sprags, whose slip "
+                        "makes the first meshes' loads converge only to first order in the step")
     p.add_argument("--max-halvings", type=int, default=MAX_HALVINGS,
                    help=f"at most this many halvings, each doubling the cost of the run before (default {MAX_HALVINGS})")
     p.add_argument("--no-refine", action="store_true", help="one run at the step, with no error estimate")
@@ -704,12 +775,22 @@ def _parser() -> argparse.ArgumentParser:
                    help="which benchmarks (default all)")
     p.add_argument("--repeats", type=_positive_int, default=3)
     p.set_defaults(run=_cmd_bench)
+
+    p = sub.add_parser("tables", help="regenerate the tables of measured figures in README.md and docs/")
+    p.add_argument("names", nargs="*", metavar="NAME", help="which tables (default all; --list names them)")
+    p.add_argument("--check", action="store_true",
+                   help="write nothing; exit 1 if a deterministic table differs from its page (timing tables are skipped)")
+    p.add_argument("--list", action="store_true", help="list the tables, their pages and kinds")
+    p.add_argument("--root", type=pathlib.Path, help="the repository (default: the working folder or a parent "
+                                                     "holding README.md and docs/)")
+    p.set_defaults(run=_cmd_tables)
     for command in sub.choices.values():  # `inerter simulate ... --debug` as well as `inerter --debug simulate ...`
         command.add_argument("--debug", action="store_true", default=argparse.SUPPRESS, help=argparse.SUPPRESS)
     return parser
 
 
 _INPUTS = ("hardware", "motion", "motion_pair", "records", "record", "study")
+_FOLDER_OUTPUTS = ("output", "recordings")  # of the _FOLDER_OUTPUT_COMMANDS
 _FILE_OUTPUTS = ("output", "csv", "plot", "rerun")
 _FOLDER_OUTPUT_COMMANDS = ("paper", "meshes", "sweep")
 
@@ -719,6 +800,23 @@ def _paths(value) -> list[pathlib.Path]:
     return [pathlib.Path(v) for v in values if v is not None]
 
 
+def _check_folder_output(option: str, value, inputs: list[pathlib.Path]) -> None:
+    """Refuses an output folder that is empty text, an existing file (or pipe, device), an
+    input of the run, or under a file or in a folder that is not writable."""
+    if not str(value).strip():
+        raise InputError(f"{option} '': an empty path; give the path of a folder")
+    path = pathlib.Path(value)
+    if any(path.resolve() == source.resolve() for source in inputs):
+        raise InputError(f"{option} {path}: is an input of this run; choose another folder")
+    if path.exists() and not path.is_dir():
+        raise InputError(f"{option} {path}: is a file, not a folder; give the path of a folder")
+    existing = next((p for p in (path, *path.parents) if p.exists()), pathlib.Path("."))
+    if not existing.is_dir():
+        raise InputError(f"{option} {path}: {existing} is not a folder")
+    if not os.access(existing, os.W_OK | os.X_OK):
+        raise InputError(f"{option} {path}: folder {existing} is not writable")
+
+
 def check_outputs(args: argparse.Namespace) -> None:
     """Refuses, before any work, an output that would clobber an input or is not a file.
 
@@ -726,6 +824,10 @@ def check_outputs(args: argparse.Namespace) -> None:
     nor a directory, pipe, device or symbolic link; its folder must be writable.
     """
     inputs = [p for name in _INPUTS for p in _paths(getattr(args, name, None)) if p.exists()]
+    for name in _FOLDER_OUTPUTS:
+        value = getattr(args, name, None)
+        if args.command in _FOLDER_OUTPUT_COMMANDS and value is not None:
+            _check_folder_output("-o" if name == "output" else f"--{name}", value, inputs)
     for name in _FILE_OUTPUTS:
         if args.command in _FOLDER_OUTPUT_COMMANDS and name == "output":
             continue
@@ -826,7 +928,11 @@ def _failure(error: Exception, messages: list[str]) -> tuple[int, str]:
 def main(argv: list[str] | None = None) -> int:
     """Runs the command line `argv` (default sys.argv[1:]); returns the exit status: 0, 1
     (numerical trouble, internal error), 2 (bad input) or 130 (interrupted)."""
-    parser = _parser()
+    try:
+        parser = _parser()  # imports the engines: seconds in which Ctrl-C is likely too
+    except KeyboardInterrupt:
+        print("inerter: interrupted", file=sys.stderr)
+        return 130
     argv = sys.argv[1:] if argv is None else list(argv)
     args = parser.parse_args(argv)  # a usage error exits here, with status 2
     args.argv = argv
@@ -846,9 +952,14 @@ def main(argv: list[str] | None = None) -> int:
     try:
         with _mujoco_warnings(messages), warnings.catch_warnings(record=True) as caught:
             status = run()
+            sys.stdout.flush()  # a closed pipe shows here, not as Python's complaint at exit
     except KeyboardInterrupt:
         print("inerter: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # the reader of stdout went away (`inerter info X | head -1`): stop quietly
+        with contextlib.suppress(OSError):
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 141  # 128 + SIGPIPE, the status a shell tool ends with there
     except Exception as error:  # noqa: BLE001 (every failure becomes one line)
         status, line = _failure(error, messages)
         print(line, file=sys.stderr)

@@ -15,7 +15,10 @@ The model, body by body (x is the direction of shaking, y the axis of every shaf
   pitch radius and face width, wheel of its radius and thickness), shaft inertia as
   joint armature.
 - a one-way chain: pinion 1 on its own hinge `<chain>_pinion`, coupled to gearwheel 1 by
-  the clutch `<chain>_clutch` (see `_add_clutch`);
+  the clutch `<chain>_clutch` (see `_add_clutch`): by default (`ClutchModel.LOCK`) a joint
+  equality theta_pinion = theta_1 + offset that the engine switches on and off and
+  re-seats at each engagement; or (`ClutchModel.VISCOUS`, and always for ratchets) a
+  one-sided viscous actuator;
 - generators as damping of the shaft hinges: always on (`always`), or switched by the
   engine while the chain's clutch is free (`idle`: the hinges are built undamped);
 - meshes as equality constraints `<chain>_mesh<j>` (`GearMesh.RIGID`): rack-pinion 1 is
@@ -48,7 +51,7 @@ from inerter.errors import InputError, NumericalError
 from inerter.hardware import ClutchKind, FrameKind, GeneratorMode, Hardware, Sense
 from inerter.layout import ChainPlaces, Layout, layout
 
-__all__ = ["GearMesh", "Idealisation", "Integrator", "MeshMode", "SolverSettings", "build_spec", "choose_settings",
+__all__ = ["ClutchModel", "GearMesh", "Idealisation", "Integrator", "MeshMode", "SolverSettings", "build_spec", "choose_settings",
            "compile_model", "mesh_modes"]
 
 # Translational mass of frame and shafts in the paper's idealisation, per storey mass.
@@ -72,6 +75,28 @@ class GearMesh(enum.Enum):
 
     RIGID = "rigid"  # equality constraints: the gear ratio holds exactly
     COMPLIANT = "compliant"  # springs of the hardware's mesh stiffness along the line of action
+
+
+class ClutchModel(enum.Enum):
+    """How a one-way (sprag) clutch is modelled (`_add_clutch`).
+
+    LOCK: a joint equality `<chain>_clutch`, theta_pinion = theta_1 + offset, with the
+        meshes' softness; the engine (`inerter.multibody.Multibody`) switches it on when the
+        free pinion catches up with gearwheel 1 (rewriting the offset to the shafts'
+        relative angle and projecting the velocities onto the locked motion, a plastic
+        impact) and off when the torque it transmits in the chain's sense would turn
+        negative. Locked, it slips only by the constraint's softness, so the loads converge
+        at the default step.
+    VISCOUS: a bias-only actuator pulling with -b c' (b = CLUTCH_RATE I / h) one-sided by
+        its force range: a continuous sprag that slips by torque / b = O(h) while it drives,
+        so the first meshes' loads converge only to first order in the step.
+
+    Ratchets (`ratchet_teeth` set) are always viscous: the engine sets their rate to 0
+    while the pawl is lifted (`Multibody.ratchets`).
+    """
+
+    LOCK = "lock"
+    VISCOUS = "viscous"
 
 
 # Steps per period of the fastest mesh vibration under RK4 (compliant meshes): chosen, and
@@ -161,6 +186,8 @@ class SolverSettings:
         solref: (timeconst [s], dampratio [-]) of the mesh constraints.
         solimp: (dmin, dmax, width [m], midpoint, power) of the mesh constraints.
         base_mass_ratio: shaker base mass per mass it carries [-].
+        clutch: how one-way sprag clutches are modelled (`ClutchModel`; the locks take
+            solref and solimp too).
     """
 
     timestep: float
@@ -168,12 +195,19 @@ class SolverSettings:
     solref: tuple[float, float] = (0.0, 1.0)
     solimp: tuple[float, float, float, float, float] = (0.9999, 0.9999, 0.001, 0.5, 2.0)
     base_mass_ratio: float = 1e6
+    clutch: ClutchModel = ClutchModel.LOCK
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.timestep) and self.timestep > 0.0):
             raise InputError(f"timestep = {self.timestep!r}: must be a finite number > 0 s")
         timeconst = self.solref[0] if self.solref[0] > 0.0 else 2.0 * self.timestep
         object.__setattr__(self, "solref", (timeconst, float(self.solref[1])))
+        if not isinstance(self.clutch, ClutchModel):
+            try:
+                object.__setattr__(self, "clutch", ClutchModel(self.clutch))
+            except ValueError:
+                raise InputError(f"clutch = {self.clutch!r}: allowed "
+                                 f"{', '.join(repr(c.value) for c in ClutchModel)}") from None
         if self.solref[0] < 2.0 * self.timestep * (1.0 - 1e-12):
             raise InputError(
                 f"solref timeconst = {self.solref[0]:g} s: MuJoCo needs at least 2 timesteps "
@@ -185,15 +219,29 @@ class SolverSettings:
         return dataclasses.replace(self, timestep=self.timestep / 2.0, solref=(self.solref[0] / 2.0, self.solref[1]))
 
 
+def viscous_clutches(hardware: Hardware, clutch: ClutchModel) -> list:
+    """The chains whose one-way clutch is a viscous actuator under `clutch`: every one-way
+    chain under VISCOUS, the ratchets (`ratchet_teeth` set) under LOCK."""
+    return [c for c in hardware.chains if c.clutch is ClutchKind.ONE_WAY
+            and (clutch is ClutchModel.VISCOUS or c.ratchet_teeth is not None)]
+
+
+def locked_clutches(hardware: Hardware, clutch: ClutchModel) -> list:
+    """The chains whose one-way clutch is a switched joint equality under `clutch`: the
+    sprags (no `ratchet_teeth`) under LOCK, none under VISCOUS."""
+    return [c for c in hardware.chains if c.clutch is ClutchKind.ONE_WAY
+            and clutch is ClutchModel.LOCK and c.ratchet_teeth is None]
+
+
 def choose_settings(hardware: Hardware, *, max_step: float | None = None,
-                    gear_mesh: GearMesh = GearMesh.RIGID) -> SolverSettings:
+                    gear_mesh: GearMesh = GearMesh.RIGID, clutch: ClutchModel = ClutchModel.LOCK) -> SolverSettings:
     """Solver settings from the hardware's fastest dynamics.
 
     MuJoCo's RK4 integrator, which on this model is accurate to ~1e-5 of the peak where the
-    first-order `implicitfast` gives ~1e-3 at the same cost (measured: `tests/test_multibody.py`).
+    first-order `implicitfast` gives ~1e-3 at the same cost (measured: `tests/test_crosscheck.py`).
     The step resolves the storey period T0 with 2000 steps, the frame's retardation time
-    lambda (the frame mode has a period of about 2 pi lambda) with 20 (80 under one-way
-    clutches, whose slip falls with the step) and, if given,
+    lambda (the frame mode has a period of about 2 pi lambda) with 20 (80 under viscous
+    one-way clutches, `clutch` VISCOUS or ratchets, whose slip falls with the step) and, if given,
     `max_step` (the ground motion's own step) with 5. The mesh constraints get the stiffest
     softness MuJoCo allows, a time constant of two steps, critically damped. Compliant
     meshes resolve the period of their fastest own vibration (`mesh_modes`) with
@@ -204,12 +252,12 @@ def choose_settings(hardware: Hardware, *, max_step: float | None = None,
         candidates.append(min(mode.period for mode in mesh_modes(hardware)) / STEPS_PER_MESH_PERIOD)
     if hardware.frame.kind is FrameKind.FLEXIBLE and hardware.chains:
         candidates.append(hardware.lambda_ / 20.0)
-        if any(c.clutch is ClutchKind.ONE_WAY for c in hardware.chains):
-            # the clutch's slip falls with h; on a frame it needs the finer step (tested)
+        if viscous_clutches(hardware, clutch):
+            # the viscous clutch's slip falls with h; on a frame it needs the finer step (tested)
             candidates.append(hardware.lambda_ / 80.0)
     if max_step is not None:
         candidates.append(max_step / 5.0)
-    return SolverSettings(timestep=min(candidates), integrator=Integrator.RK4)
+    return SolverSettings(timestep=min(candidates), integrator=Integrator.RK4, clutch=clutch)
 
 
 def _disk_inertia(mass: float, radius: float, thickness: float, offset: float) -> np.ndarray:
@@ -252,9 +300,19 @@ def clutch_damping(hardware: Hardware, chain, timestep: float, *, frame_mass: fl
     return CLUTCH_RATE * reduced / timestep
 
 
+def _add_clutch_tendon(spec: mujoco.MjSpec, chain) -> None:
+    """The tendon c = theta_pinion - theta_1 [rad] of a one-way clutch: what a viscous
+    clutch acts on, and where a locked one's slip is read."""
+    tendon = spec.add_tendon(name=f"{chain.name}_clutch")
+    tendon.info = f"chain '{chain.name}'.clutch: c = theta_pinion - theta_1"
+    tendon.wrap_joint(f"{chain.name}_pinion", 1.0)
+    tendon.wrap_joint(f"{chain.name}_theta1", -1.0)
+
+
 def _add_clutch(spec: mujoco.MjSpec, hardware: Hardware, chain, timestep: float, frame_mass: float,
                 compliant: bool) -> None:
-    """A one-way clutch between pinion 1 and gearwheel 1: a one-sided viscous coupling.
+    """A viscous one-way clutch between pinion 1 and gearwheel 1 (`ClutchModel.VISCOUS`,
+    and every ratchet): a one-sided viscous coupling.
 
     On the tendon c = theta_pinion - theta_1, a bias-only actuator pulls with -b c'
     (a stiff rotational damper), and its force range lets it act only in the sense in
@@ -262,10 +320,7 @@ def _add_clutch(spec: mujoco.MjSpec, hardware: Hardware, chain, timestep: float,
     the pinion locks onto it (to a slip of torque / b) when it catches up. A sprag
     clutch, continuous engagement; b scales with 1/h, so the slip goes to zero with h.
     """
-    tendon = spec.add_tendon(name=f"{chain.name}_clutch")
-    tendon.info = f"chain '{chain.name}'.clutch: c = theta_pinion - theta_1"
-    tendon.wrap_joint(f"{chain.name}_pinion", 1.0)
-    tendon.wrap_joint(f"{chain.name}_theta1", -1.0)
+    _add_clutch_tendon(spec, chain)
     actuator = spec.add_actuator(name=f"{chain.name}_clutch", target=f"{chain.name}_clutch",
                                  trntype=mujoco.mjtTrn.mjTRN_TENDON)
     actuator.gaintype = mujoco.mjtGain.mjGAIN_FIXED
@@ -274,11 +329,30 @@ def _add_clutch(spec: mujoco.MjSpec, hardware: Hardware, chain, timestep: float,
     actuator.biasprm[:3] = [0.0, 0.0, -clutch_damping(hardware, chain, timestep, frame_mass=frame_mass,
                                                           compliant=compliant)]
     actuator.ctrllimited = False
-    actuator.info = (f"chain '{chain.name}'.clutch = 'one-way', sense = '{chain.sense.value}': rate b from the "
-                     "timestep (clutch_damping); the engine switches it off while a ratchet's pawl is lifted")
+    kind = "ratchet (ratchet_teeth)" if chain.ratchet_teeth is not None else "viscous sprag"
+    actuator.info = (f"chain '{chain.name}'.clutch = 'one-way', sense = '{chain.sense.value}', {kind}: rate b from "
+                     "the timestep (clutch_damping); the engine switches it off while a ratchet's pawl is lifted")
     actuator.forcelimited = True
     # The pinion drives the gear in the chain's sense: c' > 0 for POSITIVE, force -b c' < 0.
     actuator.forcerange = [-CLUTCH_FORCE_MAX, 0.0] if chain.sense is Sense.POSITIVE else [0.0, CLUTCH_FORCE_MAX]
+
+
+def _add_clutch_lock(spec: mujoco.MjSpec, chain, settings: SolverSettings) -> None:
+    """A locking one-way clutch between pinion 1 and gearwheel 1 (`ClutchModel.LOCK`): the
+    joint equality `<chain>_clutch`, theta_pinion = theta_1 + offset (offset
+    `eq_data[0]` = 0 at build), with the meshes' solref and solimp, on at build (at rest
+    the pinion drives). The engine switches it off when the torque it transmits in the
+    chain's sense, -sense f (f its constraint force), turns negative (the chain overruns),
+    and on again, re-seated at the shafts' relative angle, when the free pinion catches
+    up (`inerter.multibody.Multibody.locks`); the XML alone holds it always on."""
+    _add_clutch_tendon(spec, chain)
+    data = np.zeros(12)
+    data[1] = 1.0
+    lock = spec.add_equality(name=f"{chain.name}_clutch", type=mujoco.mjtEq.mjEQ_JOINT, name1=f"{chain.name}_pinion",
+                             name2=f"{chain.name}_theta1", data=data, solref=list(settings.solref),
+                             solimp=list(settings.solimp))
+    lock.info = (f"chain '{chain.name}'.clutch = 'one-way', sense = '{chain.sense.value}', a switched lock: "
+                 "theta_pinion = theta_1 + offset, switched and re-seated by the engine (inerter.multibody)")
 
 
 def _check_buildable(hardware: Hardware, settings: SolverSettings, idealisation: Idealisation,
@@ -479,7 +553,8 @@ def build_spec(hardware: Hardware, settings: SolverSettings, *, idealisation: Id
                gear_mesh: GearMesh = GearMesh.RIGID) -> mujoco.MjSpec:
     """The MjSpec of `hardware` (see the module docstring for its bodies and joints), from
     the named builders: the table (`_add_base`), the storey, the frame, each chain's
-    shafts, meshes and clutch. Every element's `info` names the hardware field it came from."""
+    shafts, meshes and clutch (`settings.clutch`; the clutch locks are the last
+    equalities). Every element's `info` names the hardware field it came from."""
     modes = _check_buildable(hardware, settings, idealisation, gear_mesh)
     places = layout(hardware)
     spec = _new_spec(hardware, settings)
@@ -493,11 +568,14 @@ def build_spec(hardware: Hardware, settings: SolverSettings, *, idealisation: Id
     carried = m + frame_mass
     # What rides on the frame: the pinion side of a clutch is only as heavy as that.
     riding = frame_mass + sum((tiny if paper else s.shaft_mass) for c in hardware.chains for s in c.stages)
+    viscous = viscous_clutches(hardware, settings.clutch)
     for chain, place in zip(hardware.chains, places.chains):
         carried += _add_shafts(frame, chain, place, paper, tiny)
         _add_meshes(spec, chain, settings, flexible, modes)
-        if chain.clutch is ClutchKind.ONE_WAY:
+        if any(chain is c for c in viscous):
             _add_clutch(spec, hardware, chain, settings.timestep, riding if flexible else math.inf, bool(modes))
+    for chain in locked_clutches(hardware, settings.clutch):  # after every mesh: the meshes' rows keep their ids
+        _add_clutch_lock(spec, chain, settings)
     base_mass = settings.base_mass_ratio * carried
     _set_inertial(base, base_mass, [base_mass] * 3)
     shaker.gear = [base_mass + carried, 0, 0, 0, 0, 0]

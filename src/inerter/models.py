@@ -11,7 +11,8 @@ A model folder `models/<name>/` holds
 - `README.md`: the device, where its numbers come from, and what the XML leaves out.
 
 The XML is the multibody model MuJoCo steps, but not everything the engine does with it.
-During a run `inerter.multibody.Multibody` switches, between chunks of `mujoco.rollout`:
+During a run `inerter.multibody.Multibody` switches, between chunks of `mujoco.rollout` or
+(with clutch locks) between the steps of its own loop:
 
 - idle generators (chains with `generator = "idle"`): the damping of the chain's shaft
   hinges (`dof_damping` [N m s/rad]) is the hardware's `generator_damping` while the
@@ -20,6 +21,12 @@ During a run `inerter.multibody.Multibody` switches, between chunks of `mujoco.r
 - ratchet pawls (one-way chains with `ratchet_teeth`): the clutch actuator's rate
   (`actuator_biasprm[2]`, -b [N m s/rad]) is b while the pawl sits on a tooth and 0 while
   it clicks over the teeth. The XML holds every pawl seated.
+- clutch locks (one-way chains without `ratchet_teeth`, `ClutchModel.LOCK`, the default):
+  the joint equality `<chain>_clutch`, theta_pinion = theta_1 + offset, is switched off
+  (`data.eq_active`) when the torque it transmits in the chain's sense turns negative, and
+  on again when the free pinion catches up, its offset (`eq_data[e, 0]` [rad]) rewritten to
+  the shafts' relative angle and the velocities projected onto the locked motion. The XML
+  holds every lock on, at offset 0.
 
 It also drives the shaker (`ctrl[0]` = the ground acceleration [m/s^2]) and measures the
 outputs. `load_model(folder)` gives that engine object for a folder, with its switching
@@ -75,8 +82,9 @@ def load_model(
     """The multibody engine of a model folder, with the switching the XML leaves out attached.
 
     The model is compiled from the folder's hardware file (as `simulate_mujoco` does), not
-    read from its XML: the XML stores 6 significant digits, and holds idle generators off
-    and ratchet pawls seated. The returned `Multibody` switches both during its runs
+    read from its XML: the XML stores 6 significant digits, and holds idle generators off,
+    ratchet pawls seated and clutch locks on. The returned `Multibody` switches all three
+    during its runs
     (`Multibody.simulate`, `Multibody.step`), as described in the module docstring; with the
     defaults, `load_model(folder).simulate(motion, ...)` equals
     `simulate_mujoco(hardware, motion, ...)` for motions with `max_step` >= 5 times the
@@ -95,7 +103,8 @@ def load_model(
 
     Returns:
         The `Multibody` of the folder's hardware: `.model` is the compiled MjModel,
-        `.hardware` the description, `.idle_generators` and `.ratchets` what it switches.
+        `.hardware` the description, `.idle_generators`, `.ratchets` and `.locks` what it
+        switches.
 
     Raises:
         InputError: the folder does not hold exactly one hardware file, the file is

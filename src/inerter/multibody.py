@@ -1,9 +1,11 @@
 """The MuJoCo engine: the multibody model of the hardware, shaken by its base.
 
 `simulate_mujoco(hardware, motion)` compiles the model of `inerter.mjcf`, steps it with
-`mujoco.rollout` (no Python in the loop), and measures every output from the multibody
-state: u and uf from their joints, the total acceleration from the storey's absolute
-acceleration, F1 from the constraint force the rack-pinion mesh puts on the storey.
+`mujoco.rollout` (no Python in the loop) or, where one-way clutches are switched locks
+(`ClutchModel.LOCK`, the default), in a loop of `mj_forward` and `mj_RungeKutta` that
+decides the locks at every step (`Multibody._step_locked`), and measures every output from
+the multibody state: u and uf from their joints, the total acceleration from the storey's
+absolute acceleration, F1 from the constraint force the rack-pinion mesh puts on the storey.
 """
 
 from __future__ import annotations
@@ -24,7 +26,7 @@ from tqdm import tqdm
 from inerter.errors import InputError, NumericalError
 from inerter.hardware import ClutchKind, FrameKind, GeneratorMode, Hardware
 from inerter.mjcf import (SAMPLES_PER_MESH_PERIOD, GearMesh, Idealisation, SolverSettings, choose_settings,
-                          compile_model, mesh_modes)
+                          compile_model, locked_clutches, mesh_modes)
 from inerter.motions import GroundMotion, Record
 from inerter.reduced import default_duration
 from inerter.response import Channel, Engine, Response
@@ -49,6 +51,14 @@ MESH_TOLERANCE = 1e-4
 # follows to 2 %, 7e-3; `implicitfast` (first order) 7e-3. The braked pair at 40 times the
 # default step gives 3.7e-2 (tested).
 ENERGY_TOLERANCE = 1e-2
+# A free clutch lock engages only where its slip rate is above this fraction of the pinion's
+# speed scale (the ground's peak velocity ag_peak T0 / 2 pi over rho_1): at rest, before a
+# pulse, the constraint solver's round-off (slip ~1e-13 rad/s, torque ~1e-3 N m against a
+# peak of 1.5e5) otherwise locks and releases a clutch every few steps (measured: 190 such
+# switches in 0.3 s at h0/4, none once the motion is on).
+SLIP_FLOOR = 1e-9
+# Steps of the lock loop between progress-bar updates.
+BAR_STEPS = 2000
 
 
 class IdleRule(enum.Enum):
@@ -59,9 +69,15 @@ class IdleRule(enum.Enum):
         during the half cycle in which the other chain resists. This is the hardware that
         reproduces eqs 26-27 (measured: `tests/test_multibody.py`).
     CLUTCH_FREE: whenever the clutch is free. A chain released at u'' = 0 is then braked
-        below the pinion's speed at once, the pinion catches it again, and chain and brake
-        ride the decelerating storey as a damper: the stronger the braking, the further
-        from eqs 26-27.
+        below the pinion's speed at once and the pinion catches it again: the chain slides
+        on the edge of release. With clutch locks (`ClutchModel.LOCK`) the brake then takes
+        the share of its damping that leaves the clutch no torque (`_step_locked`), the
+        storey moves as if the chain were free, and the pair approaches eqs 26-27 as the
+        braking grows (1.4e-2 at tau_g = 0.01 T0 under Fig. 4's pulse, measured). A viscous
+        sprag (`ClutchModel.VISCOUS`) instead chatters about that edge, passing the brake's
+        torque to the storey through its O(h) slip: chain and brake ride the decelerating
+        storey as a damper, the stronger the braking the further from eqs 26-27 (0.60 at
+        tau_g = 0.01 T0): an artefact of the sprag's regularisation of the sliding.
     """
 
     DIRECTION = "direction"
@@ -76,6 +92,18 @@ class IdleGenerator(NamedTuple):
     sense: float  # +1 / -1: the chain's `Sense.sign`
     dofs: np.ndarray  # the chain's shaft hinges, (n_stages,)
     damping: np.ndarray  # their generator damping when on, (n_stages,) [N m s/rad]
+    lock: int = -1  # the chain's index in `Multibody.locks`, -1 for a viscous clutch
+
+
+class Lock(NamedTuple):
+    """Where a locking one-way clutch (`ClutchModel.LOCK`) sits in the model."""
+
+    equality: int  # the joint equality `<chain>_clutch`: theta_pinion = theta_1 + eq_data[0]
+    pinion_qpos: int
+    gear_qpos: int  # gearwheel 1
+    pinion_dof: int
+    gear_dof: int
+    sense: float  # +1 / -1: the chain's `Sense.sign`
 
 
 class Ratchet(NamedTuple):
@@ -95,9 +123,9 @@ class Ratchet(NamedTuple):
 class Multibody:
     """A compiled model of one hardware description, with its joint addresses.
 
-    The compiled `model` is never changed: a run that switches idle generators or ratchet
-    pawls does so on its own copy of it, so runs that share a Multibody (in threads, one
-    after the other) do not interfere.
+    The compiled `model` is never changed: a run that switches idle generators, ratchet
+    pawls or clutch locks does so on its own copy of it, so runs that share a Multibody (in
+    threads, one after the other) do not interfere.
     """
 
     hardware: Hardware
@@ -130,10 +158,7 @@ class Multibody:
         if not (math.isfinite(duration) and duration > 0.0):
             raise InputError(f"duration = {duration!r}: must be a finite number > 0 s")
         if dt is None:
-            target = self.hardware.T0 / 200.0
-            if self.gear_mesh is GearMesh.COMPLIANT:  # sample the meshes' ringing, not just the storey
-                target = min(target, min(m.period for m in mesh_modes(self.hardware)) / SAMPLES_PER_MESH_PERIOD)
-            dt = h * max(1, int(round(target / h)))
+            dt = self.output_step()
         if not (math.isfinite(dt) and dt > 0.0):
             raise InputError(f"dt = {dt!r}: must be a finite number > 0 s")
         n_steps, stride = _time_grid(duration, dt, h)
@@ -144,6 +169,15 @@ class Multibody:
         response = _outputs(self, motion, states, stride, switching, balance)  # checks the meshes first
         balance.check(self.model.opt.timestep)
         return response
+
+    def output_step(self) -> float:
+        """The default output step [s]: about T0/200 (with compliant meshes, a tenth of the
+        fastest mesh period, so the peaks of their ringing are sampled), in whole timesteps."""
+        h = self.model.opt.timestep
+        target = self.hardware.T0 / 200.0
+        if self.gear_mesh is GearMesh.COMPLIANT:  # sample the meshes' ringing, not just the storey
+            target = min(target, min(m.period for m in mesh_modes(self.hardware)) / SAMPLES_PER_MESH_PERIOD)
+        return h * max(1, int(round(target / h)))
 
     def qpos(self, joint: str) -> int:
         return int(self.model.joint(joint).qposadr[0])
@@ -188,16 +222,36 @@ class Multibody:
                 dofs = np.array([self.dof(f"{chain.name}_theta{j + 1}") for j in range(len(chain.stages))])
                 damping = np.array([s.generator_damping for s in chain.stages])
                 sense = chain.sense.sign
+                locked = [c.name for c in locked_clutches(self.hardware, self.settings.clutch)]
                 out.append(IdleGenerator(self.dof(f"{chain.name}_pinion"), self.dof(f"{chain.name}_theta1"), sense,
-                                         dofs, damping))
+                                         dofs, damping, locked.index(chain.name) if chain.name in locked else -1))
         return out
 
-    def gating(self, qvel: np.ndarray) -> np.ndarray:
-        """Whether each idle generator is on for velocities `qvel`, (..., nv) -> (..., n_idle)."""
+    @functools.cached_property
+    def locks(self) -> list[Lock]:
+        """The chains' locking one-way clutches (`ClutchModel.LOCK`: every sprag, no
+        ratchet), in chain order; the engine switches them (`_step_locked`)."""
+        out = []
+        for chain in locked_clutches(self.hardware, self.settings.clutch):
+            c = chain.name
+            out.append(Lock(int(self.model.equality(f"{c}_clutch").id), self.qpos(f"{c}_pinion"),
+                            self.qpos(f"{c}_theta1"), self.dof(f"{c}_pinion"), self.dof(f"{c}_theta1"),
+                            chain.sense.sign))
+        return out
+
+    def gating(self, qvel: np.ndarray, locked: np.ndarray | None = None) -> np.ndarray:
+        """Whether each idle generator is on for velocities `qvel`, (..., nv) -> (..., n_idle),
+        with the clutch locks `locked` (..., n_lock) where there are locks (CLUTCH_FREE: a
+        locked clutch is not free whatever its slip, which is only the constraint's
+        softness)."""
         on = []
         for g in self.idle_generators:
             if self.idle_rule is IdleRule.DIRECTION:
                 on.append(g.sense * qvel[..., g.pinion_dof] < 0.0)
+            elif g.lock >= 0:
+                if locked is None:
+                    raise InputError("gating: a CLUTCH_FREE generator on a clutch lock needs the locks' states")
+                on.append(~np.asarray(locked, dtype=bool)[..., g.lock])
             else:
                 on.append(g.sense * (qvel[..., g.pinion_dof] - qvel[..., g.gear_dof]) <= 0.0)
         if not on:
@@ -218,34 +272,37 @@ class Multibody:
         return int(np.clip(steps * 1.1 + 4, 16, 512))
 
     def _apply(self, model: mujoco.MjModel, on: np.ndarray) -> None:
-        """Switches the idle generators of a run's `model` (a copy of `self.model`)."""
+        """Switches the idle generators of a run's `model` (a copy of `self.model`): `on`,
+        (n_idle,), each generator's share of its damping (bool, or a fraction)."""
         for flag, g in zip(on, self.idle_generators):
-            model.dof_damping[g.dofs] = g.damping if flag else 0.0
+            model.dof_damping[g.dofs] = float(flag) * g.damping
 
     def run_model(self) -> mujoco.MjModel:
         """The MjModel a run steps and switches: `self.model` itself where nothing is
         switched, else a copy of it of its own."""
-        return copy.copy(self.model) if (self.idle_generators or self.ratchets) else self.model
+        return copy.copy(self.model) if (self.idle_generators or self.ratchets or self.locks) else self.model
 
     def step(self, motion: GroundMotion, n_steps: int, data: mujoco.MjData | None = None) -> np.ndarray:
         """The states after each of `n_steps` steps from rest, (n_steps, nstate).
 
-        The model steps in `mujoco.rollout`, with no Python in the loop. Idle generators are
-        decided on the state at the start of each step (an error of order h), see
-        `_step_switched`.
+        The model steps in `mujoco.rollout`, with no Python in the loop, or with clutch
+        locks in `_step_locked`. Idle generators are decided on the state at the start of
+        each step (an error of order h), see `_step_switched`.
         """
         return self.step_with_harvest(motion, n_steps, data)[0]
 
     def step_with_harvest(self, motion: GroundMotion, n_steps: int, data: mujoco.MjData | None = None, *,
                           progress: bool = False):
         """`step`, and the record of what was switched (`Switching`, None without idle
-        generators or ratchets). With `progress`, a bar on stderr for runs longer than 2 s
-        (none when stderr is not a terminal)."""
+        generators, ratchets or clutch locks). With `progress`, a bar on stderr for runs
+        longer than 2 s (none when stderr is not a terminal)."""
         data = mujoco.MjData(self.model) if data is None else data
         switching = None
         with tqdm(total=n_steps, unit="step", unit_scale=True, desc="multibody", delay=2.0, leave=False,
                   disable=None if progress else True) as bar:
-            if self.idle_generators or self.ratchets:
+            if self.locks:
+                states, switching = self._step_locked(motion, n_steps, data, self.run_model(), bar)
+            elif self.idle_generators or self.ratchets:
                 states, switching = self._step_switched(motion, n_steps, data, self.run_model(), bar)
             else:
                 states = self._step_plain(motion, n_steps, data, bar)
@@ -314,9 +371,11 @@ class Multibody:
         every part turns about its own axis) plus the springs' (joints, mesh tendons); W is
         the work of the ground motion's inertia forces, -a_b M_b.(q - q0) a step at a time
         (a_b the base's acceleration over the step); D is what the dampers, idle
-        generators, mesh dampers and clutches took, by the trapezoidal rule on each step's
-        end states, with what was switched during the step. What the soft mesh
-        constraints hold and lose is not in E nor D: it is part of the residual.
+        generators, mesh dampers and viscous clutches took, by the trapezoidal rule on each
+        step's end states, with what was switched during the step, and the impact losses of
+        the clutch locks' engagements (`Switching.impact_losses`, the kinetic energy each
+        velocity projection took; a locked clutch itself takes no power). What the soft mesh
+        constraints and locks hold and lose is not in E nor D: it is part of the residual.
         `states` and `switching` as `step_with_harvest` returns them.
         """
         model, h = self.model, self.model.opt.timestep
@@ -354,7 +413,7 @@ class Multibody:
         n = len(states)
         damping = np.broadcast_to(model.dof_damping, (n, model.nv)).copy()
         for i, g in enumerate(self.idle_generators):
-            damping[:, g.dofs] = np.where(switching.generators_on[:, i, None], g.damping, 0.0)
+            damping[:, g.dofs] = switching.generators_on[:, i, None] * g.damping
         power = np.sum(damping * v[:-1] ** 2, axis=1), np.sum(damping * v[1:] ** 2, axis=1)
         power = [p + (speeds[sl] ** 2) @ model.tendon_damping for p, sl in zip(power, (slice(0, -1), slice(1, None)))]
         dissipated = 0.5 * h * (power[0] + power[1])  # per step
@@ -373,6 +432,8 @@ class Multibody:
                     force = np.clip(force, *model.actuator_forcerange[a])
                 ends.append(-force * velocity)
             dissipated = dissipated + _clutch_quadrature(ends[0], ends[1], h)
+        if switching is not None and switching.impact_losses.size:  # the locks' engagements, at each step's end
+            dissipated = dissipated + switching.impact_losses[1:].sum(axis=1)
         dissipated = np.cumsum(dissipated)
         return EnergyBalance(energy[1:] - energy[0] + dissipated - work, energy[1:] + dissipated, dissipated)
 
@@ -434,15 +495,202 @@ class Multibody:
             if self.ratchets:  # a call costs little, a cut chunk is run twice: keep them short
                 chunk = min(chunk, self._next_pawl_chunk(out[max(j - 2, 0):j], pawls, h=model.opt.timestep))
         runner.close()
-        # Harvest per step: c (w_start^2 + w_end^2) h / 2 with that step's generators.
-        h = model.opt.timestep
+        empty = np.zeros((n_steps + 1, 0))
+        return states, Switching(self._harvest(states, gates), gates, seated_log, empty.astype(bool), empty, empty)
+
+    def _harvest(self, states: np.ndarray, gates: np.ndarray) -> np.ndarray:
+        """What each idle generator has taken after each step [J], (n_idle, n_steps),
+        cumulative: c (w_start^2 + w_end^2) h / 2 per step with that step's generators
+        (`gates`, (n_steps, n_idle))."""
+        h = self.model.opt.timestep
+        vel = slice(1 + self.model.nq, 1 + self.model.nq + self.model.nv)
         start = np.vstack([self.initial_state()[None, vel], states[:-1, vel]])
         end = states[:, vel]
         harvest = []
         for i, g in enumerate(self.idle_generators):
             piece = 0.5 * h * ((start[:, g.dofs] ** 2 + end[:, g.dofs] ** 2) @ g.damping)
-            harvest.append(np.cumsum(np.where(gates[:, i], piece, 0.0)))
-        return states, Switching(np.array(harvest), gates, seated_log)
+            harvest.append(np.cumsum(piece * gates[:, i]))
+        return np.array(harvest).reshape(len(self.idle_generators), len(states))
+
+    def slip_floor(self, motion: GroundMotion) -> float:
+        """The slip rate a free lock must exceed to engage [rad/s]: SLIP_FLOOR of the
+        pinions' speed scale, the ground's peak velocity ag_peak T0 / 2 pi over the
+        smallest rack pinion radius rho_1."""
+        rho = min((c.stages[0].pinion_radius for c in self.clutches), default=1.0)
+        return SLIP_FLOOR * float(motion.peak) * self.hardware.T0 / (2.0 * math.pi) / rho
+
+    def _step_locked(self, motion: GroundMotion, n_steps: int, data: mujoco.MjData, model: mujoco.MjModel, bar):
+        """Steps with clutch locks (`locks`), idle generators and ratchet pawls decided on
+        the state at the end of every step, in a loop of `mj_forward` and
+        `mj_RungeKutta(model, data, 4)` (the steps of `mj_step` under RK4, to the bit).
+
+        A lock's decisions need its constraint force, which `mujoco.rollout` does not
+        return, so the model is not stepped in chunks here. At each step end (and at the
+        start), on the run's own `model`:
+
+        - release: a lock whose transmitted torque in the chain's sense, -sense f (f its
+          `efc_force`; J = [+1 on the pinion, -1 on gearwheel 1]), is negative lets go (the
+          chain overruns the pinion). A lock's force depends on the others', so the locks
+          are released one at a time, the most negative first, solving again after each.
+        - engage: a free lock (not released at this step) whose slip rate in the chain's
+          sense, s = sense (w_pinion - w_1), is above `slip_floor` and grows (it crossed zero
+          from below: the pinion catches up with the chain) locks. Its offset
+          `eq_data[e, 0]` is rewritten to the shafts' relative angle, so the lock starts
+          where the shafts are, and the velocities are projected onto the locked motion in
+          the mass metric, keeping every other equality's constraint velocity (a plastic
+          impact of the O(h) slip rate left at the step end: `_project`); the kinetic
+          energy this takes is the impact loss.
+        - idle generators by `gating` (DIRECTION: on the state as projected). Under
+          CLUTCH_FREE a locked chain's brake is off, but before its lock lets go the brake
+          is tried fully on: if the braked chain would then still need the lock's torque,
+          the brake takes the share of its damping (linear in it) that leaves the lock no
+          torque, and the chain rides with the pinion on its brake alone (the sliding
+          motion, with the clutch on the edge of release, about which a brake switched
+          fully on at each release chatters at every step, with an impact at each: the
+          balance then misses 2.4e-2 of the energy at tau_g = 0.01 T0, measured);
+        - ratchet pawls (viscous, as in `_step_switched`) on the positions.
+
+        At the start, a lock is on where its two shafts turn together (at rest: all).
+        Returns the states after each step, with the end-of-step decisions applied (the
+        states the next step starts from), (n_steps, nstate), and the `Switching`.
+        """
+        locks, ratchets = self.locks, self.ratchets
+        n_lock = len(locks)
+        eq = [lock.equality for lock in locks]
+        first_row = model.neq - n_lock  # the locks are the last equalities, every other one is always on
+        if eq != list(range(first_row, model.neq)) or not np.all(model.eq_active0[:first_row]):
+            raise NumericalError("the clutch locks are not the last equalities; report this as a bug")
+        sense = [lock.sense for lock in locks]
+        shafts = [(lock.sense, lock.pinion_dof, lock.gear_dof) for lock in locks]
+        ag = self.controls(motion, n_steps)[:, 0].tolist()
+        floor = self.slip_floor(motion)
+        states = np.empty((n_steps, mujoco.mj_stateSize(model, _STATE)))
+        mujoco.mj_setState(model, data, self.initial_state(), _STATE)
+        qpos, qvel = data.qpos, data.qvel
+        n_idle = len(self.idle_generators)
+        gates = np.empty((n_steps, n_idle))
+        pawls = [[True, 0.0, 0.0] for _ in ratchets]  # seated, lock, lowest c while lifted (_step_switched)
+        seated_log = np.empty((n_steps, len(pawls)), dtype=bool)
+        locks_on = np.empty((n_steps + 1, n_lock), dtype=bool)
+        offsets = np.empty((n_steps + 1, n_lock))
+        losses = np.zeros((n_steps + 1, n_lock))
+        slip = [lock.sense * (qvel[lock.pinion_dof] - qvel[lock.gear_dof]) for lock in locks]
+        active = [bool(abs(x) <= floor) for x in slip]
+        for i, lock in enumerate(locks):
+            model.eq_data[lock.equality, 0] = qpos[lock.pinion_qpos] - qpos[lock.gear_qpos]
+            data.eq_active[lock.equality] = active[i]
+        idle, direction = self.idle_generators, self.idle_rule is IdleRule.DIRECTION
+        # CLUTCH_FREE: the generator of lock i, brake[i] (-1: none, or DIRECTION)
+        brake = [-1] * n_lock
+        if not direction:
+            for j, g in enumerate(idle):
+                if g.lock >= 0:
+                    brake[g.lock] = j
+
+        def lock_torques(active: list[bool]) -> list[float]:
+            """Torque each active lock transmits in its chain's sense [N m] (0 if off)."""
+            out, row, efc_force = [0.0] * n_lock, first_row, data.efc_force
+            for i in range(n_lock):
+                if active[i]:
+                    out[i] = -sense[i] * float(efc_force[row])
+                    row += 1
+            return out
+
+        def plain(active: list[bool]) -> list[bool]:
+            """`gating`, on scalars (CLUTCH_FREE: a locked clutch's brake off, until the
+            lock would let go without it)."""
+            out = []
+            for g in idle:
+                if direction:
+                    out.append(bool(g.sense * qvel[g.pinion_dof] < 0.0))
+                elif g.lock >= 0:
+                    out.append(not active[g.lock])
+                else:
+                    out.append(bool(g.sense * (qvel[g.pinion_dof] - qvel[g.gear_dof]) <= 0.0))
+            return out
+
+        on = plain(active)
+        eq_data = model.eq_data
+        self._apply(model, on)
+        self._seat(model, [p[0] for p in pawls])
+        forward, ctrl = mujoco.mj_forward, data.ctrl
+        for k in range(n_steps + 1):
+            if k and ratchets:
+                changed = False
+                for ratchet, pawl in zip(ratchets, pawls):
+                    seated, memory = self._pawl_track(qpos[None], ratchet, pawl)
+                    changed |= bool(seated[0]) != pawl[0]
+                    pawl[:] = [bool(seated[0]), *memory(0)]
+                if changed:
+                    self._seat(model, [p[0] for p in pawls])
+            ctrl[0] = ag[min(k, n_steps - 1)]
+            wanted = plain(active)
+            if wanted != on:
+                on = wanted
+                self._apply(model, on)
+            forward(model, data)
+            before = slip
+            slip = [s_ * float(qvel[p] - qvel[g]) for s_, p, g in shafts]
+            released = [False] * n_lock
+            held = [False] * n_lock
+            while True in active:  # releases, one at a time, the most negative torque first
+                worst, which = 0.0, -1
+                torques = lock_torques(active)
+                for i in range(n_lock):
+                    if active[i] and not held[i] and torques[i] < worst:
+                        worst, which = torques[i], i
+                if which < 0:
+                    break
+                g = brake[which]
+                if g >= 0 and not on[g]:  # CLUTCH_FREE: the brake, fully on, may hold the chain back
+                    on[g] = 1.0
+                    self._apply(model, on)
+                    forward(model, data)
+                    braked = lock_torques(active)[which]
+                    if braked >= 0.0:  # it does: the share of it that leaves the clutch no torque
+                        on[g] = worst / (worst - braked)
+                        held[which] = True
+                        self._apply(model, on)
+                        forward(model, data)
+                    continue
+                active[which] = False  # nothing holds the chain back: the lock lets go
+                released[which] = True
+                data.eq_active[eq[which]] = 0
+                forward(model, data)
+            engaged = [i for i in range(n_lock)
+                       if not active[i] and not released[i] and slip[i] > floor and slip[i] > before[i]]
+            if engaged:
+                for i in engaged:
+                    lock = locks[i]
+                    eq_data[lock.equality, 0] = qpos[lock.pinion_qpos] - qpos[lock.gear_qpos]
+                    active[i] = True
+                    data.eq_active[lock.equality] = 1
+                    if brake[i] >= 0:  # CLUTCH_FREE: the clutch is no longer free
+                        on[brake[i]] = 0.0
+                self._apply(model, on)
+                forward(model, data)
+                for i in engaged:
+                    losses[k, i] = _project(model, data, first_row + sum(active[:i]))
+                    forward(model, data)
+                if direction:  # DIRECTION: on the projected velocities
+                    wanted = plain(active)
+                    if wanted != on:
+                        on = wanted
+                        self._apply(model, on)
+                        forward(model, data)
+            locks_on[k] = active
+            offsets[k] = eq_data[eq, 0]
+            if k:
+                mujoco.mj_getState(model, data, states[k - 1], _STATE)
+                if k % BAR_STEPS == 0:
+                    bar.update(BAR_STEPS)
+            if k == n_steps:
+                break
+            gates[k] = on
+            seated_log[k] = [p[0] for p in pawls]
+            mujoco.mj_RungeKutta(model, data, 4)
+        bar.update(n_steps % BAR_STEPS)
+        return states, Switching(self._harvest(states, gates), gates, seated_log, locks_on, offsets, losses)
 
     def _next_pawl_chunk(self, last: np.ndarray, pawls, *, h: float) -> int:
         """Steps until a pawl may next lift or seat, from the last two states (2, nstate):
@@ -533,12 +781,55 @@ class EnergyBalance:
 
 @dataclasses.dataclass(frozen=True)
 class Switching:
-    """What the engine switched, per step: idle generators' harvest (n_idle, n_steps) [J],
-    cumulative; idle generators on (n_steps, n_idle); ratchet pawls seated (n_steps, n_ratchet)."""
+    """What the engine switched.
+
+    Attributes:
+        harvest: what each idle generator has taken after each step [J], (n_idle, n_steps),
+            cumulative.
+        generators_on: idle generators on during each step, (n_steps, n_idle): bool, or (with
+            clutch locks) each one's share of its damping, 0 or 1 but a fraction in (0, 1)
+            while a CLUTCH_FREE brake holds a locked chain at zero clutch torque.
+        pawls_seated: ratchet pawls seated during each step, (n_steps, n_ratchet).
+        locks_on: clutch locks (`Multibody.locks`) on, as decided at the start (row 0) and
+            at the end of each step (row k: the end of step k, in force during step k + 1
+            and when state k is measured), (n_steps + 1, n_lock).
+        lock_offsets: each lock's offset theta_pinion - theta_1 when locked [rad], rows as
+            `locks_on`, (n_steps + 1, n_lock).
+        impact_losses: the kinetic energy each engagement's velocity projection took [J],
+            rows as `locks_on` (0 where no lock engaged), (n_steps + 1, n_lock).
+    """
 
     harvest: np.ndarray
     generators_on: np.ndarray
     pawls_seated: np.ndarray
+    locks_on: np.ndarray
+    lock_offsets: np.ndarray
+    impact_losses: np.ndarray
+
+
+def _project(model: mujoco.MjModel, data: mujoco.MjData, row: int) -> float:
+    """Removes the velocity of equality row `row` (a lock just engaged) in the mass metric,
+    keeping every other equality row's velocity: the plastic impact
+    q' -= M^-1 J^T (J M^-1 J^T)^-1 r, J the equality rows (ne, nv), r = (0, .., J_row q',
+    .., 0) [rad/s]. Needs `mj_forward` done with the lock on. Returns the kinetic energy it
+    takes [J] (>= 0)."""
+    ne, nv = int(data.ne), model.nv
+    if mujoco.mj_isSparse(model):
+        jac = np.zeros((data.nefc, nv))
+        mujoco.mju_sparse2dense(jac, data.efc_J, data.efc_J_rownnz, data.efc_J_rowadr, data.efc_J_colind)
+    else:
+        jac = data.efc_J[: data.nefc * nv].reshape(data.nefc, nv)
+    jac = np.ascontiguousarray(jac[:ne])
+    minv_jt = np.empty_like(jac)
+    mujoco.mj_solveM(model, data, minv_jt, jac)  # rows: M^-1 J_i^T
+    r = np.zeros(ne)
+    r[row] = float(jac[row] @ data.qvel)
+    lam = np.linalg.solve(jac @ minv_jt.T, r)
+    dq = -minv_jt.T @ lam
+    # M dq = -J^T lam, so the kinetic energy falls by -(v.M dq + dq.M dq / 2)
+    loss = float(lam @ (jac @ data.qvel) + 0.5 * lam @ (jac @ dq))
+    data.qvel[:] += dq
+    return loss
 
 
 def _time_grid(duration: float, dt: float, h: float) -> tuple[int, int]:
@@ -584,7 +875,8 @@ def simulate_mujoco(
         dt: output step [s], a whole multiple of the timestep; default about T0/200 (with
             compliant meshes, a tenth of the fastest mesh period, so the peaks of their
             ringing are sampled).
-        settings: solver settings; by default `choose_settings(hardware)`.
+        settings: solver settings; by default `choose_settings(hardware)`. Their `clutch`
+            (`ClutchModel`: LOCK, the default, or VISCOUS) is how one-way sprags are modelled.
         idealisation: HARDWARE (real masses) or PAPER (massless frame and shaft translation).
         idle_rule: how `idle` generators are switched.
         gear_mesh: rigid meshes (equality constraints) or compliant ones (mesh springs).
@@ -617,12 +909,20 @@ def _outputs(body: Multibody, motion: GroundMotion, states: np.ndarray, stride: 
     clutch_force = np.empty((n, model.nu))
     damping_used = np.empty((n, model.nv))
     ctrl = np.asarray(motion.acceleration(t), dtype=float)
-    gates = body.gating(qvel)  # the idle generators at each sample, as during the steps
+    index = np.r_[0, np.arange(1, n) * stride]  # each sample's state: after that many steps
+    lock_ids = [lock.equality for lock in body.locks]
+    if body.locks:  # the locks as decided on each sample's state, as the next step ran
+        locks_on = switching.locks_on[index]
+        offsets = switching.lock_offsets[index]
+        gates = body.gating(qvel, locks_on).astype(float)  # the last sample's (no step follows it)
+        inside = index < len(states)
+        gates[inside] = switching.generators_on[index[inside]]  # as decided with the locks
+    else:
+        gates = body.gating(qvel)  # the idle generators at each sample, as during the steps
     if body.ratchets:
         # the pawls in force for the step that starts at each sample
-        following = np.minimum(np.r_[0, np.arange(1, n) * stride], len(states) - 1)
-        seated = switching.pawls_seated[following]
-    n_eq = model.neq  # every equality here is one row, and MuJoCo puts equality rows first
+        seated = switching.pawls_seated[np.minimum(index, len(states) - 1)]
+    n_eq = model.neq  # every equality here is one row (none where a lock is off); MuJoCo puts them first
     positions = np.zeros((n, n_eq))
     eq_force = np.zeros((n, n_eq))
     ten_length = np.zeros((n, model.ntendon))
@@ -633,24 +933,30 @@ def _outputs(body: Multibody, motion: GroundMotion, states: np.ndarray, stride: 
         body._apply(model, gates[k])
         if body.ratchets:
             body._seat(model, seated[k])
+        if body.locks:
+            data.eq_active[lock_ids] = locks_on[k]
+            model.eq_data[lock_ids, 0] = offsets[k]
         damping_used[k] = model.dof_damping
         mujoco.mj_forward(model, data)
         acc[k] = data.qacc
         qfrc[k] = data.qfrc_constraint
         clutch_force[k] = data.actuator_force
-        positions[k] = data.efc_pos[:n_eq]
-        eq_force[k] = data.efc_force[:n_eq]
+        ne = int(data.ne)
+        ids = data.efc_id[:ne]  # the equality of each row: a lock that is off has none
+        if not (np.all(data.efc_type[:ne] == mujoco.mjtConstraint.mjCNSTR_EQUALITY)
+                and np.array_equal(ids, np.flatnonzero(data.eq_active))):
+            raise NumericalError("the constraint rows are not one per active equality, first; report this as a bug")
+        positions[k, ids] = data.efc_pos[:ne]
+        eq_force[k, ids] = data.efc_force[:ne]
         ten_length[k] = data.ten_length
         ten_velocity[k] = data.ten_velocity
-        if k == 0 and not (np.all(data.efc_type[:n_eq] == mujoco.mjtConstraint.mjCNSTR_EQUALITY)
-                           and np.array_equal(data.efc_id[:n_eq], np.arange(n_eq))):
-            raise NumericalError("the constraint rows are not the meshes' equalities first; report this as a bug")
     teeth = _tooth_forces(body, eq_force, ten_length, ten_velocity)
     if body.gear_mesh is GearMesh.COMPLIANT:  # the rack meshes' springs push the storey back
         f1 = sum(teeth[f"{chain.name}_mesh1_force"] for chain in body.hardware.chains) + np.zeros(n)
     else:
         f1 = -qfrc[:, u]  # eq 24/35: the mesh force the storey pushes into the chains
-    violation = float(np.max(np.abs(positions))) if n_eq else 0.0
+    meshes = np.setdiff1d(np.arange(n_eq), lock_ids)  # a lock's violation is its slip, not a mesh's
+    violation = float(np.max(np.abs(positions[:, meshes]))) if meshes.size else 0.0
     hardware = body.hardware
     u_pos = qpos[:, body.qpos("u")]
     extra: list[Channel] = []
@@ -673,11 +979,19 @@ def _outputs(body: Multibody, motion: GroundMotion, states: np.ndarray, stride: 
     for name, force in teeth.items():
         add(name, "N", "tangential tooth force at the pitch point of mesh " + name.removesuffix("_force")
             + ", positive when the driver pushes the driven pinion the way it turns for u' > 0", force)
+    locked_chains = [chain.name for chain in locked_clutches(hardware, body.settings.clutch)]
     for chain in body.clutches:
         sense = chain.sense.sign
-        # Torque the pinion passes to gearwheel 1, positive in the chain's sense (>= 0).
-        torque = -sense * clutch_force[:, model.actuator(f"{chain.name}_clutch").id]
         c = chain.name
+        # Torque the pinion passes to gearwheel 1, positive in the chain's sense (>= 0): a
+        # lock's constraint force (J = [+1 pinion, -1 gearwheel 1]), or the viscous actuator's.
+        if c in locked_chains:
+            i = locked_chains.index(c)
+            torque = -sense * eq_force[:, lock_ids[i]]
+            engaged = locks_on[:, i].astype(float)
+        else:
+            torque = -sense * clutch_force[:, model.actuator(f"{c}_clutch").id]
+            engaged = (torque > 0.0).astype(float)
         add(f"{c}_pinion", "rad", f"angle of the clutch pinion of chain {c}", qpos[:, body.qpos(f"{c}_pinion")])
         add(f"{c}_pinion_omega", "rad/s", f"angular speed of the clutch pinion of chain {c}",
             qvel[:, body.dof(f"{c}_pinion")])
@@ -685,8 +999,8 @@ def _outputs(body: Multibody, motion: GroundMotion, states: np.ndarray, stride: 
             acc[:, body.dof(f"{c}_pinion")])
         add(f"{c}_clutch_torque", "N m", f"torque the pinion passes to gearwheel 1 of chain {c}, in its sense",
             torque)
-        add(f"{c}_engaged", "-", f"1 where the clutch of chain {c} transmits torque, else 0",
-            (torque > 0.0).astype(float))
+        add(f"{c}_engaged", "-", f"1 where the clutch of chain {c} is engaged (locked, or transmitting torque), "
+            "else 0", engaged)
         if chain.generator is not GeneratorMode.NONE:
             dofs = [body.dof(f"{c}_theta{j + 1}") for j in range(len(chain.stages))]
             power = np.sum(damping_used[:, dofs] * qvel[:, dofs] ** 2, axis=1)
@@ -712,8 +1026,9 @@ def _outputs(body: Multibody, motion: GroundMotion, states: np.ndarray, stride: 
         )
     return Response(
         t=t, u=u_pos, v=qvel[:, u], a=acc[:, u], ag=acc[:, base], frame_force=f1,
-        model=f"multibody ({body.idealisation.value} masses, {body.gear_mesh.value} meshes, {body.settings.integrator.value}, "
-              f"h = {model.opt.timestep:g} s)",
+        model=f"multibody ({body.idealisation.value} masses, {body.gear_mesh.value} meshes, "
+              + (f"{body.settings.clutch.value} clutches, " if body.clutches else "")
+              + f"{body.settings.integrator.value}, h = {model.opt.timestep:g} s)",
         engine=Engine.MUJOCO, hardware=hardware, motion=motion.label, extra=tuple(extra),
     )
 
