@@ -45,11 +45,12 @@ MIN_STEPS_PER_PERIOD = 20
 MESH_TOLERANCE = 1e-4
 # Largest energy residual accepted (`Multibody.energy_balance`), as a fraction of the
 # energy held and taken: a run beyond it is an error. Measured under a Ricker pulse
-# (ap = 0.5 g, Tp = T0) at the default steps: 3e-5 for the braked Fig. 4 pair, 1e-6 or
-# less without idle generators, 1e-7 or less with compliant meshes; the pair with 48-tooth
-# ratchets, whose every engagement is an impact the quadrature of the clutch's power
-# follows to 2 %, 7e-3; `implicitfast` (first order) 7e-3. The braked pair at 40 times the
-# default step gives 3.7e-2 (tested).
+# (ap = 0.5 g, Tp = T0) at the default steps, clutch locks: 3.1e-5 for the braked Fig. 4
+# pair and 2.8e-5 for the braked three-stage pair on a frame (idle generators switched at
+# step ends), 8e-7 or less without them, 2.3e-7 or less with compliant meshes; the pair with
+# 48-tooth ratchets (viscous, every engagement an impact the quadrature of the clutch's
+# power follows to 2 %) 7e-3. A bare storey under the first-order implicitfast at T0/40
+# gives 8e-2 (tested), and the braked pair at 10 times its default step 2.7e-3.
 ENERGY_TOLERANCE = 1e-2
 # A free clutch lock engages only where its slip rate is above this fraction of the pinion's
 # speed scale (the ground's peak velocity ag_peak T0 / 2 pi over rho_1): at rest, before a
