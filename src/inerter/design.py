@@ -45,8 +45,14 @@ from inerter.errors import InputError, check_nonnegative, check_positive
 from inerter.gearing import RACK, bending_stress, contact_stress, elastic_coefficient, lewis_form_factor
 from inerter.hardware import (
     MATERIALS,
+    MAX_DAMPING_RATIO,
     MAX_FRAME_DAMPING,
     MAX_FRAME_STIFFNESS,
+    MAX_GENERATOR_DAMPING,
+    MAX_LENGTH,
+    MAX_MASS,
+    MAX_PERIOD,
+    MIN_PERIOD,
     Chain,
     ClutchKind,
     Frame,
@@ -85,6 +91,10 @@ STEEL = MATERIALS["steel"]
 # alone, eq 20 asks for a disk of a few tens of nanometres (hypothesis found sigma = 1.278 at
 # T0 = 1 s, two stages: 55 nm), which no workshop turns; that gear ratio is then passed over.
 MIN_FLYWHEEL_THICKNESS = 1e-3
+# The largest lambda / T0 taken [-]: a frame whose retardation time is a hundred storey
+# periods carries no force worth a device (the paper's Fig. 8 spans 0.01 to 0.04); far
+# beyond it kf = M_R / lambda^2 underflows to 0.
+MAX_LAMBDA_RATIO = 100.0
 
 
 def _allowable(force: float, module: float, gear_teeth: float) -> bool:
@@ -109,8 +119,9 @@ def _module_for(force_at, gear_teeth: float, where: str) -> float:
     )
 
 
-def _chain(rotational_mass: float, stages: int, gear_teeth: int, design_acceleration: float) -> Chain | None:
-    """The chain for one whole gear ratio, or None when its flywheel cannot be made."""
+def _chain(rotational_mass: float, stages: int, gear_teeth: int, design_acceleration: float) -> Chain | float | None:
+    """The chain for one whole gear ratio, or None when its flywheel cannot be made: too
+    thin, or (its thickness [m] instead) thicker than MAX_LENGTH."""
     ratio = gear_teeth / PINION_TEETH
     force = rotational_mass * design_acceleration  # at the rack (rule 2)
     modules = [_module_for(lambda m: force, RACK, "rack")]
@@ -148,6 +159,8 @@ def _chain(rotational_mass: float, stages: int, gear_teeth: int, design_accelera
     thickness = (rotational_mass - rest) / (0.5 * STEEL * math.pi * flywheel_radius**4 * speeds[-1] ** 2)
     if thickness < MIN_FLYWHEEL_THICKNESS:  # the other stages alone nearly give M_R: no flywheel to make
         return None
+    if thickness > MAX_LENGTH:  # gears too small for M_R (a tiny design acceleration): a flywheel no one turns
+        return thickness
     last = stage_list[-1]
     stage_list[-1] = Stage(
         pinion_radius=last.pinion_radius,
@@ -162,12 +175,17 @@ def _chain(rotational_mass: float, stages: int, gear_teeth: int, design_accelera
     return Chain(tuple(stage_list))
 
 
-def _with_generator(chain: Chain, braking_time: float) -> tuple[Stage, ...]:
+def _with_generator(chain: Chain, braking_ratio: float, period: float) -> tuple[Stage, ...]:
     """The stages with a generator on the last shaft that brakes the free chain with time
-    constant `braking_time` [s]: c = J / tau_g, J = M_R / r_n^2 the chain's inertia seen at
-    that shaft (r_n = theta_n' / u')."""
+    constant tau_g = `braking_ratio` `period` [s]: c = J / tau_g, J = M_R / r_n^2 the chain's
+    inertia seen at that shaft (r_n = theta_n' / u')."""
     ratio = float(chain.shaft_speed_ratios[-1])
-    damping = chain.rotational_mass / ratio**2 / braking_time
+    inertia = chain.rotational_mass / ratio**2
+    damping = inertia / (braking_ratio * period)
+    if damping > MAX_GENERATOR_DAMPING:
+        raise InputError(f"braking_ratio = {braking_ratio:g}: gives a generator damping c = J / tau_g = "
+                         f"{damping:.3g} N m s/rad, above the {MAX_GENERATOR_DAMPING:g} allowed; allowed "
+                         f"braking_ratio >= {inertia / (MAX_GENERATOR_DAMPING * period):.3g} here")
     return chain.stages[:-1] + (dataclasses.replace(chain.stages[-1], generator_damping=damping),)
 
 
@@ -208,9 +226,15 @@ def design(
         InputError: a parameter is out of range, or no admissible hardware exists.
     """
     period = check_positive("period", period)
+    if not MIN_PERIOD <= period <= MAX_PERIOD:
+        raise InputError(f"period = {period:g} s: allowed {MIN_PERIOD:g} to {MAX_PERIOD:g} s")
     sigma = check_nonnegative("sigma", sigma)
     mass = check_positive("mass", mass)
+    if mass > MAX_MASS:
+        raise InputError(f"mass = {mass:g} kg: allowed > 0 and up to {MAX_MASS:g} kg")
     zeta = check_nonnegative("zeta", zeta)
+    if zeta > MAX_DAMPING_RATIO:
+        raise InputError(f"zeta = {zeta:g}: allowed 0 to {MAX_DAMPING_RATIO:g}")
     design_acceleration = check_positive("design_acceleration", design_acceleration)
     if isinstance(stages, bool) or not isinstance(stages, int) or not 1 <= stages <= 4:
         raise InputError(f"stages = {stages!r}: allowed 1, 2, 3 or 4")
@@ -218,6 +242,9 @@ def design(
         raise InputError(f"tau_ratio = {tau_ratio:g}: needs lambda_ratio (a flexible frame)")
     if lambda_ratio is not None:
         lambda_ratio = check_positive("lambda_ratio", lambda_ratio)
+        if lambda_ratio > MAX_LAMBDA_RATIO:
+            raise InputError(f"lambda_ratio = {lambda_ratio:g}: allowed > 0 and up to {MAX_LAMBDA_RATIO:g} "
+                             "(lambda / T0 of a flexible frame)")
         if sigma == 0.0:
             raise InputError("lambda_ratio: needs sigma > 0 (lambda = sqrt(M_R / kf))")
     tau_ratio = check_nonnegative("tau_ratio", 0.0 if tau_ratio is None else tau_ratio)
@@ -235,14 +262,24 @@ def design(
     if sigma > 0.0:
         rotational_mass = sigma * mass
         best = None
+        thickest = None
         for gear_teeth in range(RATIO_RANGE[0] * PINION_TEETH, RATIO_RANGE[1] * PINION_TEETH + 1):
             chain = _chain(rotational_mass, stages, gear_teeth, design_acceleration)
+            if isinstance(chain, float):
+                thickest = chain if thickest is None else min(thickest, chain)
+                continue
             if chain is None:
                 continue
             flywheel = chain.stages[-1]
             misfit = abs(math.log(flywheel.flywheel_thickness / (2.0 * flywheel.gear_radius) / TARGET_THICKNESS_PER_DIAMETER))
             if best is None or misfit < best[0]:
                 best = (misfit, chain)
+        if best is None and thickest is not None:
+            raise InputError(
+                f"design_acceleration = {design_acceleration:g} m/s^2: the smallest gears that carry it need a "
+                f"flywheel {thickest:.3g} m thick for sigma = {sigma:g}, above the {MAX_LENGTH:g} m allowed; give a "
+                "larger design_acceleration (default 0.5 g) or more stages"
+            )
         if best is None:
             raise InputError(
                 f"stages = {stages}: the gearwheels alone exceed sigma = {sigma:g}; use fewer stages"
@@ -251,7 +288,7 @@ def design(
         generator = GeneratorMode(generator)
         if generator is not GeneratorMode.NONE:
             braking_ratio = check_positive("braking_ratio", braking_ratio)
-            stages = _with_generator(Chain(stages), braking_ratio * period)
+            stages = _with_generator(Chain(stages), braking_ratio, period)
         if pair:
             chains = (
                 Chain(stages, "front", ClutchKind.ONE_WAY, Sense.POSITIVE, generator),
@@ -267,7 +304,8 @@ def design(
     frame = Frame()
     hardware = Hardware(storey, frame, chains, name, GEAR_MATERIAL)
     if lambda_ratio is not None:
-        kf = hardware.rotational_mass / (lambda_ratio * period) ** 2  # eq 39
+        root = math.sqrt(hardware.rotational_mass) / (lambda_ratio * period)
+        kf = root * root  # eq 39, kf = M_R / lambda^2 (inf, not an OverflowError, for a tiny lambda)
         if kf > MAX_FRAME_STIFFNESS or tau_ratio * period * kf > MAX_FRAME_DAMPING:
             smallest = math.sqrt(hardware.rotational_mass / MAX_FRAME_STIFFNESS) / period
             if tau_ratio * period * kf > MAX_FRAME_DAMPING and kf <= MAX_FRAME_STIFFNESS:

@@ -31,7 +31,8 @@ from inerter.errors import InputError
 from inerter.hardware import (MAX_FILE_SIZE, FrameKind, GearMaterial, Hardware, Stage,
                               hardware_from_dict)
 
-__all__ = ["Table", "load_hardware", "parse_hardware", "read_table", "to_toml", "write_atomically", "write_table"]
+__all__ = ["Table", "load_hardware", "parse_hardware", "read_limited", "read_table", "to_toml", "write_atomically",
+           "write_table"]
 
 UNITS_PREFIX = "# units: "
 
@@ -64,6 +65,26 @@ class write_atomically:  # noqa: N801 (used as a context manager, like open)
         finally:
             if os.path.exists(self.tmp):
                 os.unlink(self.tmp)
+
+
+def read_limited(path: str | os.PathLike[str], limit: int) -> bytes:
+    """The bytes of the file at `path`, at most `limit` + 1 of them (more means too large).
+
+    A named pipe is opened without waiting for a writer: with none, it reads as empty
+    instead of blocking for ever (`inerter info PIPE`); with one (`<(...)`), as usual.
+    Raises OSError as `open` does (a folder: IsADirectoryError).
+    """
+    nonblocking = getattr(os, "O_NONBLOCK", 0)
+    fd = os.open(path, os.O_RDONLY | nonblocking)
+    try:
+        if nonblocking:  # back to blocking reads: a pipe's writer may be slower than its reader
+            import fcntl
+
+            fcntl.fcntl(fd, fcntl.F_SETFL, fcntl.fcntl(fd, fcntl.F_GETFL) & ~nonblocking)
+        with open(fd, "rb", closefd=False) as file:
+            return file.read(limit + 1)
+    finally:
+        os.close(fd)
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -106,10 +127,35 @@ def write_table(path: str | os.PathLike[str], columns: Mapping[str, Sequence], u
     writer = csv.writer(buffer, lineterminator="\n")
     writer.writerow(names)
     cols = [columns[name] for name in names]
-    for row in zip(*cols):
-        writer.writerow([_cell(v) for v in row])
+    numeric = all(isinstance(c, np.ndarray) and c.dtype.kind in "biuf" for c in cols)
+    if not numeric:  # text cells: the csv module quotes them
+        for row in zip(*cols):
+            writer.writerow([_cell(v) for v in row])
+    rows = lengths.pop() if lengths else 0
     with write_atomically(path) as handle:
         handle.write(buffer.getvalue())
+        if numeric and rows:
+            _write_numbers(handle, cols, rows, pathlib.Path(path).name)
+
+
+# Rows formatted at a time by `_write_numbers`: a few MB of text.
+_CHUNK_ROWS = 50_000
+
+
+def _write_numbers(handle, cols: list[np.ndarray], rows: int, name: str) -> None:
+    """The rows of numeric columns as `_cell` and the csv module write them ('%.17g' is
+    format(x, '.17g'); such cells need no quotes), a chunk at a time: twice as fast, and
+    with a progress bar (on a terminal) for the tables of long runs, which take seconds."""
+    from tqdm import tqdm
+
+    line = ",".join(["%.17g"] * len(cols)) + "\n"
+    table = np.column_stack([np.asarray(c, dtype=float) for c in cols])
+    with tqdm(total=rows, desc=f"writing {name}", unit="row", unit_scale=True, delay=2.0, leave=False,
+              disable=None) as bar:
+        for start in range(0, rows, _CHUNK_ROWS):
+            chunk = table[start:start + _CHUNK_ROWS].tolist()
+            handle.write("".join([line % tuple(row) for row in chunk]))
+            bar.update(len(chunk))
 
 
 def _units(line: str) -> dict[str, str]:
@@ -158,8 +204,7 @@ def load_hardware(path: str | pathlib.Path) -> Hardware:
     """Reads a hardware TOML file; raises InputError naming the file and the field."""
     path = pathlib.Path(path)
     try:
-        with open(path, "rb") as file:
-            data = file.read(MAX_FILE_SIZE + 1)
+        data = read_limited(path, MAX_FILE_SIZE)
     except OSError as error:
         raise InputError(f"{path}: cannot read the hardware file ({error.strerror or type(error).__name__})") from None
     if len(data) > MAX_FILE_SIZE:

@@ -24,6 +24,7 @@ message starting with ``motion '<spec>': `` or ``record <filename>: ``.
 
 from __future__ import annotations
 
+import io
 import math
 import os
 import re
@@ -556,13 +557,45 @@ def _short(text: str, limit: int = 60) -> str:
     return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
+# The largest record file read [bytes]. Ten million CSV rows (a 1 kHz record of almost three
+# hours) take about 170 MB, and an hour of a 200 Hz AT2 record about 11 MB; a larger file
+# is no record (or a device such as /dev/zero), and would only fill the memory.
+MAX_RECORD_FILE_SIZE = 512 << 20
+
+
 def _read_text(path: str | os.PathLike[str], prefix: str) -> str:
+    """The text of a record file (UTF-8, undecodable bytes replaced, newlines made \\n)."""
+    from inerter.io import read_limited
+
     try:
-        with open(path, encoding="utf-8-sig", errors="replace") as file:
-            return file.read()
+        data = read_limited(path, MAX_RECORD_FILE_SIZE)
     except OSError as exc:
         reason = exc.strerror or type(exc).__name__
         raise InputError(f"{prefix}cannot read file '{os.fspath(path)}': {reason}") from None
+    if len(data) > MAX_RECORD_FILE_SIZE:
+        raise InputError(f"{prefix}is larger than {MAX_RECORD_FILE_SIZE >> 20} MiB, more than any record "
+                         "(ten million CSV rows take about 170 MB)")
+    # as open(..., encoding="utf-8-sig", errors="replace").read() gives it
+    return data.decode("utf-8-sig", errors="replace").replace("\r\n", "\n").replace("\r", "\n")
+
+
+# The largest ground acceleration a record or pulse may have, in g: the strongest recorded
+# are about 4 g, shaking tables reach 10 g; beyond this is a typing error (or a unit slip),
+# which the engines would turn into overflows and a wrong "lower the timestep".
+MAX_ACCELERATION_G = 100.0
+# The pulse periods a motion spec may give [s]: MuJoCo resolves a pulse with Tp/1000 steps,
+# so a shorter pulse needs a step below the 1e-7 s the command allows; a longer one than
+# the longest storey period (1000 s) takes hours of simulated time to pass.
+MIN_PULSE_PERIOD = 1e-4
+MAX_PULSE_PERIOD = 1e3
+
+
+def _check_acceleration(value: float, g_per_unit: float, token: str, prefix: str, lineno: int) -> float:
+    """`value` [in units of g_per_unit g] if within MAX_ACCELERATION_G, else InputError naming the line."""
+    if abs(value) * g_per_unit > MAX_ACCELERATION_G:
+        raise InputError(f"{prefix}line {lineno}: acceleration '{_short(token)}' is {abs(value) * g_per_unit:.3g} g; "
+                         f"allowed up to {MAX_ACCELERATION_G:g} g (is the unit right?)")
+    return value
 
 
 def _parse_value(token: str, prefix: str, lineno: int, what: str = "value") -> float:
@@ -628,7 +661,7 @@ def load_at2(path: str | os.PathLike[str]) -> Record:
     values: list[float] = []
     for lineno, line in enumerate(lines[4:], start=5):
         for token in line.split():
-            values.append(_parse_value(token, prefix, lineno))
+            values.append(_check_acceleration(_parse_value(token, prefix, lineno), 1.0, token, prefix, lineno))
     if len(values) != npts:
         raise InputError(
             f"{prefix}line 4 says NPTS = {npts} but the file has {len(values)} values"
@@ -639,6 +672,59 @@ def load_at2(path: str | os.PathLike[str]) -> Record:
 
 _ACCELERATION_UNITS = {"g": G, "m/s^2": 1.0, "m/s2": 1.0}
 _UNIT = re.compile(r"\[([^\]]*)\]")
+
+
+# Line breaks that str.splitlines knows besides \n: a file holding one is read line by line.
+_OTHER_LINE_BREAKS = "\v\f\x1c\x1d\x1e\x85\u2028\u2029"
+
+
+def _load_csv_fast(text: str) -> tuple[float, np.ndarray] | None:
+    """`load_csv`'s (time step, samples in m/s^2) of a well-formed CSV record, parsed by numpy's
+    C reader (a million rows in a fraction of a second, where the line-by-line reader takes
+    seconds); None for anything else, which the line-by-line reader then reads or refuses
+    with its message. It accepts no more than that reader does: numpy's parser takes a subset
+    of what float() takes (no '1_0', no Fortran 'D' exponents), a comment or blank line among
+    the rows makes it fail, and the checks below are those of `load_csv`; the doubles are the
+    same (both round correctly)."""
+    if any(ch in text for ch in _OTHER_LINE_BREAKS):
+        return None
+    start = 0
+    while True:  # the header: the first line that is neither blank nor a comment
+        end = text.find("\n", start)
+        line = (text[start:] if end < 0 else text[start:end]).strip()
+        if line and not line.startswith("#"):
+            break
+        if end < 0:
+            return None
+        start = end + 1
+    cells = [cell.strip() for cell in line.split(",")]
+    if len(cells) != 2:
+        return None
+    time_unit, acc_unit = _UNIT.search(cells[0]), _UNIT.search(cells[1])
+    if time_unit is None or time_unit.group(1).strip() != "s" or acc_unit is None:
+        return None
+    scale = _ACCELERATION_UNITS.get(acc_unit.group(1).replace(" ", "").lower())
+    body = "" if end < 0 else text[end + 1:]
+    if scale is None or not body or body.isspace() or "#" in body:
+        return None
+    try:
+        data = np.loadtxt(io.StringIO(body), delimiter=",", comments=None, dtype=float, ndmin=2)
+    except ValueError:
+        return None
+    if data.ndim != 2 or data.shape[1] != 2 or data.shape[0] < 2 or not np.all(np.isfinite(data)):
+        return None
+    if np.max(np.abs(data[:, 1])) * scale > MAX_ACCELERATION_G * G:  # the line reader names the line
+        return None
+    times = data[:, 0]
+    if abs(times[0]) > 1e-9:
+        return None
+    steps = np.diff(times)
+    if np.any(steps <= 0.0):
+        return None
+    mean_step = (times[-1] - times[0]) / (times.size - 1)
+    if np.max(np.abs(steps - mean_step) / mean_step) > 1e-6:
+        return None
+    return float(mean_step), data[:, 1] * scale
 
 
 def load_csv(path: str | os.PathLike[str]) -> Record:
@@ -674,7 +760,11 @@ def load_csv(path: str | os.PathLike[str]) -> Record:
     allowed = ", ".join(f"[{unit}]" for unit in _ACCELERATION_UNITS)
     header: tuple[int, list[str]] | None = None
     rows: list[tuple[int, float, float]] = []
-    for lineno, line in enumerate(_read_text(path, prefix).splitlines(), start=1):
+    text = _read_text(path, prefix)
+    fast = _load_csv_fast(text)
+    if fast is not None:
+        return Record(name, fast[0], fast[1], os.fspath(path))
+    for lineno, line in enumerate(text.splitlines(), start=1):
         stripped = line.strip()
         if not stripped or stripped.startswith("#"):
             continue
@@ -712,7 +802,8 @@ def load_csv(path: str | os.PathLike[str]) -> Record:
                 f"{prefix}line {lineno}: expected 2 comma-separated columns, got {len(cells)}"
             )
         time = _parse_value(cells[0], prefix, lineno, "time")
-        acc = _parse_value(cells[1], prefix, lineno, "acceleration")
+        acc = _check_acceleration(_parse_value(cells[1], prefix, lineno, "acceleration"), scale / G, cells[1], prefix,
+                                  lineno)
         rows.append((lineno, time, acc))
     if header is None:
         raise InputError(
@@ -870,8 +961,13 @@ def parse_motion(spec: str) -> GroundMotion:
     t0 = _parse_seconds("t0", values["t0"], prefix) if "t0" in values else 0.0
     if not ap > 0.0:
         raise InputError(f"{prefix}ap = {values['ap']}: must be > 0")
+    if ap > MAX_ACCELERATION_G * G:
+        raise InputError(f"{prefix}ap = {values['ap']}: allowed up to {MAX_ACCELERATION_G:g} g "
+                         f"({MAX_ACCELERATION_G * G:g} m/s^2)")
     if not tp > 0.0:
         raise InputError(f"{prefix}Tp = {values['Tp']}: must be > 0 s")
+    if not MIN_PULSE_PERIOD <= tp <= MAX_PULSE_PERIOD:
+        raise InputError(f"{prefix}Tp = {values['Tp']}: allowed {MIN_PULSE_PERIOD:g} to {MAX_PULSE_PERIOD:g} s")
     if t0 < 0.0:
         raise InputError(f"{prefix}t0 = {values['t0']}: must be >= 0 s")
     try:

@@ -35,13 +35,11 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import ArrayLike
 from scipy.optimize import least_squares
-from scipy.signal import fftconvolve
 from tqdm import tqdm
 
 from inerter.errors import InputError
 from inerter.constants import G
 from inerter.motions import AntisymmetricRickerPulse, Record, RickerPulse
-from inerter.plots import save_png
 
 __all__ = [
     "PulseKind",
@@ -221,6 +219,10 @@ def _grid_search(
     n = a.size
     ones = np.ones(n)
     best = (-1.0, 0.0, 0.0, 0)  # (score, amplitude, Tp, index)
+    # scipy.signal (and matplotlib, for plot_fit) are imported where used: the command line
+    # imports this module for PulseKind, and every command would wait a second or two for them
+    from scipy.signal import fftconvolve
+
     # two FFT convolutions over the window per Tp: about half a second each on a million samples
     for tp in tqdm(tps, desc="fit-pulse", unit="Tp", delay=2.0, leave=False, disable=None if progress else True):
         half = int(math.ceil(kind.pulse_class.window_periods * tp / dt))
@@ -463,4 +465,6 @@ def plot_fit(fit: PulseFit, record: Record, path: str | os.PathLike[str]) -> Non
     ax = fig.add_subplot()
     draw_fit(ax, fit, record, title=f"{record.name}: {fit.kind.value} wavelet fit")
     ax.set_xlabel("time [s]")
+    from inerter.plots import save_png
+
     save_png(fig, Path(path))

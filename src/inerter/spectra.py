@@ -13,12 +13,16 @@ and designs advance together through the motion in compiled loops.
 from __future__ import annotations
 
 import concurrent.futures
+import contextlib
 import dataclasses
 import functools
 import json
 import math
 import multiprocessing
+import multiprocessing.context
 import re
+import signal
+import threading
 
 import numpy as np
 from scipy.spatial import ConvexHull, QhullError
@@ -27,7 +31,7 @@ from tqdm import tqdm
 from inerter.constants import G
 from inerter.design import DEFAULT_BRAKING_RATIO, at_period, design
 from inerter.errors import InputError, check_nonnegative, check_positive
-from inerter.hardware import GeneratorMode, Hardware
+from inerter.hardware import MAX_PERIOD, MIN_PERIOD, GeneratorMode, Hardware
 from inerter.mjcf import choose_settings
 from inerter.motions import AntisymmetricRickerPulse, GroundMotion, Record, RickerPulse, SinePulse
 from inerter.multibody import quiet_worker, simulate_mujoco
@@ -190,10 +194,50 @@ def _mujoco_peaks(family: DesignFamily, pulse: str, ap: float, Tp: float, mass: 
     return peaks["peak_u"], peaks["peak_total_acc"], peaks["peak_frame_force"]
 
 
-def _pool(jobs: int) -> concurrent.futures.ProcessPoolExecutor:
+class _WorkerIgnoringCtrlC(multiprocessing.context.SpawnProcess):
+    """A spawned worker that starts with Ctrl-C (SIGINT) ignored, as a background job does.
+
+    Ctrl-C in a terminal reaches every process of the group: each worker would print its own
+    KeyboardInterrupt traceback (a wall of them, from wherever its imports or run were) under
+    the command's one line. The parent alone handles it, and `_pool` ends the workers.
+    """
+
+    def start(self) -> None:
+        if threading.current_thread() is not threading.main_thread():  # signal.signal is the main thread's
+            return super().start()
+        previous = signal.signal(signal.SIGINT, signal.SIG_IGN)  # inherited through the exec of spawn
+        try:
+            super().start()
+        finally:
+            signal.signal(signal.SIGINT, previous)
+
+
+class _SpawnIgnoringCtrlC(type(multiprocessing.get_context("spawn"))):
+    Process = _WorkerIgnoringCtrlC
+
+
+def _start_worker() -> None:
+    """The initializer of `_pool`'s workers: `quiet_worker`, and a thread lock for the tqdm
+    bars of the runs (tqdm's default, a multiprocessing lock, is a named semaphore that a
+    worker ended by `_pool` leaves to the resource tracker's "leaked semaphore" warning)."""
+    quiet_worker()
+    tqdm.set_lock(threading.RLock())
+
+
+@contextlib.contextmanager
+def _pool(jobs: int):
+    """A process pool for the multibody runs; on any way out but the normal one (Ctrl-C, an
+    error) its workers are ended at once, not waited for."""
     # spawn, not fork: the compiled kernels' OpenMP threads do not survive a fork
-    return concurrent.futures.ProcessPoolExecutor(jobs, mp_context=multiprocessing.get_context("spawn"),
-                                                  initializer=quiet_worker)
+    pool = concurrent.futures.ProcessPoolExecutor(jobs, mp_context=_SpawnIgnoringCtrlC(), initializer=_start_worker)
+    try:
+        yield pool
+    except BaseException:
+        for worker in list((getattr(pool, "_processes", None) or {}).values()):
+            worker.terminate()
+        pool.shutdown(wait=True, cancel_futures=True)  # quick with no worker left; frees the queues
+        raise
+    pool.shutdown(wait=True)
 
 
 def pulse_spectra(
@@ -298,6 +342,15 @@ def parse_design(spec: str, *, zeta: float = 0.05) -> DesignFamily:
                         zeta_d=values["zeta_d"], frame_sigma=values["sigma"], label=label)
 
 
+# The most periods of a spectrum: PEER's spectra have about a hundred, and each period is
+# a run of every record and design (a multibody run each with --engine mujoco).
+MAX_PERIODS = 10_000
+
+
+def _short_text(text: str, limit: int = 60) -> str:
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
 def parse_periods(text: str) -> np.ndarray:
     """'a:b:n' gives n log-spaced periods from a to b; 'T1,T2,...' gives them as listed [s]."""
     text = text.strip()
@@ -309,6 +362,8 @@ def parse_periods(text: str) -> np.ndarray:
             a, b, n = float(parts[0]), float(parts[1]), parts[2]
             if not re.fullmatch(r"\d+", n.strip()) or int(n) < 1:
                 raise InputError(f"--periods {text}: n = {n!r}: expected a whole number >= 1")
+            if int(n) > MAX_PERIODS:
+                raise InputError(f"--periods {text}: n = {n.strip()}: allowed 1 to {MAX_PERIODS} periods")
             if not (a > 0 and b >= a and math.isfinite(b)):
                 raise InputError(f"--periods {text}: expected 0 < a <= b")
             periods = np.geomspace(a, b, int(n))
@@ -321,6 +376,12 @@ def parse_periods(text: str) -> np.ndarray:
     bad = periods[~(np.isfinite(periods) & (periods > 0))]
     if bad.size:
         raise InputError(f"--periods {text}: period {bad[0]:g} s: periods must be > 0")
+    if periods.size > MAX_PERIODS:
+        raise InputError(f"--periods: {periods.size} periods given: allowed 1 to {MAX_PERIODS}")
+    bad = periods[(periods < MIN_PERIOD) | (periods > MAX_PERIOD)]
+    if bad.size:
+        raise InputError(f"--periods {_short_text(text)}: period {bad[0]:g} s: allowed {MIN_PERIOD:g} to {MAX_PERIOD:g} s "
+                         "(the storey periods a hardware file may have)")
     return periods
 
 

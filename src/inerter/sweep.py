@@ -67,10 +67,11 @@ import pyarrow.dataset as pads
 import pyarrow.parquet as pq
 
 from inerter.errors import InputError, NumericalError, check_nonnegative, check_positive
+from inerter.hardware import MAX_DAMPING_RATIO, MAX_MASS, MAX_PERIOD, MIN_PERIOD
 from inerter.motions import GroundMotion, parse_motion
 from inerter.io import write_atomically
 from inerter.response import Engine
-from inerter.spectra import parse_design, parse_periods, response_spectrum
+from inerter.spectra import MAX_PERIODS, parse_design, parse_periods, response_spectrum
 
 __all__ = ["CONNECT_TIMEOUT", "SCHEMA", "Study", "StudyRecord", "SweepAborted", "SweepCase", "SweepSummary",
            "load_study", "local_cluster", "read_sweep", "run_from_cli", "run_sweep"]
@@ -239,6 +240,12 @@ def _periods(where: str, value: object) -> np.ndarray:
             except InputError as exc:
                 raise InputError(f"{exc} [s]") from None
         periods = np.array(value, dtype=float)
+        if periods.size > MAX_PERIODS:
+            raise InputError(f"{where}: periods: {periods.size} given; allowed 1 to {MAX_PERIODS}")
+        for i, v in enumerate(periods):
+            if not MIN_PERIOD <= v <= MAX_PERIOD:
+                raise InputError(f"{where}: periods[{i}] = {v:g} s: allowed {MIN_PERIOD:g} to {MAX_PERIOD:g} s "
+                                 "(the storey periods a hardware file may have)")
     else:
         raise InputError(f"{where}: periods = {_short(value)}: expected 'a:b:n' (n log-spaced periods), "
                          "'T1,T2,...' or a list of numbers [s]")
@@ -277,13 +284,24 @@ def load_study(path: str | os.PathLike[str]) -> Study:
     """
     path = Path(path)
     where = f"study {path}"
+    from inerter.hardware import MAX_FILE_SIZE
+    from inerter.io import read_limited
+
     try:
-        with open(path, "rb") as handle:
-            data = tomllib.load(handle)
+        raw = read_limited(path, MAX_FILE_SIZE)
     except OSError as exc:
         raise InputError(f"{where}: cannot read: {exc.strerror or exc}") from None
+    if len(raw) > MAX_FILE_SIZE:
+        raise InputError(f"{where}: is larger than {MAX_FILE_SIZE >> 20} MiB; a study file is a few lines of TOML")
+    try:
+        data = tomllib.loads(raw.decode("utf-8-sig"))
+    except UnicodeDecodeError as exc:
+        raise InputError(f"{where}: not a UTF-8 text file (byte 0x{raw[exc.start]:02x} at offset {exc.start}); "
+                         "a study file is TOML: save it as UTF-8 text") from None
     except tomllib.TOMLDecodeError as exc:
         raise InputError(f"{where}: not valid TOML: {exc}") from None
+    except RecursionError:
+        raise InputError(f"{where}: not valid TOML for a study (arrays or tables nested too deeply)") from None
     unknown = [k for k in data if k not in STUDY_KEYS]
     if unknown:
         near = difflib.get_close_matches(unknown[0], STUDY_KEYS, n=1)
@@ -296,7 +314,11 @@ def load_study(path: str | os.PathLike[str]) -> Study:
     if not isinstance(name, str) or not name.strip():
         raise InputError(f"{where}: name = {_short(name)}: expected a non-empty string")
     zeta = check_nonnegative(f"{where}: zeta", data.get("zeta", 0.05))
+    if zeta > MAX_DAMPING_RATIO:
+        raise InputError(f"{where}: zeta = {zeta:g}: allowed 0 to {MAX_DAMPING_RATIO:g}")
     mass = check_positive(f"{where}: mass", data.get("mass", 1.0e5))
+    if mass > MAX_MASS:
+        raise InputError(f"{where}: mass = {mass:g} kg: allowed > 0 and up to {MAX_MASS:g} kg")
     periods = _periods(where, data["periods"])
     designs = _strings(where, "designs", data["designs"], '["bare", "inerter:sigma=1"]')
     for i, spec in enumerate(designs):
@@ -565,6 +587,7 @@ def run_sweep(
         if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
             raise InputError(f"--workers {workers!r}: expected a whole number >= 1")
     _check_output(output)
+    created = not output.exists()
     output.mkdir(parents=True, exist_ok=True)
     done, failed_before = _scan(output)
     skip = done | failed_before if keep_errors else done
@@ -579,7 +602,13 @@ def run_sweep(
     pending = study.n_cases - skipped
     counts = {"computed": 0, "failed": 0}
     if pending:
-        client, cluster = _connect(scheduler, workers)
+        try:
+            client, cluster = _connect(scheduler, workers)
+        except BaseException:  # no scheduler to reach: leave no empty dataset folder behind
+            if created:
+                with contextlib.suppress(OSError):
+                    output.rmdir()
+            raise
         try:
             threads = sum(client.nthreads().values()) or (workers or 1)
             _stream(client, study, output, (c for c in study.cases() if c.key not in skip), failed_before,
