@@ -165,9 +165,10 @@ def test_killed_run_resumes_computing_only_missing_cases_and_equals_a_clean_run(
 
 
 def test_failing_case_is_recorded_with_its_error_and_the_others_complete(scheduler, tmp_path):
-    # ap = 1e305 m/s^2 passes parse_motion, but its response overflows and the worker raises
-    path = write_study(tmp_path / "s.toml", ["ricker:ap=0.5g,Tp=0.5,t0=1.5", "ricker:ap=1e305,Tp=0.5,t0=1.5"],
-                       ["inerter:sigma=1"])
+    # sigma = 1e6 passes the study's checks, but the worker cannot size its hardware (a rack
+    # force of 4.9e11 N needs a module above 100 mm): that case's rows carry the error, the
+    # other case completes
+    path = write_study(tmp_path / "s.toml", ["ricker:ap=0.5g,Tp=0.5,t0=1.5"], ["inerter:sigma=1", "inerter:sigma=1e6"])
     study = load_study(path)
     out = tmp_path / "out"
     summary = run_sweep(study, out, scheduler=scheduler, progress=False)
@@ -176,7 +177,7 @@ def test_failing_case_is_recorded_with_its_error_and_the_others_complete(schedul
     good, bad = table[:2], table[2:]
     assert all(r["status"] == "ok" and r["error"] is None and r["sd"] > 0 for r in good)
     assert all(r["status"] == "error" and r["error"] and np.isnan(r["sd"]) for r in bad)
-    assert bad[0]["record"] == "ricker:ap=1e305,Tp=0.5,t0=1.5" and len(bad[0]["error"].splitlines()) == 1
+    assert bad[0]["design"] == "inerter:sigma=1e6" and len(bad[0]["error"].splitlines()) == 1
     assert len(parts(out)) == 1 and len(parts(out, "error")) == 1
 
     retried = run_sweep(study, out, scheduler=scheduler, progress=False)  # errors are retried by default
