@@ -561,3 +561,13 @@ def test_ctrl_c_stops_a_long_multibody_run_within_a_second():
     process.wait(timeout=60)
     assert time.perf_counter() - start < 1.0
     assert b"KeyboardInterrupt" in process.stderr.read()
+
+
+def test_sigma_measured_on_a_model_with_a_sparse_constraint_jacobian_equals_eq20():
+    # 30 two-stage chains: 62 dofs, past the 60 at which MuJoCo keeps efc_J sparse.
+    hardware = design(1.0, 1.0)
+    chains = tuple(dataclasses.replace(hardware.chains[0], name=f"c{i}") for i in range(30))
+    many = dataclasses.replace(hardware, chains=chains)
+    model = Multibody.build(many, choose_settings(many), Idealisation.HARDWARE).model
+    assert model.nv >= 60 and mujoco.mj_isSparse(model)
+    assert measured_sigma(many) == pytest.approx(many.sigma, rel=1e-9)

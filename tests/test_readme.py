@@ -94,7 +94,9 @@ def test_quick_start_runs_as_written(tmp_path):
     assert stated, "the quick start's comment on the peaks is gone"
     assert abs(reduced - float(stated.group(1))) <= 5e-6
     assert abs(mujoco - float(stated.group(2))) <= 5e-6
-    assert abs(mujoco - reduced) <= 1e-3 * reduced  # idle generators: the hardware is eqs 26-27
+    # idle generators: the hardware is eqs 26-27, the peaks 2.3e-3 apart with clutch locks (3e-4
+    # with the viscous sprag; over the history 1.1e-2: the braking table, docs/ratcheted-pair.md)
+    assert abs(mujoco - reduced) <= 3e-3 * reduced
 
     # a clutch torque in N m, and many named channels
     torque, unit_n, unit_m, count = lines[1].split()

@@ -81,3 +81,12 @@ def test_recording_samples_about_the_requested_frame_rate(recorded):
     # the frame interval is the multiple of the output step closest to 1/60 s
     assert abs(np.mean(np.diff(t)) - 1 / 60.0) <= dt / 2 + 1e-12
     assert len(t) < len(response.t) / 2
+
+
+@pytest.mark.parametrize("fps, frames", [(1e-300, 1), (1e300, None)])
+def test_a_frame_rate_beyond_the_samples_gives_one_frame_or_every_sample(recorded, fps, frames):
+    from inerter.recording import _frames
+
+    response = recorded[1]
+    shown = _frames(response, fps)
+    assert len(shown) == (len(response.t) if frames is None else frames) and shown[0] == 0

@@ -38,6 +38,7 @@ import numpy as np
 from inerter.bench import (CASES as BENCH_CASES, engine_overhead, multibody_spectrum_benchmark,
                            recording_overhead, spectra_benchmark)
 from inerter.constants import G
+from inerter.clutch_trial import clutch_trial
 from inerter.crosscheck import compare
 from inerter.design import design
 from inerter.errors import InputError
@@ -63,6 +64,7 @@ __all__ = [
     "TableResult",
     "blocks",
     "braking_table",
+    "clutch_trial_table",
     "crosscheck_table",
     "departure_table",
     "engine_speed_table",
@@ -255,16 +257,17 @@ def flexible_pair_table(root: pathlib.Path) -> str:
 
 def ratchet_table(root: pathlib.Path) -> str:
     """What a ratchet's engagement lag costs on Fig. 4 right (the braked pair, T0 = 1 s,
-    sigma = 1, one-sine pulse, paper masses, 3 s): max |u - u(sprag)| / peak per tooth
-    count, and the pitch the pawl may lag by [rad]."""
+    sigma = 1, one-sine pulse, paper masses, 3 s): max |u - u(no ratchet)| / peak per tooth
+    count (the reference: the same pair with its plain one-way clutches, locks by default),
+    and the pitch the pawl may lag by [rad]."""
     hardware = design(1.0, 1.0, pair=True, generator="idle")
     motion = SinePulse(0.5 * G, 0.5)
-    sprag = simulate_mujoco(hardware, motion, duration=3.0, idealisation=Idealisation.PAPER)
+    plain = simulate_mujoco(hardware, motion, duration=3.0, idealisation=Idealisation.PAPER)
     rows = []
     for teeth in (4, 12, 48, 1000, 100_000):
         r = simulate_mujoco(_with_ratchets(hardware, teeth), motion, duration=3.0, idealisation=Idealisation.PAPER)
-        rows.append((f"{teeth:g}", f"{2 * math.pi / teeth:.2g}", f"{_rel(r.u, sprag.u):.2g}"))
-    return _table(("ratchet teeth", "pitch [rad]", "max abs(u - u(sprag)) / peak"), rows)
+        rows.append((f"{teeth:g}", f"{2 * math.pi / teeth:.2g}", f"{_rel(r.u, plain.u):.2g}"))
+    return _table(("ratchet teeth", "pitch [rad]", "max abs(u - u(no ratchet)) / peak"), rows)
 
 
 # ----------------------------------------------------------------------- loads
@@ -450,6 +453,34 @@ def loads_ratio_table(root: pathlib.Path) -> str:
         rows.append([f"{ratio:g}"] + [f"{b[f'{m.name} tangential'] / a[f'{m.name} tangential']:.3f}"
                                       for m in rigid.meshes])
     return _table(["T0/Tp"] + [m.name for m in rigid.meshes], rows)
+
+
+def _without_column(table: str, index: int) -> str:
+    """A Markdown table's lines without its column `index` (0 the first); other lines kept."""
+    out = []
+    for line in table.splitlines():
+        if line.startswith("|"):
+            cells = line.split("|")
+            line = "|".join(cells[:index + 1] + cells[index + 2:])
+        out.append(line)
+    return "\n".join(out)
+
+
+def clutch_trial_table(root: pathlib.Path) -> str:
+    """loads.md's clutch trial (`inerter.clutch_trial.clutch_trial`, one halving): the study's
+    design as a braked pair (`--pair --generator idle`) under the Fig. 8 pulse at T0/Tp = 1
+    (Ricker, ap = 0.5 g, Tp = 1 s, t0 = 2 s), 5 s, rigid and compliant meshes, each clutch
+    formulation at its default step h0 and h0/2: peak tooth forces [kN], clutch torques
+    [kN m] and storey drift [mm], each with its change per halving. The trial's wall-time
+    column is left out (it measures the machine), so the table is checked."""
+    hardware = design(**STUDY, pair=True, generator="idle")
+    motion = fig8_pulse(1.0, 1.0)
+    parts = []
+    for kind in (GearMesh.RIGID, GearMesh.COMPLIANT):
+        table, _ = clutch_trial(hardware, motion, gear_mesh=kind, halvings=1, duration=5.0)
+        lines = table.splitlines()
+        parts.append(f"{kind.value.capitalize()} meshes:\n\n" + _without_column("\n".join(lines[2:]), 3))
+    return "\n\n".join(parts)
 
 
 # ---------------------------------------------------------------- spectra vs PEER
@@ -828,12 +859,14 @@ TABLES: dict[str, DocTable] = {t.name: t for t in (
     DocTable("departure", "docs/full-mechanics.md", departure_table, False, "what the real masses change (Fig. 8)"),
     DocTable("engine-speed", "docs/full-mechanics.md", engine_speed_table, True, "engine against raw mujoco.rollout"),
     DocTable("braking", "docs/ratcheted-pair.md", braking_table, False, "the braked pair against eqs 26-27"),
-    DocTable("ratchet", "docs/ratcheted-pair.md", ratchet_table, False, "a ratchet's engagement lag against the sprag"),
+    DocTable("ratchet", "docs/ratcheted-pair.md", ratchet_table, False, "a ratchet's engagement lag against the plain clutch"),
     DocTable("flexible-pair", "docs/ratcheted-pair.md", flexible_pair_table, False,
              "the braked pair on a flexible frame against eqs 52-53"),
     DocTable("loads-checks", "docs/loads.md", loads_checks_table, False, "the loads against independent mechanics"),
     DocTable("loads-study", "docs/loads.md", loads_study_table, False, "a three-stage design, rigid and compliant"),
     DocTable("loads-ratio", "docs/loads.md", loads_ratio_table, False, "compliant / rigid tooth force vs T0/Tp"),
+    DocTable("clutch-trial", "docs/loads.md", clutch_trial_table, False,
+             "the braked pair's peaks, clutch locks against the viscous sprag, h0 and h0/2"),
     DocTable("peer", "docs/records-and-spectra.md", peer_table, False, "record spectra against PEER"),
     DocTable("spectra-speed", "docs/records-and-spectra.md", spectra_speed_table, True,
              "response spectra against eqsig, pyrotd, dvars, lfilter"),

@@ -808,19 +808,24 @@ class Switching:
     impact_losses: np.ndarray
 
 
+def _constraint_jacobian(model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
+    """The constraint Jacobian efc_J as a dense (nefc, nv) array, whether MuJoCo keeps it
+    dense or (60 dofs and more) sparse."""
+    if mujoco.mj_isSparse(model):
+        jac = np.zeros((data.nefc, model.nv))
+        mujoco.mju_sparse2dense(jac, data.efc_J, data.efc_J_rownnz, data.efc_J_rowadr, data.efc_J_colind)
+        return jac
+    return data.efc_J[: data.nefc * model.nv].reshape(data.nefc, model.nv)
+
+
 def _project(model: mujoco.MjModel, data: mujoco.MjData, row: int) -> float:
     """Removes the velocity of equality row `row` (a lock just engaged) in the mass metric,
     keeping every other equality row's velocity: the plastic impact
     q' -= M^-1 J^T (J M^-1 J^T)^-1 r, J the equality rows (ne, nv), r = (0, .., J_row q',
     .., 0) [rad/s]. Needs `mj_forward` done with the lock on. Returns the kinetic energy it
     takes [J] (>= 0)."""
-    ne, nv = int(data.ne), model.nv
-    if mujoco.mj_isSparse(model):
-        jac = np.zeros((data.nefc, nv))
-        mujoco.mju_sparse2dense(jac, data.efc_J, data.efc_J_rownnz, data.efc_J_rowadr, data.efc_J_colind)
-    else:
-        jac = data.efc_J[: data.nefc * nv].reshape(data.nefc, nv)
-    jac = np.ascontiguousarray(jac[:ne])
+    ne = int(data.ne)
+    jac = np.ascontiguousarray(_constraint_jacobian(model, data)[:ne])
     minv_jt = np.empty_like(jac)
     mujoco.mj_solveM(model, data, minv_jt, jac)  # rows: M^-1 J_i^T
     r = np.zeros(ne)
@@ -1083,7 +1088,7 @@ def measured_sigma(hardware: Hardware, *, idealisation: Idealisation = Idealisat
     mujoco.mj_fullM(model, data, mass)
     cols = [body.dof("u")] + [body.dof(j) for j in body.shaft_joints]
     rows = data.efc_type[: data.nefc] == mujoco.mjtConstraint.mjCNSTR_EQUALITY
-    jac = data.efc_J.reshape(data.nefc, model.nv)[rows][:, cols]
+    jac = _constraint_jacobian(model, data)[rows][:, cols]
     if not len(cols) > 1:
         return 0.0
     basis = scipy.linalg.null_space(jac)

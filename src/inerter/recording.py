@@ -32,9 +32,11 @@ TIMELINE = "sim_time"
 
 def _frames(response: Response, fps: float) -> np.ndarray:
     """Indices of the samples to show, about `fps` per simulated second."""
-    dt = float(response.t[1] - response.t[0])
-    stride = max(1, int(round(1.0 / (fps * dt))))
-    return np.arange(0, len(response.t), stride)
+    n = len(response.t)
+    dt = float(response.t[1] - response.t[0]) if n > 1 else 1.0
+    samples_per_frame = 1.0 / (fps * dt)  # inf for an fps below the reach of floats: one frame
+    stride = n if not samples_per_frame < n else max(1, int(round(samples_per_frame)))
+    return np.arange(0, n, stride)
 
 
 def _mesh(mesh, rgb) -> rr.Mesh3D:

@@ -125,3 +125,13 @@ def test_an_interrupted_paper_run_is_marked_incomplete_and_a_rerun_redoes_only_w
     calls.clear()
     paper.reproduce(tmp_path, points=8, jobs=1, fig8=False, log=lambda line: None)
     assert calls == ["fig4", "fig5", "fig6"]  # after a complete run, a rerun computes everything again
+
+
+@pytest.mark.parametrize("points", [2, 3])
+def test_too_few_points_for_the_findings_band_are_refused_before_any_work(points, tmp_path):
+    from inerter.errors import InputError
+    from inerter.paper.reproduce import reproduce
+
+    with pytest.raises(InputError, match=r"points = \d: no T0/Tp .* 1.5 < T0/Tp < 3.* points >= 4"):
+        reproduce(tmp_path / "out", points=points, fig8=False, log=lambda line: None)
+    assert not (tmp_path / "out").exists()

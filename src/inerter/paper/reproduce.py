@@ -14,6 +14,7 @@ import numpy as np
 
 from inerter.constants import G
 from inerter.design import design
+from inerter.errors import InputError
 from inerter.io import write_atomically
 from inerter.motions import SinePulse, load_at2
 from inerter.multibody import simulate_mujoco
@@ -131,6 +132,11 @@ def reproduce(out: pathlib.Path, *, points: int = 60, jobs: int = 2, recordings:
     interruption redoes only the steps that are missing."""
     out = pathlib.Path(out)
     ratios = np.linspace(*ratio_range, points)
+    if not np.any((ratios > 1.5) & (ratios < 3.0)):  # the band the findings judge (Figs. 6 and 8)
+        enough = next(n for n in range(2, 10_000) if np.any(np.abs(np.linspace(*ratio_range, n) - 2.25) < 0.75))
+        raise InputError(f"points = {points}: no T0/Tp of {points} in {ratio_range[0]:g}-{ratio_range[1]:g} falls in "
+                         f"1.5 < T0/Tp < 3, the band the paper's findings are judged on; give points >= {enough}",
+                         option="points")
     start = time.perf_counter()
     settings = {"points": points, "fig8": fig8, "recordings": None if recordings is None else str(recordings)}
     if tuple(ratio_range) != (0.1, 6.0):  # the paper's range leaves the manifest as it was
