@@ -200,22 +200,30 @@ def read_table(path: str | os.PathLike[str]) -> Table:
 
 # ------------------------------------------------------------------ hardware files (TOML)
 
-def load_hardware(path: str | pathlib.Path) -> Hardware:
-    """Reads a hardware TOML file; raises InputError naming the file and the field."""
-    path = pathlib.Path(path)
+def read_toml_text(path: str | pathlib.Path, *, what: str, where: str | None = None) -> str:
+    """The text of a TOML input file, a `what` ("hardware file", "study file") of at most
+    MAX_FILE_SIZE bytes, UTF-8; InputError naming `where` (default: the path) if it
+    cannot be read, is larger or is not UTF-8 text."""
+    where = str(path) if where is None else where
     try:
         data = read_limited(path, MAX_FILE_SIZE)
     except OSError as error:
-        raise InputError(f"{path}: cannot read the hardware file ({error.strerror or type(error).__name__})") from None
+        raise InputError(f"{where}: cannot read the {what} ({error.strerror or type(error).__name__})") from None
     if len(data) > MAX_FILE_SIZE:
-        raise InputError(f"{path}: is larger than {MAX_FILE_SIZE >> 20} MiB; a hardware file is a few kB of TOML")
+        raise InputError(f"{where}: is larger than {MAX_FILE_SIZE >> 20} MiB; a {what} is a few kB of TOML")
     try:
-        text = data.decode("utf-8-sig")
+        return data.decode("utf-8-sig")
     except UnicodeDecodeError as error:
         raise InputError(
-            f"{path}: not a UTF-8 text file (byte 0x{data[error.start]:02x} at offset {error.start}); "
-            "a hardware file is TOML: save it as UTF-8 text"
+            f"{where}: not a UTF-8 text file (byte 0x{data[error.start]:02x} at offset {error.start}); "
+            f"a {what} is TOML: save it as UTF-8 text"
         ) from None
+
+
+def load_hardware(path: str | pathlib.Path) -> Hardware:
+    """Reads a hardware TOML file; raises InputError naming the file and the field."""
+    path = pathlib.Path(path)
+    text = read_toml_text(path, what="hardware file")
     # A file without a name key is named after the file, made a valid name.
     default_name = re.sub(r"[^A-Za-z0-9_-]+", "-", path.stem).strip("-") or "hardware"
     return parse_hardware(text, source=str(path), default_name=default_name)

@@ -284,20 +284,11 @@ def load_study(path: str | os.PathLike[str]) -> Study:
     """
     path = Path(path)
     where = f"study {path}"
-    from inerter.hardware import MAX_FILE_SIZE
-    from inerter.io import read_limited
+    from inerter.io import read_toml_text
 
+    text = read_toml_text(path, what="study file", where=where)
     try:
-        raw = read_limited(path, MAX_FILE_SIZE)
-    except OSError as exc:
-        raise InputError(f"{where}: cannot read: {exc.strerror or exc}") from None
-    if len(raw) > MAX_FILE_SIZE:
-        raise InputError(f"{where}: is larger than {MAX_FILE_SIZE >> 20} MiB; a study file is a few lines of TOML")
-    try:
-        data = tomllib.loads(raw.decode("utf-8-sig"))
-    except UnicodeDecodeError as exc:
-        raise InputError(f"{where}: not a UTF-8 text file (byte 0x{raw[exc.start]:02x} at offset {exc.start}); "
-                         "a study file is TOML: save it as UTF-8 text") from None
+        data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise InputError(f"{where}: not valid TOML: {exc}") from None
     except RecursionError:
