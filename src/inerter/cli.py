@@ -584,6 +584,12 @@ def _cmd_paper(args: argparse.Namespace) -> int:
     return 0
 
 
+def _add_force(p: argparse.ArgumentParser) -> None:
+    """The --force option of the commands that size MuJoCo work (`_check_work`)."""
+    p.add_argument("--force", action="store_true",
+                   help=f"mujoco: run even beyond {MAX_STEPS:.0e} steps or {MAX_STATE_BYTES >> 30} GiB of states")
+
+
 def _parser() -> argparse.ArgumentParser:
     from inerter.engines import Domain
     from inerter.hardware import GeneratorMode
@@ -659,8 +665,7 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--dt", type=_number, help="output time step [s]")
     p.add_argument("-o", "--output", type=pathlib.Path, help="CSV of the time histories")
     p.add_argument("--json", action="store_true", help="print the peaks as JSON")
-    p.add_argument("--force", action="store_true",
-                   help=f"mujoco: run even beyond {MAX_STEPS:.0e} steps or {MAX_STATE_BYTES >> 30} GiB of states")
+    _add_force(p)
     p.set_defaults(run=_cmd_simulate)
 
     p = sub.add_parser("build", help="write the MuJoCo model (MJCF) of a hardware file")
@@ -682,8 +687,7 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--timestep", type=_number, help="integration step [s] (default: from the hardware)")
     p.add_argument("--integrator", choices=[e.value for e in Integrator])
     p.add_argument("--duration", type=_number, help="simulated time [s]")
-    p.add_argument("--force", action="store_true",
-                   help=f"mujoco: run even beyond {MAX_STEPS:.0e} steps or {MAX_STATE_BYTES >> 30} GiB of states")
+    _add_force(p)
     p.set_defaults(run=_cmd_verify)
 
     p = sub.add_parser("departure", help="how the real masses on the frame move the Fig. 8 peaks (a table)")
@@ -719,8 +723,7 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("-o", "--output", type=pathlib.Path, help="JSON of the peaks")
     p.add_argument("--csv", type=pathlib.Path, help="CSV of the load histories")
     p.add_argument("--plot", type=pathlib.Path, help="PNG of the tooth forces against time")
-    p.add_argument("--force", action="store_true",
-                   help=f"mujoco: run even beyond {MAX_STEPS:.0e} steps or {MAX_STATE_BYTES >> 30} GiB of states")
+    _add_force(p)
     p.set_defaults(run=_cmd_loads)
 
     p = sub.add_parser("meshes", help="export the gear, rack and flywheel meshes for CAD")
