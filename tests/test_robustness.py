@@ -669,6 +669,20 @@ def test_a_long_mujoco_run_shows_a_progress_bar_with_its_step_count(folder, caps
     assert bar["delay"] == pytest.approx(2.0)
 
 
+def test_a_long_dop853_run_shows_a_progress_bar_of_the_simulated_time(folder, capsys, monkeypatch):
+    """--method dop853 --duration 1e4 ran for a minute with nothing on the screen; its bar
+    (on a terminal) counts simulated seconds, each integrator call at most 100 T0 long."""
+    import inerter.reduced
+
+    _Bar.made = []
+    monkeypatch.setattr(inerter.reduced, "tqdm", _Bar)
+    status, out, err = run(capsys, "simulate", "sys.toml", "--motion", SINE, "--method", "dop853", "--duration", "1e4")
+    assert status == 130 and err == "inerter: interrupted\n"
+    (bar,) = _Bar.made
+    assert bar["total"] == pytest.approx(1e4, rel=1e-6) and bar["unit"] == "s"
+    assert bar["disable"] is None and bar["delay"] == pytest.approx(2.0)
+
+
 def test_a_long_table_is_written_with_a_progress_bar_and_the_bytes_of_the_csv_module(tmp_path, monkeypatch):
     """Writing the CSV of a 1e4 s reduced run (2e6 rows) took two minutes with nothing on the
     screen; it is written a chunk at a time, twice as fast, with a bar on a terminal, and

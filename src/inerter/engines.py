@@ -130,4 +130,4 @@ def simulate(
                              option="method")
         return simulate_frequency_domain(hardware, motion, model=model, zeta_d=zeta_d, duration=duration, dt=dt)
     return simulate_reduced(hardware, motion, model=model, zeta_d=zeta_d, duration=duration, dt=dt,
-                            method=_choice(Method, method or Method.EXACT, "method"))
+                            method=_choice(Method, method or Method.EXACT, "method"), progress=progress)

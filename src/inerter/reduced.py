@@ -33,6 +33,7 @@ from collections.abc import Callable
 
 import numpy as np
 from scipy.integrate import solve_ivp
+from tqdm import tqdm
 
 from inerter.errors import InputError, NumericalError, check_positive
 from inerter.exact import (StateSpace, Switched, _linear_cases, _switched_cases, fastest_rate, first_order_hold_many,
@@ -361,13 +362,27 @@ def _sign(x: float) -> float:
     return 1.0 if x > 0.0 else (-1.0 if x < 0.0 else 0.0)
 
 
-def _integrate(system: _System, t_out: np.ndarray, t_first: float):
-    """Integrates from rest at t_first.
+def _integrate(system: _System, t_out: np.ndarray, t_first: float, *, progress: bool = False):
+    """Integrates from rest at t_first; with `progress`, a bar of the simulated time on
+    stderr for runs longer than 2 s (none when stderr is not a terminal).
 
     Returns the states (n, n_states), eps (n,) bool, the number of switches, the energy
     the switching chains have taken out up to each sample (n,) [J/kg], and the times of
-    the located events [s].
+    the located events [s]. A call of the integrator spans at most PROGRESS_PERIODS
+    storey periods, so that a long run reports its progress.
     """
+    with tqdm(total=float(t_out[-1] - t_first), unit="s", desc="dop853", delay=2.0, leave=False,
+              bar_format="{l_bar}{bar}| {n:.3g}/{total:.3g} s simulated [{elapsed}<{remaining}]",
+              disable=None if progress else True) as bar:
+        return _integrate_windows(system, t_out, t_first, bar)
+
+
+# The longest span of one call of DOP853, in storey periods (`_integrate`).
+PROGRESS_PERIODS = 100
+
+
+def _integrate_windows(system: _System, t_out: np.ndarray, t_first: float, bar):
+    """`_integrate`'s work, advancing `bar` by the simulated time [s]."""
     n = len(t_out)
     states = np.zeros((n, system.n_states))
     engaged_out = np.ones(n, dtype=bool)
@@ -412,19 +427,21 @@ def _integrate(system: _System, t_out: np.ndarray, t_first: float):
                 switches += switched
                 event_times.append(t)
         while t < w_end:
+            span_end = min(w_end, t + PROGRESS_PERIODS * 2.0 * math.pi / system.w0)
+            bar.update(0.0)
             events = []
             if system.switching:
                 events = [_event(lambda tt, yy: yy[1], directions[0]),
                           _event(lambda tt, yy, e=engaged: system.accel(tt, yy, e), directions[1])]
-            mask = (t_out > t) & (t_out <= w_end)
+            mask = (t_out > t) & (t_out <= span_end)
             if filled == 0 and t_out[0] == t:
                 mask[0] = True
             t_eval = t_out[mask]
-            if not t_eval.size or t_eval[-1] < w_end:
-                t_eval = np.append(t_eval, w_end)  # the state where the window ends
+            if not t_eval.size or t_eval[-1] < span_end:
+                t_eval = np.append(t_eval, span_end)  # the state where the span ends
             sol = solve_ivp(
                 lambda tt, yy, e=engaged: system.rhs(tt, yy, e),
-                (t, w_end), y, method="DOP853", t_eval=t_eval, rtol=RTOL, atol=atol,
+                (t, span_end), y, method="DOP853", t_eval=t_eval, rtol=RTOL, atol=atol,
                 max_step=max_step, events=events or None,
             )
             if sol.status == -1:
@@ -468,10 +485,12 @@ def _integrate(system: _System, t_out: np.ndarray, t_first: float):
                 harvested += gained
                 switches += switched
                 event_times.append(t_event)
+                bar.update(t_event - t)
                 t = t_event
             else:
                 y = y_steps[:, -1].copy()
-                t = w_end
+                bar.update(span_end - t)
+                t = span_end
     if filled != n:
         raise NumericalError(f"{system.model.equations}: filled {filled} of {n} samples; report this as a bug")
     return states, engaged_out, switches, harvested_out, event_times
@@ -552,6 +571,7 @@ def simulate_reduced(
     duration: float | None = None,
     dt: float | None = None,
     method: Method = Method.EXACT,
+    progress: bool = False,
 ) -> Response:
     """The response of a reduced model in the time domain.
 
@@ -566,6 +586,7 @@ def simulate_reduced(
         method: the exact discrete-time engine (default; exact for a record, within 1e-9 of
             the peak for an analytic pulse, see `interpolation_step`), or DOP853 at a
             relative tolerance of 1e-10 with located events (the independent check).
+        progress: DOP853: a bar of the simulated time on stderr for runs longer than 2 s.
 
     Returns:
         A Response sampled at t = 0, dt, 2 dt, ...
@@ -578,7 +599,8 @@ def simulate_reduced(
     if method is Method.EXACT:
         return _response_exact(hardware, motion, model, zeta_d, t_out)
     system = _System(hardware, motion, model, zeta_d)
-    states, engaged, switches, harvested, _ = _integrate(system, t_out, _first_motion_time(motion))
+    states, engaged, switches, harvested, _ = _integrate(system, t_out, _first_motion_time(motion),
+                                                          progress=progress)
     system.quiet = False  # the outputs below see the motion as it is
     m = system.m
     u, v = states[:, 0], states[:, 1]
