@@ -995,10 +995,10 @@ def test_ctrl_c_in_a_command_with_worker_processes_is_one_line(folder):
 
     code = ("import signal, sys; signal.signal(signal.SIGINT, signal.default_int_handler); "
             "from inerter.cli import main; sys.exit(main(['spectrum', '--motion', 'sine:ap=0.5g,Tp=0.5', '--engine', "
-            "'mujoco', '--jobs', '2', '--periods', '0.5:2:400', '--design', 'inerter:sigma=1']))")
+            "'mujoco', '--jobs', '2', '--periods', '0.5:2:5000', '--design', 'inerter:sigma=1']))")
     process = subprocess.Popen([sys.executable, "-c", code], cwd=folder, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                                start_new_session=True)
-    time.sleep(12.0)  # the workers are up and running
+    time.sleep(12.0)  # the workers are up and running (the 5000 periods take minutes, whatever the machine)
     assert process.poll() is None, process.stderr.read().decode()
     os.killpg(process.pid, signal.SIGINT)
     err = process.communicate(timeout=60)[1].decode()
