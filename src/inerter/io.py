@@ -220,6 +220,17 @@ def read_toml_text(path: str | pathlib.Path, *, what: str, where: str | None = N
         ) from None
 
 
+def parse_toml(text: str, *, what: str, where: str) -> dict:
+    """The table of TOML `text`, a `what` ("hardware file", "study file"); InputError
+    naming `where` if it is not valid TOML."""
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as error:
+        raise InputError(f"{where}: not valid TOML ({error})") from None
+    except RecursionError:
+        raise InputError(f"{where}: not valid TOML for a {what} (arrays or tables nested too deeply)") from None
+
+
 def load_hardware(path: str | pathlib.Path) -> Hardware:
     """Reads a hardware TOML file; raises InputError naming the file and the field."""
     path = pathlib.Path(path)
@@ -231,12 +242,7 @@ def load_hardware(path: str | pathlib.Path) -> Hardware:
 
 def parse_hardware(text: str, *, source: str = "<string>", default_name: str = "hardware") -> Hardware:
     """Parses the TOML text of a hardware file (see the module docstring)."""
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as error:
-        raise InputError(f"{source}: not valid TOML ({error})") from None
-    except RecursionError:
-        raise InputError(f"{source}: not valid TOML for a hardware file (arrays or tables nested too deeply)") from None
+    data = parse_toml(text, what="hardware file", where=source)
     try:
         return hardware_from_dict(data, default_name)
     except InputError as error:

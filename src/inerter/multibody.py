@@ -383,8 +383,9 @@ class Multibody:
         if model.nq != model.nv:
             raise NumericalError("the energy balance needs one position per velocity; report this as a bug")
         nq = model.nq
-        full = np.vstack([self.initial_state()[None], states])
-        q, v = full[:, 1:1 + nq], full[:, 1 + nq:1 + 2 * nq]
+        start = self.initial_state()[None]  # the rest state, then the states after each step
+        q = np.concatenate([start[:, 1:1 + nq], states[:, 1:1 + nq]])
+        v = np.concatenate([start[:, 1 + nq:1 + 2 * nq], states[:, 1 + nq:1 + 2 * nq]])
         data = mujoco.MjData(model)
         mujoco.mj_forward(model, data)
         inertia = np.zeros((model.nv, model.nv))

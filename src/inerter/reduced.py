@@ -428,7 +428,6 @@ def _integrate_windows(system: _System, t_out: np.ndarray, t_first: float, bar):
                 event_times.append(t)
         while t < w_end:
             span_end = min(w_end, t + PROGRESS_PERIODS * 2.0 * math.pi / system.w0)
-            bar.update(0.0)
             events = []
             if system.switching:
                 events = [_event(lambda tt, yy: yy[1], directions[0]),

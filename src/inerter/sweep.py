@@ -56,7 +56,6 @@ import os
 import re
 import sys
 import time
-import tomllib
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -284,15 +283,9 @@ def load_study(path: str | os.PathLike[str]) -> Study:
     """
     path = Path(path)
     where = f"study {path}"
-    from inerter.io import read_toml_text
+    from inerter.io import parse_toml, read_toml_text
 
-    text = read_toml_text(path, what="study file", where=where)
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise InputError(f"{where}: not valid TOML: {exc}") from None
-    except RecursionError:
-        raise InputError(f"{where}: not valid TOML for a study (arrays or tables nested too deeply)") from None
+    data = parse_toml(read_toml_text(path, what="study file", where=where), what="study file", where=where)
     unknown = [k for k in data if k not in STUDY_KEYS]
     if unknown:
         near = difflib.get_close_matches(unknown[0], STUDY_KEYS, n=1)
