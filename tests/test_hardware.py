@@ -138,6 +138,17 @@ def test_valid_two_stage_file_parses_into_its_storey_frame_and_chain():
     assert hardware.configuration is Configuration.SINGLE
 
 
+def test_scaling_the_mesh_stiffness_changes_every_mesh_and_nothing_else():
+    hardware = parse_hardware(VALID)
+    stiffer = hardware.with_mesh_stiffness_scaled(16.0)
+    old, new = hardware.chains[0].stages, stiffer.chains[0].stages
+    assert [s.mesh_stiffness for s in new] == [16.0 * s.mesh_stiffness for s in old]
+    assert stiffer.with_mesh_stiffness_scaled(1.0 / 16.0) == hardware
+    assert stiffer.rotational_mass == hardware.rotational_mass and stiffer.storey == hardware.storey
+    with pytest.raises(InputError, match=r"factor = 0\.0: the mesh stiffness scale must be a finite number > 0"):
+        hardware.with_mesh_stiffness_scaled(0.0)
+
+
 def test_rotational_mass_equals_eq20_with_pinion_and_shaft_inertias():
     hardware = parse_hardware(VALID)
     assert hardware.rotational_mass == pytest.approx(hand_rotational_mass(), rel=REL)

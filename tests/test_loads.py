@@ -158,9 +158,7 @@ def test_compliant_meshes_approach_rigid_ones_as_the_mesh_stiffness_grows():
     _, rigid = _run(base)
     differences = []
     for factor in (1.0, 16.0):
-        stages = tuple(dataclasses.replace(s, mesh_stiffness=s.mesh_stiffness * factor) for s in base.chains[0].stages)
-        hardware = dataclasses.replace(base, chains=(dataclasses.replace(base.chains[0], stages=stages),))
-        _, compliant = _run(hardware, gear_mesh=GearMesh.COMPLIANT)
+        _, compliant = _run(base.with_mesh_stiffness_scaled(factor), gear_mesh=GearMesh.COMPLIANT)
         w0 = rigid.meshes[-1].tangential
         w = np.interp(rigid.response.t, compliant.response.t, compliant.meshes[-1].tangential)  # finer grid
         differences.append(np.max(np.abs(w - w0)) / np.max(np.abs(w0)))

@@ -12,7 +12,7 @@ import pytest
 from inerter.design import design
 from inerter.errors import InputError
 from inerter.hardware import FrameKind
-from inerter.mjcf import ClutchModel, GearMesh, Idealisation, Integrator, SolverSettings, build_spec, choose_settings
+from inerter.mjcf import ClutchModel, GearMesh, Idealisation, Integrator, SolverSettings, build_spec, choose_settings, timestep_rules
 
 HARDWARE = {
     "single": design(1.0, 1.0, stages=3),
@@ -52,6 +52,17 @@ def test_step_resolves_the_storey_period_with_2000_steps_and_the_frame_with_20()
     assert choose_settings(pair, clutch=ClutchModel.VISCOUS).timestep == pytest.approx(pair.lambda_ / 80)
     assert choose_settings(rigid, max_step=1e-3).timestep == pytest.approx(2e-4)  # a record's step / 5
     assert choose_settings(rigid).integrator is Integrator.RK4
+
+
+def test_the_chosen_step_is_the_finest_of_the_timestep_rules_each_naming_its_time_scale():
+    pair = HARDWARE["flexible-pair"]
+    for clutch, frame_steps in ((ClutchModel.LOCK, 20), (ClutchModel.VISCOUS, 80)):
+        rules = timestep_rules(pair, max_step=1e-3, gear_mesh=GearMesh.COMPLIANT, clutch=clutch)
+        assert [rule.scale for rule in rules[:3]] == [pair.T0, 1e-3, pair.lambda_]
+        assert [rule.steps for rule in rules[:3]] == [2000, 5, frame_steps]
+        assert "lambda" in rules[2].what and "mesh" in rules[3].what
+        chosen = choose_settings(pair, max_step=1e-3, gear_mesh=GearMesh.COMPLIANT, clutch=clutch).timestep
+        assert chosen == min(rule.scale / rule.steps for rule in rules)
 
 
 def test_the_compiled_model_carries_the_step_and_integrator_chosen():

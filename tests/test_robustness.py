@@ -587,6 +587,20 @@ def test_a_record_step_too_fine_for_mujoco_is_refused_before_the_run(folder, cap
     assert leftovers(folder, before) == []
 
 
+def test_a_frame_too_stiff_for_mujoco_names_the_frame_rule_with_the_locks_20_steps(folder, capsys):
+    """The command once retyped the rules and said 80 steps, the viscous clutch's, for locks."""
+    assert main(["design", "--period", "0.1", "--sigma", "1", "--mass", "1", "--pair", "--lambda-ratio", "1e-5",
+                 "--tau-ratio", "0.01", "-o", "stiff.toml"]) == 0
+    capsys.readouterr()
+    before = snapshot(folder)
+    status, out, err = run(capsys, "simulate", "stiff.toml", "--motion", "ricker:ap=0.1g,Tp=0.1,t0=0.2", "--engine",
+                           "mujoco")
+    assert status == 2, err
+    assert_one_line(err, r"^inerter: error: the MuJoCo timestep would be 5e-08 s, below the 1e-07 s allowed: it "
+                         r"resolves the frame's retardation time lambda = 1e-06 s with 20 steps; give a softer frame")
+    assert leftovers(folder, before) == []
+
+
 @pytest.mark.parametrize("timestep", ["0.5", "1"])
 def test_a_step_too_coarse_for_a_bare_storey_is_refused_before_the_run(folder, capsys, timestep):
     """No mesh constraint to violate: the step itself is checked against T0 (it reported a

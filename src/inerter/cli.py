@@ -87,27 +87,13 @@ def _check_steps(args: argparse.Namespace) -> None:
 
 def _timestep_source(hardware, motion, settings, gear_mesh) -> str:
     """What sets the MuJoCo timestep that `choose_settings` chose, and what would lengthen it, in words."""
-    from inerter.hardware import ClutchKind, FrameKind
-    from inerter.mjcf import STEPS_PER_MESH_PERIOD, GearMesh, mesh_modes
+    from inerter.mjcf import timestep_rules
 
     h = settings.timestep
-    sources = [(hardware.T0 / 2000.0, f"the storey's period T0 = {hardware.T0:g} s with 2000 steps",
-                "a longer period")]
-    if motion is not None:
-        sources.append((motion.max_step / 5.0, f"the motion's step {motion.max_step:.3g} s with 5 steps "
-                                                 "(a pulse's Tp/200, a record's sampling step)",
-                        "a longer pulse period Tp or a record sampled less finely"))
-    if hardware.frame.kind is FrameKind.FLEXIBLE and hardware.chains:
-        steps = 80 if any(c.clutch is ClutchKind.ONE_WAY for c in hardware.chains) else 20
-        sources.append((hardware.lambda_ / steps, f"the frame's retardation time lambda = {hardware.lambda_:.3g} s "
-                                                   f"with {steps} steps", "a softer frame (lower frame.stiffness)"))
-    if gear_mesh is GearMesh.COMPLIANT and hardware.chains:
-        period = min(mode.period for mode in mesh_modes(hardware))
-        sources.append((period / STEPS_PER_MESH_PERIOD,
-                        f"the fastest mesh vibration (period {period:.3g} s) with {STEPS_PER_MESH_PERIOD} steps",
-                        "rigid meshes (--meshes rigid)"))
-    _, what, advice = min(sources, key=lambda source: abs(math.log(source[0] / h)) if source[0] > 0.0 else math.inf)
-    return f"{what}; give {advice}"
+    rules = timestep_rules(hardware, max_step=None if motion is None else motion.max_step, gear_mesh=gear_mesh,
+                           clutch=settings.clutch)
+    rule = min(rules, key=lambda rule: abs(math.log(rule.timestep / h)) if rule.timestep > 0.0 else math.inf)
+    return f"{rule.what} with {rule.steps} steps; give {rule.longer}"
 
 
 def _check_work(args: argparse.Namespace, hardware, motion, settings, gear_mesh, *,

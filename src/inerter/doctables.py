@@ -372,9 +372,7 @@ def _loads_checks(root: pathlib.Path) -> dict[str, object]:
     _, rigid = _loads_run(single)
     differences = []
     for factor in (1.0, 16.0):
-        stages = tuple(dataclasses.replace(s, mesh_stiffness=s.mesh_stiffness * factor) for s in single.chains[0].stages)
-        stiffer = dataclasses.replace(single, chains=(dataclasses.replace(single.chains[0], stages=stages),))
-        _, compliant = _loads_run(stiffer, gear_mesh=GearMesh.COMPLIANT)
+        _, compliant = _loads_run(single.with_mesh_stiffness_scaled(factor), gear_mesh=GearMesh.COMPLIANT)
         w = np.interp(rigid.response.t, compliant.response.t, compliant.meshes[-1].tangential)
         differences.append(_rel(w, rigid.meshes[-1].tangential))
     out["compliant"] = tuple(differences)

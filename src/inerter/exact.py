@@ -264,18 +264,13 @@ def _phis(lam, tau):  # pragma: no cover (compiled)
 def _state_at(lam, V, W, wb, x, g0, s, tau, out):  # pragma: no cover (compiled)
     """out = x(tau) from x(0) = x with ag = g0 + s t, in one mode."""
     n = x.shape[0]
-    z = np.empty(n, dtype=np.complex128)
+    z0 = np.empty(n, dtype=np.complex128)
     for r in range(n):
         acc = 0j
         for c in range(n):
             acc += W[r, c] * x[c]
-        e, p1, p2 = _phis(lam[r], tau)
-        z[r] = e * acc + wb[r] * (g0 * p1 + s * p2)
-    for r in range(n):
-        acc = 0j
-        for c in range(n):
-            acc += V[r, c] * z[c]
-        out[r] = acc.real
+        z0[r] = acc
+    _modal_at(lam, V, z0, wb, g0, s, tau, out)
 
 
 @numba.njit(cache=True)
@@ -710,20 +705,57 @@ def propagate_switched(system: Switched, run: SwitchedRun, ag: np.ndarray, h: fl
 
 # ------------------------------------------------------------- many cases at once
 
-@numba.njit(cache=True)
-def _linear_case_2(i, phi, g0, g1, C, D, seg_off, seg_len, seg_stride, seg_skip, seg_step, seg_first, seg_sub,
-                   case_seg, ag_all, peaks):  # pragma: no cover (compiled)
-    """`_linear_cases` for one case of two states, in scalars (the storey, eqs 15 and 28)."""
+@numba.njit(cache=True, inline="always")
+def _map(n, P, u, v):
+    """The maps of one segment as scalars, (P (4, 4) row by row, u (4,), v (4,)), for n = 2
+    or 4 states (zeros past n): read once, ahead of the loop over its samples."""
+    if n == 4:
+        return (P[0, 0], P[0, 1], P[0, 2], P[0, 3], P[1, 0], P[1, 1], P[1, 2], P[1, 3],
+                P[2, 0], P[2, 1], P[2, 2], P[2, 3], P[3, 0], P[3, 1], P[3, 2], P[3, 3],
+                u[0], u[1], u[2], u[3], v[0], v[1], v[2], v[3])
+    return (P[0, 0], P[0, 1], 0.0, 0.0, P[1, 0], P[1, 1], 0.0, 0.0,
+            0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+            u[0], u[1], 0.0, 0.0, v[0], v[1], 0.0, 0.0)
+
+
+@numba.njit(cache=True, inline="always")
+def _step_state(n, M, a, g, x0, x1, x2, x3):
+    """One exact step of a case of n = 2 or 4 states (n a constant where it is inlined, so
+    that the terms of states 2 and 3 vanish for n = 2): x <- P x + u a + v g with M = `_map`,
+    the maps of a first-order hold (ag linear from a to g)."""
+    s0 = M[0] * x0 + M[1] * x1
+    s1 = M[4] * x0 + M[5] * x1
+    if n == 4:
+        s0 += M[2] * x2 + M[3] * x3
+        s1 += M[6] * x2 + M[7] * x3
+        s2 = (M[18] * a + M[22] * g) + ((M[8] * x0 + M[9] * x1) + (M[10] * x2 + M[11] * x3))
+        s3 = (M[19] * a + M[23] * g) + ((M[12] * x0 + M[13] * x1) + (M[14] * x2 + M[15] * x3))
+        return (M[16] * a + M[20] * g) + s0, (M[17] * a + M[21] * g) + s1, s2, s3
+    return (M[16] * a + M[20] * g) + s0, (M[17] * a + M[21] * g) + s1, 0.0, 0.0
+
+
+@numba.njit(cache=True, inline="always")
+def _output(n, c0, c1, c2, c3, d, x0, x1, x2, x3, g):
+    """|c x + d g| of a case of n = 2 or 4 states (n a constant where it is inlined)."""
+    y = c0 * x0 + c1 * x1 + d * g
+    if n == 4:
+        y += c2 * x2 + c3 * x3
+    return abs(y)
+
+
+@numba.njit(cache=True, inline="always")
+def _linear_case(n, i, phi, g0, g1, C, D, seg_off, seg_len, seg_stride, seg_skip, seg_step, seg_first, seg_sub,
+                 case_seg, ag_all, peaks):  # pragma: no cover (compiled)
+    """`_linear_cases` for one case of n = 2 (the storey, eqs 15 and 28) or 4 states (the
+    frame, eqs 38-43), in scalars; n is a constant where it is inlined."""
     p = C.shape[1]
-    x0 = 0.0
-    x1 = 0.0
+    x0, x1, x2, x3 = 0.0, 0.0, 0.0, 0.0
     pk = np.zeros(p)
     for s in range(case_seg[i], case_seg[i + 1]):
         off = seg_off[s]
         m = seg_len[s]
         stride = seg_stride[s]
-        a00, a01, a10, a11 = phi[s, 0, 0], phi[s, 0, 1], phi[s, 1, 0], phi[s, 1, 1]
-        b00, b01, b10, b11 = g0[s, 0], g0[s, 1], g1[s, 0], g1[s, 1]
+        M = _map(n, phi[s], g0[s], g1[s])
         sub = seg_sub[s]
         prev = ag_all[off]
         for k in range(m):
@@ -733,72 +765,18 @@ def _linear_case_2(i, phi, g0, g1, C, D, seg_off, seg_len, seg_stride, seg_skip,
                 a0 = start
                 for j in range(1, sub + 1):  # sub-steps of an interval, on which ag is linear
                     a1 = start + (g - start) * (j / sub) if j < sub else g
-                    y0 = a00 * x0 + a01 * x1 + b00 * a0 + b10 * a1
-                    x1 = a10 * x0 + a11 * x1 + b01 * a0 + b11 * a1
-                    x0 = y0
+                    x0, x1, x2, x3 = _step_state(n, M, a0, a1, x0, x1, x2, x3)
                     if j < sub:  # continuous peaks: between the samples too
                         for q in range(p):
-                            y = abs(C[i, q, 0] * x0 + C[i, q, 1] * x1 + D[i, q] * a1)
+                            y = _output(n, C[i, q, 0], C[i, q, 1], C[i, q, 2 % n], C[i, q, 3 % n], D[i, q],
+                                        x0, x1, x2, x3, a1)
                             if y > pk[q]:
                                 pk[q] = y
                     a0 = a1
             prev = g
             if (stride == 1 or k % stride == 0) and not (k == 0 and seg_skip[s]):
                 for q in range(p):
-                    y = abs(C[i, q, 0] * x0 + C[i, q, 1] * x1 + D[i, q] * g)
-                    if y > pk[q]:
-                        pk[q] = y
-    for q in range(p):
-        if pk[q] > peaks[i, q]:
-            peaks[i, q] = pk[q]
-
-
-@numba.njit(cache=True)
-def _linear_case_4(i, phi, g0, g1, C, D, seg_off, seg_len, seg_stride, seg_skip, seg_step, seg_first, seg_sub,
-                   case_seg, ag_all, peaks):  # pragma: no cover (compiled)
-    """`_linear_cases` for one case of four states, in scalars (the frame, eqs 38-43)."""
-    p = C.shape[1]
-    x0 = 0.0
-    x1 = 0.0
-    x2 = 0.0
-    x3 = 0.0
-    pk = np.zeros(p)
-    for s in range(case_seg[i], case_seg[i + 1]):
-        off = seg_off[s]
-        m = seg_len[s]
-        stride = seg_stride[s]
-        P = phi[s]
-        p00, p01, p02, p03 = P[0, 0], P[0, 1], P[0, 2], P[0, 3]
-        p10, p11, p12, p13 = P[1, 0], P[1, 1], P[1, 2], P[1, 3]
-        p20, p21, p22, p23 = P[2, 0], P[2, 1], P[2, 2], P[2, 3]
-        p30, p31, p32, p33 = P[3, 0], P[3, 1], P[3, 2], P[3, 3]
-        a0_, a1_, a2_, a3_ = g0[s, 0], g0[s, 1], g0[s, 2], g0[s, 3]
-        b0_, b1_, b2_, b3_ = g1[s, 0], g1[s, 1], g1[s, 2], g1[s, 3]
-        sub = seg_sub[s]
-        prev = ag_all[off]
-        for k in range(m):
-            g = ag_all[off + k]
-            if k > seg_first[s]:
-                start = 0.0 if k - 1 == seg_step[s] else prev
-                a0 = start
-                for j in range(1, sub + 1):  # sub-steps of an interval, on which ag is linear
-                    a1 = start + (g - start) * (j / sub) if j < sub else g
-                    y0 = p00 * x0 + p01 * x1 + p02 * x2 + p03 * x3 + a0_ * a0 + b0_ * a1
-                    y1 = p10 * x0 + p11 * x1 + p12 * x2 + p13 * x3 + a1_ * a0 + b1_ * a1
-                    y2 = p20 * x0 + p21 * x1 + p22 * x2 + p23 * x3 + a2_ * a0 + b2_ * a1
-                    x3 = p30 * x0 + p31 * x1 + p32 * x2 + p33 * x3 + a3_ * a0 + b3_ * a1
-                    x0, x1, x2 = y0, y1, y2
-                    if j < sub:  # continuous peaks: between the samples too
-                        for q in range(p):
-                            y = abs(C[i, q, 0] * x0 + C[i, q, 1] * x1 + C[i, q, 2] * x2 + C[i, q, 3] * x3
-                                    + D[i, q] * a1)
-                            if y > pk[q]:
-                                pk[q] = y
-                    a0 = a1
-            prev = g
-            if (stride == 1 or k % stride == 0) and not (k == 0 and seg_skip[s]):
-                for q in range(p):
-                    y = abs(C[i, q, 0] * x0 + C[i, q, 1] * x1 + C[i, q, 2] * x2 + C[i, q, 3] * x3 + D[i, q] * g)
+                    y = _output(n, C[i, q, 0], C[i, q, 1], C[i, q, 2 % n], C[i, q, 3 % n], D[i, q], x0, x1, x2, x3, g)
                     if y > pk[q]:
                         pk[q] = y
     for q in range(p):
@@ -809,7 +787,7 @@ def _linear_case_4(i, phi, g0, g1, C, D, seg_off, seg_len, seg_stride, seg_skip,
 @numba.njit(cache=True)
 def _pairable(i, j, seg_len, seg_off, seg_stride, seg_skip, seg_step, seg_first, seg_sub, case_seg):
     """Whether cases i and j run through the same samples, one map per sample and a peak at
-    each (a record's spectrum), so that `_linear_pair_2` / `_linear_pair_4` can run them together."""
+    each (a record's spectrum), so that `_linear_pair` can run them together."""
     if case_seg[i + 1] - case_seg[i] != case_seg[j + 1] - case_seg[j]:
         return False
     for k in range(case_seg[i + 1] - case_seg[i]):
@@ -844,113 +822,47 @@ def _row(C, D, i, q, n):
 
 
 @numba.njit(cache=True)
-def _linear_pair_2(i, j, phi, g0, g1, C, D, seg_off, seg_len, seg_skip, seg_step, seg_first, case_seg, ag_all,
-                   peaks):  # pragma: no cover (compiled)
-    """Cases i and j of two states (`_pairable`) through their samples together, up to 3
-    outputs: the recurrence is bound by the latency of its multiplications, so two
-    independent ones in one loop take the time of one (1.9x, measured on El Centro)."""
-    x0, x1, z0, z1 = 0.0, 0.0, 0.0, 0.0
+def _rows(C, D, i, n):
+    """Output rows 0, 1, 2 of case i (`_row`), the 15 scalars of three rows in turn."""
+    return _row(C, D, i, 0, n) + _row(C, D, i, 1, n) + _row(C, D, i, 2, n)
+
+
+@numba.njit(cache=True, inline="always")
+def _peaks3(n, R, x0, x1, x2, x3, g, q0, q1, q2):
+    """The peaks q0, q1, q2 raised to the outputs |R x + d g| of the three rows R (`_rows`)."""
+    return (max(q0, _output(n, R[0], R[1], R[2], R[3], R[4], x0, x1, x2, x3, g)),
+            max(q1, _output(n, R[5], R[6], R[7], R[8], R[9], x0, x1, x2, x3, g)),
+            max(q2, _output(n, R[10], R[11], R[12], R[13], R[14], x0, x1, x2, x3, g)))
+
+
+@numba.njit(cache=True, inline="always")
+def _linear_pair(n, i, j, phi, g0, g1, C, D, seg_off, seg_len, seg_skip, seg_step, seg_first, case_seg, ag_all,
+                 peaks):  # pragma: no cover (compiled)
+    """Cases i and j of n = 2 or 4 states (`_pairable`; n a constant where it is inlined)
+    through their samples together, up to 3 outputs: the recurrence is bound by the latency
+    of its multiplications, so two independent ones in one loop take the time of one (1.9x,
+    measured on El Centro)."""
     q0, q1, q2, r0, r1, r2 = 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
-    c00, c01, _, _, d0 = _row(C, D, i, 0, 2)
-    c10, c11, _, _, d1 = _row(C, D, i, 1, 2)
-    c20, c21, _, _, d2 = _row(C, D, i, 2, 2)
-    e00, e01, _, _, f0 = _row(C, D, j, 0, 2)
-    e10, e11, _, _, f1 = _row(C, D, j, 1, 2)
-    e20, e21, _, _, f2 = _row(C, D, j, 2, 2)
+    Ri, Rj = _rows(C, D, i, n), _rows(C, D, j, n)
+    x0, x1, x2, x3, z0, z1, z2, z3 = 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
     for k in range(case_seg[i + 1] - case_seg[i]):
         s, r = case_seg[i] + k, case_seg[j] + k
-        a00, a01, a10, a11 = phi[s, 0, 0], phi[s, 0, 1], phi[s, 1, 0], phi[s, 1, 1]
-        b00, b01, h00, h01 = g0[s, 0], g0[s, 1], g1[s, 0], g1[s, 1]
-        m00, m01, m10, m11 = phi[r, 0, 0], phi[r, 0, 1], phi[r, 1, 0], phi[r, 1, 1]
-        n00, n01, o00, o01 = g0[r, 0], g0[r, 1], g1[r, 0], g1[r, 1]
+        M, N = _map(n, phi[s], g0[s], g1[s]), _map(n, phi[r], g0[r], g1[r])
         off, m, first, step = seg_off[s], seg_len[s], seg_first[s], seg_step[s]
         for t in range(min(first + 1, m)):  # at rest (or carried over) up to sample `first`
             if t == 0 and seg_skip[s]:
                 continue
             g = ag_all[off + t]
-            q0, q1, q2 = (max(q0, abs(c00 * x0 + c01 * x1 + d0 * g)), max(q1, abs(c10 * x0 + c11 * x1 + d1 * g)),
-                          max(q2, abs(c20 * x0 + c21 * x1 + d2 * g)))
-            r0, r1, r2 = (max(r0, abs(e00 * z0 + e01 * z1 + f0 * g)), max(r1, abs(e10 * z0 + e11 * z1 + f1 * g)),
-                          max(r2, abs(e20 * z0 + e21 * z1 + f2 * g)))
+            q0, q1, q2 = _peaks3(n, Ri, x0, x1, x2, x3, g, q0, q1, q2)
+            r0, r1, r2 = _peaks3(n, Rj, z0, z1, z2, z3, g, r0, r1, r2)
         prev = ag_all[off + first] if first < m else 0.0
         for t in range(first + 1, m):
             g = ag_all[off + t]
             a = 0.0 if t - 1 == step else prev
-            y = (b00 * a + h00 * g) + (a00 * x0 + a01 * x1)
-            x1 = (b01 * a + h01 * g) + (a10 * x0 + a11 * x1)
-            x0 = y
-            w = (n00 * a + o00 * g) + (m00 * z0 + m01 * z1)
-            z1 = (n01 * a + o01 * g) + (m10 * z0 + m11 * z1)
-            z0 = w
-            q0 = max(q0, abs(c00 * x0 + c01 * x1 + d0 * g))
-            q1 = max(q1, abs(c10 * x0 + c11 * x1 + d1 * g))
-            q2 = max(q2, abs(c20 * x0 + c21 * x1 + d2 * g))
-            r0 = max(r0, abs(e00 * z0 + e01 * z1 + f0 * g))
-            r1 = max(r1, abs(e10 * z0 + e11 * z1 + f1 * g))
-            r2 = max(r2, abs(e20 * z0 + e21 * z1 + f2 * g))
-            prev = g
-    _raise_peaks(peaks, i, q0, q1, q2)
-    _raise_peaks(peaks, j, r0, r1, r2)
-
-
-@numba.njit(cache=True)
-def _linear_pair_4(i, j, phi, g0, g1, C, D, seg_off, seg_len, seg_skip, seg_step, seg_first, case_seg, ag_all,
-                   peaks):  # pragma: no cover (compiled)
-    """`_linear_pair_2` for four states (the frame, eqs 38-43)."""
-    q0, q1, q2, r0, r1, r2 = 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
-    c00, c01, c02, c03, d0 = _row(C, D, i, 0, 4)
-    c10, c11, c12, c13, d1 = _row(C, D, i, 1, 4)
-    c20, c21, c22, c23, d2 = _row(C, D, i, 2, 4)
-    e00, e01, e02, e03, f0 = _row(C, D, j, 0, 4)
-    e10, e11, e12, e13, f1 = _row(C, D, j, 1, 4)
-    e20, e21, e22, e23, f2 = _row(C, D, j, 2, 4)
-    x0, x1, x2, x3, z0, z1, z2, z3 = 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
-    for k in range(case_seg[i + 1] - case_seg[i]):
-        s, r = case_seg[i] + k, case_seg[j] + k
-        P, Q = phi[s], phi[r]
-        off, m, first, step = seg_off[s], seg_len[s], seg_first[s], seg_step[s]
-        for t in range(min(first + 1, m)):
-            if t == 0 and seg_skip[s]:
-                continue
-            g = ag_all[off + t]
-            q0 = max(q0, abs(c00 * x0 + c01 * x1 + c02 * x2 + c03 * x3 + d0 * g))
-            q1 = max(q1, abs(c10 * x0 + c11 * x1 + c12 * x2 + c13 * x3 + d1 * g))
-            q2 = max(q2, abs(c20 * x0 + c21 * x1 + c22 * x2 + c23 * x3 + d2 * g))
-            r0 = max(r0, abs(e00 * z0 + e01 * z1 + e02 * z2 + e03 * z3 + f0 * g))
-            r1 = max(r1, abs(e10 * z0 + e11 * z1 + e12 * z2 + e13 * z3 + f1 * g))
-            r2 = max(r2, abs(e20 * z0 + e21 * z1 + e22 * z2 + e23 * z3 + f2 * g))
-        p00, p01, p02, p03 = P[0, 0], P[0, 1], P[0, 2], P[0, 3]
-        p10, p11, p12, p13 = P[1, 0], P[1, 1], P[1, 2], P[1, 3]
-        p20, p21, p22, p23 = P[2, 0], P[2, 1], P[2, 2], P[2, 3]
-        p30, p31, p32, p33 = P[3, 0], P[3, 1], P[3, 2], P[3, 3]
-        m00, m01, m02, m03 = Q[0, 0], Q[0, 1], Q[0, 2], Q[0, 3]
-        m10, m11, m12, m13 = Q[1, 0], Q[1, 1], Q[1, 2], Q[1, 3]
-        m20, m21, m22, m23 = Q[2, 0], Q[2, 1], Q[2, 2], Q[2, 3]
-        m30, m31, m32, m33 = Q[3, 0], Q[3, 1], Q[3, 2], Q[3, 3]
-        a0_, a1_, a2_, a3_ = g0[s, 0], g0[s, 1], g0[s, 2], g0[s, 3]
-        b0_, b1_, b2_, b3_ = g1[s, 0], g1[s, 1], g1[s, 2], g1[s, 3]
-        n0_, n1_, n2_, n3_ = g0[r, 0], g0[r, 1], g0[r, 2], g0[r, 3]
-        o0_, o1_, o2_, o3_ = g1[r, 0], g1[r, 1], g1[r, 2], g1[r, 3]
-        prev = ag_all[off + first] if first < m else 0.0
-        for t in range(first + 1, m):
-            g = ag_all[off + t]
-            a = 0.0 if t - 1 == step else prev
-            y0 = (a0_ * a + b0_ * g) + ((p00 * x0 + p01 * x1) + (p02 * x2 + p03 * x3))
-            y1 = (a1_ * a + b1_ * g) + ((p10 * x0 + p11 * x1) + (p12 * x2 + p13 * x3))
-            y2 = (a2_ * a + b2_ * g) + ((p20 * x0 + p21 * x1) + (p22 * x2 + p23 * x3))
-            x3 = (a3_ * a + b3_ * g) + ((p30 * x0 + p31 * x1) + (p32 * x2 + p33 * x3))
-            x0, x1, x2 = y0, y1, y2
-            w0 = (n0_ * a + o0_ * g) + ((m00 * z0 + m01 * z1) + (m02 * z2 + m03 * z3))
-            w1 = (n1_ * a + o1_ * g) + ((m10 * z0 + m11 * z1) + (m12 * z2 + m13 * z3))
-            w2 = (n2_ * a + o2_ * g) + ((m20 * z0 + m21 * z1) + (m22 * z2 + m23 * z3))
-            z3 = (n3_ * a + o3_ * g) + ((m30 * z0 + m31 * z1) + (m32 * z2 + m33 * z3))
-            z0, z1, z2 = w0, w1, w2
-            q0 = max(q0, abs(c00 * x0 + c01 * x1 + c02 * x2 + c03 * x3 + d0 * g))
-            q1 = max(q1, abs(c10 * x0 + c11 * x1 + c12 * x2 + c13 * x3 + d1 * g))
-            q2 = max(q2, abs(c20 * x0 + c21 * x1 + c22 * x2 + c23 * x3 + d2 * g))
-            r0 = max(r0, abs(e00 * z0 + e01 * z1 + e02 * z2 + e03 * z3 + f0 * g))
-            r1 = max(r1, abs(e10 * z0 + e11 * z1 + e12 * z2 + e13 * z3 + f1 * g))
-            r2 = max(r2, abs(e20 * z0 + e21 * z1 + e22 * z2 + e23 * z3 + f2 * g))
+            x0, x1, x2, x3 = _step_state(n, M, a, g, x0, x1, x2, x3)
+            z0, z1, z2, z3 = _step_state(n, N, a, g, z0, z1, z2, z3)
+            q0, q1, q2 = _peaks3(n, Ri, x0, x1, x2, x3, g, q0, q1, q2)
+            r0, r1, r2 = _peaks3(n, Rj, z0, z1, z2, z3, g, r0, r1, r2)
             prev = g
     _raise_peaks(peaks, i, q0, q1, q2)
     _raise_peaks(peaks, j, r0, r1, r2)
@@ -975,19 +887,19 @@ def _linear_cases(phi, g0, g1, C, D, seg_off, seg_len, seg_stride, seg_skip, seg
         if C.shape[1] <= 3 and _pairable(i, j, seg_len, seg_off, seg_stride, seg_skip, seg_step, seg_first, seg_sub,
                                          case_seg):
             if n == 2:
-                _linear_pair_2(i, j, phi, g0, g1, C, D, seg_off, seg_len, seg_skip, seg_step, seg_first, case_seg,
-                               ag_all, peaks)
+                _linear_pair(2, i, j, phi, g0, g1, C, D, seg_off, seg_len, seg_skip, seg_step, seg_first, case_seg,
+                             ag_all, peaks)
             else:
-                _linear_pair_4(i, j, phi, g0, g1, C, D, seg_off, seg_len, seg_skip, seg_step, seg_first, case_seg,
-                               ag_all, peaks)
+                _linear_pair(4, i, j, phi, g0, g1, C, D, seg_off, seg_len, seg_skip, seg_step, seg_first, case_seg,
+                             ag_all, peaks)
             continue
         for c in range(i, j + 1):
             if n == 2:
-                _linear_case_2(c, phi, g0, g1, C, D, seg_off, seg_len, seg_stride, seg_skip, seg_step, seg_first,
-                               seg_sub, case_seg, ag_all, peaks)
+                _linear_case(2, c, phi, g0, g1, C, D, seg_off, seg_len, seg_stride, seg_skip, seg_step, seg_first,
+                             seg_sub, case_seg, ag_all, peaks)
             else:
-                _linear_case_4(c, phi, g0, g1, C, D, seg_off, seg_len, seg_stride, seg_skip, seg_step, seg_first,
-                               seg_sub, case_seg, ag_all, peaks)
+                _linear_case(4, c, phi, g0, g1, C, D, seg_off, seg_len, seg_stride, seg_skip, seg_step, seg_first,
+                             seg_sub, case_seg, ag_all, peaks)
 
 
 @numba.njit(cache=True, parallel=True)

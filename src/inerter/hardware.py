@@ -624,6 +624,16 @@ class Hardware:
         """N = kf / k [-] (eq 41); inf on a rigid frame."""
         return self.frame.stiffness / self.storey.stiffness
 
+    def with_mesh_stiffness_scaled(self, factor: float) -> "Hardware":
+        """The same hardware with every mesh's stiffness c_gamma times `factor` [-] (a
+        stiffer or softer tooth contact; the rigid-mesh limit is factor -> inf)."""
+        if not (math.isfinite(factor) and factor > 0.0):
+            raise InputError(f"factor = {factor!r}: the mesh stiffness scale must be a finite number > 0")
+        return dataclasses.replace(self, chains=tuple(
+            dataclasses.replace(chain, stages=tuple(dataclasses.replace(stage, mesh_stiffness=stage.mesh_stiffness
+                                                                        * factor) for stage in chain.stages))
+            for chain in self.chains))
+
     def summary(self) -> dict[str, float | str]:
         """The derived quantities, by name, in SI units."""
         out: dict[str, float | str] = {

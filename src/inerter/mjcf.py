@@ -102,6 +102,12 @@ class ClutchModel(enum.Enum):
 # Steps per period of the fastest mesh vibration under RK4 (compliant meshes): chosen, and
 # the fewest accepted; output samples per period (peaks of the ringing are sampled).
 STEPS_PER_MESH_PERIOD = 40
+# Steps per storey period T0, per frame retardation time lambda (and under viscous one-way
+# clutches), and per step of the ground motion (`timestep_rules`).
+STEPS_PER_T0 = 2000
+STEPS_PER_LAMBDA = 20
+STEPS_PER_LAMBDA_VISCOUS = 80
+STEPS_PER_MOTION_STEP = 5
 MIN_STEPS_PER_MESH_PERIOD = 20
 SAMPLES_PER_MESH_PERIOD = 10
 
@@ -233,31 +239,72 @@ def locked_clutches(hardware: Hardware, clutch: ClutchModel) -> list:
             and clutch is ClutchModel.LOCK and c.ratchet_teeth is None]
 
 
+@dataclasses.dataclass(frozen=True)
+class TimestepRule:
+    """One time scale the MuJoCo step must resolve: `scale` [s] with `steps` steps.
+
+    Attributes:
+        scale: the time scale [s].
+        steps: how many steps resolve it [-].
+        what: the time scale in words.
+        longer: what would lengthen it, in words (advice).
+    """
+
+    scale: float
+    steps: int
+    what: str
+    longer: str
+
+    @property
+    def timestep(self) -> float:
+        """The step this rule asks for, scale / steps [s]."""
+        return self.scale / self.steps
+
+
+def timestep_rules(hardware: Hardware, *, max_step: float | None = None, gear_mesh: GearMesh = GearMesh.RIGID,
+                   clutch: ClutchModel = ClutchModel.LOCK) -> tuple[TimestepRule, ...]:
+    """The time scales `choose_settings` resolves, each with its steps; the step is the
+    smallest of theirs.
+
+    - the storey period T0 with STEPS_PER_T0;
+    - the frame's retardation time lambda (the frame mode has a period of about 2 pi lambda)
+      with STEPS_PER_LAMBDA, or STEPS_PER_LAMBDA_VISCOUS under viscous one-way clutches
+      (`clutch` VISCOUS, or ratchets), whose slip falls with the step;
+    - `max_step` (the ground motion's own step: a pulse's Tp/200, a record's sampling
+      step) with STEPS_PER_MOTION_STEP;
+    - compliant meshes: the period of their fastest own vibration (`mesh_modes`) with
+      STEPS_PER_MESH_PERIOD.
+    """
+    rules = [TimestepRule(hardware.T0, STEPS_PER_T0, f"the storey's period T0 = {hardware.T0:g} s",
+                          "a longer period")]
+    if max_step is not None:
+        rules.append(TimestepRule(max_step, STEPS_PER_MOTION_STEP,
+                                  f"the motion's step {max_step:.3g} s (a pulse's Tp/200, a record's sampling step)",
+                                  "a longer pulse period Tp or a record sampled less finely"))
+    if hardware.frame.kind is FrameKind.FLEXIBLE and hardware.chains:
+        # the viscous clutch's slip falls with h; on a frame it needs the finer step (tested)
+        steps = STEPS_PER_LAMBDA_VISCOUS if viscous_clutches(hardware, clutch) else STEPS_PER_LAMBDA
+        rules.append(TimestepRule(hardware.lambda_, steps,
+                                  f"the frame's retardation time lambda = {hardware.lambda_:.3g} s",
+                                  "a softer frame (lower frame.stiffness)"))
+    if gear_mesh is GearMesh.COMPLIANT and hardware.chains:
+        period = min(mode.period for mode in mesh_modes(hardware))
+        rules.append(TimestepRule(period, STEPS_PER_MESH_PERIOD,
+                                  f"the fastest mesh vibration (period {period:.3g} s)", "rigid meshes (--meshes rigid)"))
+    return tuple(rules)
+
+
 def choose_settings(hardware: Hardware, *, max_step: float | None = None,
                     gear_mesh: GearMesh = GearMesh.RIGID, clutch: ClutchModel = ClutchModel.LOCK) -> SolverSettings:
     """Solver settings from the hardware's fastest dynamics.
 
     MuJoCo's RK4 integrator, which on this model is accurate to ~1e-5 of the peak where the
-    first-order `implicitfast` gives ~1e-3 at the same cost (measured: `tests/test_crosscheck.py`).
-    The step resolves the storey period T0 with 2000 steps, the frame's retardation time
-    lambda (the frame mode has a period of about 2 pi lambda) with 20 (80 under viscous
-    one-way clutches, `clutch` VISCOUS or ratchets, whose slip falls with the step) and, if given,
-    `max_step` (the ground motion's own step) with 5. The mesh constraints get the stiffest
-    softness MuJoCo allows, a time constant of two steps, critically damped. Compliant
-    meshes resolve the period of their fastest own vibration (`mesh_modes`) with
-    STEPS_PER_MESH_PERIOD steps.
+    first-order `implicitfast` gives ~1e-3 at the same cost (measured: `tests/test_crosscheck.py`),
+    at the smallest step of `timestep_rules`. The mesh constraints get the stiffest
+    softness MuJoCo allows, a time constant of two steps, critically damped.
     """
-    candidates = [hardware.T0 / 2000.0]
-    if gear_mesh is GearMesh.COMPLIANT and hardware.chains:
-        candidates.append(min(mode.period for mode in mesh_modes(hardware)) / STEPS_PER_MESH_PERIOD)
-    if hardware.frame.kind is FrameKind.FLEXIBLE and hardware.chains:
-        candidates.append(hardware.lambda_ / 20.0)
-        if viscous_clutches(hardware, clutch):
-            # the viscous clutch's slip falls with h; on a frame it needs the finer step (tested)
-            candidates.append(hardware.lambda_ / 80.0)
-    if max_step is not None:
-        candidates.append(max_step / 5.0)
-    return SolverSettings(timestep=min(candidates), integrator=Integrator.RK4, clutch=clutch)
+    rules = timestep_rules(hardware, max_step=max_step, gear_mesh=gear_mesh, clutch=clutch)
+    return SolverSettings(timestep=min(rule.timestep for rule in rules), integrator=Integrator.RK4, clutch=clutch)
 
 
 def _disk_inertia(mass: float, radius: float, thickness: float, offset: float) -> np.ndarray:
@@ -455,7 +502,7 @@ def _add_frame(base, hardware: Hardware, settings: SolverSettings, places: Layou
             f"timestep = {settings.timestep:g} s: resolves the frame's lambda = {hardware.lambda_:g} s with "
             f"{hardware.lambda_ / settings.timestep:.1f} steps, so the frame needs a mass of "
             f"{stiff_floor / hardware.rotational_mass:.1%} of M_R to stay stable; lower the timestep to "
-            f"{hardware.lambda_ / 20:g} s or less"
+            f"{hardware.lambda_ / STEPS_PER_LAMBDA:g} s or less"
         )
     frame_mass = max(tiny, stiff_floor) if paper else max(hardware.frame.mass, tiny, stiff_floor)
     frame = base.add_body(name="frame", pos=list(places.frame_pos))

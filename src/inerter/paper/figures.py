@@ -145,6 +145,19 @@ def _write_spectra_csv(path: pathlib.Path, title: str, spectra: dict[str, PulseS
                           f"m = {first.mass:g} kg; values are normalised as their names say"])
 
 
+def _spectra_figure(stem: pathlib.Path, title: str, caption: str, families: dict[str, DesignFamily],
+                    panels: dict[str, str], ratios, jobs, progress, ap, Tp) -> dict[str, PulseSpectrum]:
+    """The spectra of `families`, drawn to `stem`.png (a panel per heading of `panels`,
+    showing every family but those whose key starts with the panel's excluded prefix) and
+    written to `stem`.csv under `caption`."""
+    spectra = _spectra(families, ratios, jobs, progress, ap, Tp)
+    _plot_spectra(stem.with_suffix(".png"), title,
+                  {heading: {k: s for k, s in spectra.items() if not k.startswith(excluded)}
+                   for heading, excluded in panels.items()})
+    _write_spectra_csv(stem.with_suffix(".csv"), caption, spectra)
+    return spectra
+
+
 def fig6(
     out_dir: pathlib.Path,
     ratios: np.ndarray,
@@ -174,14 +187,11 @@ def fig6(
     for zeta_d in damper_zetas:
         families[f"damper_zeta{zeta_d:g}"] = DesignFamily(model=ReducedModel.DAMPER, zeta_d=zeta_d,
                                                           label=f"damper zeta_d={zeta_d:g}")
-    spectra = _spectra(families, ratios, jobs, progress, ap, Tp)
-    left = {k: s for k, s in spectra.items() if not k.startswith("pair")}
-    right = {k: s for k, s in spectra.items() if not k.startswith("single")}
-    _plot_spectra(out_dir / "fig6.png", "Fig. 6: rigid frame, symmetric Ricker pulse",
-                  {"Single inerter (eq 15) vs damper (eq 28)": left,
-                   "Ratcheted pair (eqs 26-27) vs damper (eq 28)": right})
-    _write_spectra_csv(out_dir / "fig6.csv", "Fig. 6 spectra (rigid frame)", spectra)
-    return spectra
+    return _spectra_figure(out_dir / "fig6", "Fig. 6: rigid frame, symmetric Ricker pulse",
+                           "Fig. 6 spectra (rigid frame)", families,
+                           {"Single inerter (eq 15) vs damper (eq 28)": "pair",
+                            "Ratcheted pair (eqs 26-27) vs damper (eq 28)": "single"},
+                           ratios, jobs, progress, ap, Tp)
 
 
 def fig8(
@@ -234,16 +244,12 @@ def fig8(
             frame_sigma=damper_frame_sigma,
             label=f"damper zeta_d={zeta_d:g} (frame of sigma={damper_frame_sigma:g}, "
                   f"lambda/T0={damper_lambda_ratio:g})", **common)
-    spectra = _spectra(families, ratios, jobs, progress, ap, Tp)
-    panels = {"Single inerter (eqs 38-43) vs Maxwell damper (eq 44)":
-              {k: s for k, s in spectra.items() if not k.startswith("pair")}}
+    panels = {"Single inerter (eqs 38-43) vs Maxwell damper (eq 44)": "pair"}
     if pair:
-        panels["Ratcheted pair (eqs 52-53) vs Maxwell damper (eq 44)"] = {
-            k: s for k, s in spectra.items() if not k.startswith("single")}
-    _plot_spectra(out_dir / "fig8.png",
-                  f"Fig. 8: flexible frame, zeta = {zeta:g}, tau_f/T0 = {tau_ratio:g}, symmetric Ricker", panels)
-    _write_spectra_csv(out_dir / "fig8.csv", "Fig. 8 spectra (flexible frame)", spectra)
-    return spectra
+        panels["Ratcheted pair (eqs 52-53) vs Maxwell damper (eq 44)"] = "single"
+    return _spectra_figure(out_dir / "fig8",
+                           f"Fig. 8: flexible frame, zeta = {zeta:g}, tau_f/T0 = {tau_ratio:g}, symmetric Ricker",
+                           "Fig. 8 spectra (flexible frame)", families, panels, ratios, jobs, progress, ap, Tp)
 
 
 def fig6_hardware(
