@@ -57,9 +57,9 @@ def engine_overhead(hardware, *, repeats: int = 3, duration: float = 10.0) -> di
 CASES = {
     "Fig. 8 single chain (sigma = 1, lambda/T0 = 0.02)":
         dict(period=1.0, sigma=1.0, zeta=0.02, lambda_ratio=0.02, tau_ratio=0.01),
-    "ratcheted pair, clutch locks, no generators (locks switched a step at a time)":
+    "ratcheted pair, clutch locks, no generators (chunked rollout, locks decided where their torque map calls)":
         dict(period=1.0, sigma=1.0, zeta=0.02, pair=True),
-    "ratcheted pair, clutch locks, idle generators (locks and generators switched a step at a time)":
+    "ratcheted pair, clutch locks, idle generators (chunked rollout, locks and generators decided between chunks)":
         dict(period=1.0, sigma=1.0, zeta=0.02, pair=True, generator="idle"),
     "ratcheted pair, 1000-tooth ratchets, idle generators (chunked rollout, switched between chunks)":
         dict(period=1.0, sigma=1.0, zeta=0.02, pair=True, generator="idle", ratchet_teeth=1000),

@@ -2,8 +2,8 @@
 
 `simulate_mujoco(hardware, motion)` compiles the model of `inerter.mjcf`, steps it with
 `mujoco.rollout` (no Python in the loop) or, where one-way clutches are switched locks
-(`ClutchModel.LOCK`, the default), in a loop of `mj_forward` and `mj_RungeKutta` that
-decides the locks at every step (`Multibody._step_locked`), and measures every output from
+(`ClutchModel.LOCK`, the default), in chunks of `mujoco.rollout` between the steps where
+the locks' decisions fall (`Multibody._step_locked`), and measures every output from
 the multibody state: u and uf from their joints, the total acceleration from the storey's
 absolute acceleration, F1 from the constraint force the rack-pinion mesh puts on the storey.
 """
@@ -58,8 +58,23 @@ ENERGY_TOLERANCE = 1e-2
 # peak of 1.5e5) otherwise locks and releases a clutch every few steps (measured: 190 such
 # switches in 0.3 s at h0/4, none once the motion is on).
 SLIP_FLOOR = 1e-9
-# Steps of the lock loop between progress-bar updates.
-BAR_STEPS = 2000
+# A clutch lock lets go only where the torque it transmits is below minus this fraction of
+# the torque scale (`Multibody.lock_torque_scale`, the storey's mass at the ground's peak
+# acceleration on rho_1): at rest the constraint solver leaves torques of ~1e-3 N m against
+# a scale of 2.5e4 (4e-8 of it, measured), whose sign is noise. A torque varying over T0
+# falls through 1e-5 of its scale in about 2e-6 T0, a three-hundredth of a default step.
+RELEASE_FLOOR = 1e-5
+# Largest difference accepted between the torques a decision solves for and those the
+# chunk's affine map predicted, as a fraction of the torque scale: the map misses by 2.3e-8
+# at most on the Fig. 4 and three-stage pairs, 4.4e-7 with compliant meshes (measured;
+# the constraint solver's own inexactness). A chunk is cut wherever a torque could be
+# below the release floor within this tolerance, so no release is missed.
+LOCK_MAP_TOLERANCE = 1e-6
+# The longest chunk of `mujoco.rollout` between two lock decisions [steps]: a chunk cut
+# early is stepped twice from the cut, so chunks run only a little past the next event.
+# At 1, every step is decided in a loop of `mj_forward` and `mj_RungeKutta` (the reference
+# the chunks are tested against).
+LOCK_CHUNK_STEPS = 512
 
 
 class IdleRule(enum.Enum):
@@ -521,18 +536,23 @@ class Multibody:
         rho = min((c.stages[0].pinion_radius for c in self.clutches), default=1.0)
         return SLIP_FLOOR * float(motion.peak) * self.hardware.T0 / (2.0 * math.pi) / rho
 
+    def lock_torque_scale(self, motion: GroundMotion) -> float:
+        """The torque scale of a lock [N m]: the storey's mass at the ground's peak
+        acceleration on the smallest rack pinion radius rho_1 (what a lock transmits where
+        the chains hold the storey back)."""
+        rho = min((c.stages[0].pinion_radius for c in self.clutches), default=1.0)
+        return self.hardware.storey.mass * float(motion.peak) * rho
+
     def _step_locked(self, motion: GroundMotion, n_steps: int, data: mujoco.MjData, model: mujoco.MjModel, bar):
         """Steps with clutch locks (`locks`), idle generators and ratchet pawls decided on
-        the state at the end of every step, in a loop of `mj_forward` and
-        `mj_RungeKutta(model, data, 4)` (the steps of `mj_step` under RK4, to the bit).
+        the state at the end of every step, as a loop of `mj_forward` and
+        `mj_RungeKutta(model, data, 4)` (the steps of `mj_step` under RK4) would.
 
-        A lock's decisions need its constraint force, which `mujoco.rollout` does not
-        return, so the model is not stepped in chunks here. At each step end (and at the
-        start), on the run's own `model`:
+        At each step end (and at the start), on the run's own `model`:
 
         - release: a lock whose transmitted torque in the chain's sense, -sense f (f its
-          `efc_force`; J = [+1 on the pinion, -1 on gearwheel 1]), is negative lets go (the
-          chain overruns the pinion). A lock's force depends on the others', so the locks
+          `efc_force`; J = [+1 on the pinion, -1 on gearwheel 1]), is negative (below
+          -RELEASE_FLOOR of `lock_torque_scale`) lets go (the chain overruns the pinion). A lock's force depends on the others', so the locks
           are released one at a time, the most negative first, solving again after each.
         - engage: a free lock (not released at this step) whose slip rate in the chain's
           sense, s = sense (w_pinion - w_1), is above `slip_floor` and grows (it crossed zero
@@ -552,6 +572,22 @@ class Multibody:
           balance then misses 2.4e-2 of the energy at tau_g = 0.01 T0, measured);
         - ratchet pawls (viscous, as in `_step_switched`) on the positions.
 
+        Between decisions the model runs in chunks of `mujoco.rollout` with everything
+        switched held. While nothing switches the mechanism is linear (constant inertia;
+        linear springs, dampers and joint equalities; constant constraint impedance), so a
+        lock's torque is an affine function of the state and the shaker's control
+        (`_lock_torques`). At each of a chunk's states that may call for a decision (a
+        lock's torque within LOCK_MAP_TOLERANCE of the release floor, a free lock's slip
+        rising above the slip floor, a generator to switch) the decisions are taken, in
+        turn; where one switches something, the chunk is cut there and the next starts
+        from the state as switched. Each decision checks the torques it solves for against
+        the map's. With ratchets (their clutches' one-sided force limits are not linear),
+        and while decisions switch step after step, every step is decided. Chunks run to
+        just past the next crossing foreseen and at most twice the steps since the last
+        switch, so few steps are run twice (1.1x on the compliant three-stage pair, where
+        mesh ringing switches a generator every 20 steps). The states are those of the
+        loop, to 2e-6 of their peaks (the release floor).
+
         At the start, a lock is on where its two shafts turn together (at rest: all).
         Returns the states after each step, with the end-of-step decisions applied (the
         states the next step starts from), (n_steps, nstate), and the `Switching`.
@@ -564,8 +600,11 @@ class Multibody:
             raise NumericalError("the clutch locks are not the last equalities; report this as a bug")
         sense = [lock.sense for lock in locks]
         shafts = [(lock.sense, lock.pinion_dof, lock.gear_dof) for lock in locks]
-        ag = self.controls(motion, n_steps)[:, 0].tolist()
+        controls = self.controls(motion, n_steps)
+        ag = controls[:, 0].tolist()
         floor = self.slip_floor(motion)
+        torque_scale = self.lock_torque_scale(motion)
+        release_below = -RELEASE_FLOOR * torque_scale
         states = np.empty((n_steps, mujoco.mj_stateSize(model, _STATE)))
         mujoco.mj_setState(model, data, self.initial_state(), _STATE)
         qpos, qvel = data.qpos, data.qvel
@@ -616,33 +655,43 @@ class Multibody:
         self._apply(model, on)
         self._seat(model, [p[0] for p in pawls])
         forward, ctrl = mujoco.mj_forward, data.ctrl
-        for k in range(n_steps + 1):
+
+        def decide(k: int, predicted: np.ndarray | None = None) -> bool:
+            """The decisions at the end of step k (k = 0: the start) on `data`, which holds
+            the state after step k, recorded; `predicted`: the active locks' torques the
+            chunk's map gave for this state, to check. Returns whether anything switched."""
+            nonlocal on, slip
+            switched = False
             if k and ratchets:
-                changed = False
                 for ratchet, pawl in zip(ratchets, pawls):
                     seated, memory = self._pawl_track(qpos[None], ratchet, pawl)
-                    changed |= bool(seated[0]) != pawl[0]
+                    switched |= bool(seated[0]) != pawl[0]
                     pawl[:] = [bool(seated[0]), *memory(0)]
-                if changed:
+                if switched:
                     self._seat(model, [p[0] for p in pawls])
             ctrl[0] = ag[min(k, n_steps - 1)]
             wanted = plain(active)
             if wanted != on:
                 on = wanted
                 self._apply(model, on)
+                switched = True
             forward(model, data)
+            if predicted is not None and not switched:
+                mask = np.array(active, dtype=bool)
+                _check_lock_torques(predicted[mask], np.array(lock_torques(active))[mask], torque_scale)
             before = slip
             slip = [s_ * float(qvel[p] - qvel[g]) for s_, p, g in shafts]
             released = [False] * n_lock
             held = [False] * n_lock
             while True in active:  # releases, one at a time, the most negative torque first
-                worst, which = 0.0, -1
+                worst, which = release_below, -1
                 torques = lock_torques(active)
                 for i in range(n_lock):
                     if active[i] and not held[i] and torques[i] < worst:
                         worst, which = torques[i], i
                 if which < 0:
                     break
+                switched = True
                 g = brake[which]
                 if g >= 0 and not on[g]:  # CLUTCH_FREE: the brake, fully on, may hold the chain back
                     on[g] = 1.0
@@ -662,6 +711,7 @@ class Multibody:
             engaged = [i for i in range(n_lock)
                        if not active[i] and not released[i] and slip[i] > floor and slip[i] > before[i]]
             if engaged:
+                switched = True
                 for i in engaged:
                     lock = locks[i]
                     eq_data[lock.equality, 0] = qpos[lock.pinion_qpos] - qpos[lock.gear_qpos]
@@ -684,15 +734,108 @@ class Multibody:
             offsets[k] = eq_data[eq, 0]
             if k:
                 mujoco.mj_getState(model, data, states[k - 1], _STATE)
-                if k % BAR_STEPS == 0:
-                    bar.update(BAR_STEPS)
-            if k == n_steps:
-                break
-            gates[k] = on
-            seated_log[k] = [p[0] for p in pawls]
-            mujoco.mj_RungeKutta(model, data, 4)
-        bar.update(n_steps % BAR_STEPS)
+            if k < n_steps:
+                gates[k] = on
+                seated_log[k] = [p[0] for p in pawls]
+            return switched
+
+        nq, nv = model.nq, model.nv
+        pos, vel = slice(1, 1 + nq), slice(1 + nq, 1 + nq + nv)
+        pinion_dofs, gear_dofs = [lock.pinion_dof for lock in locks], [lock.gear_dof for lock in locks]
+        gated = [g.pinion_dof for g in idle]  # DIRECTION: switched where these pinions reverse
+        lock_sense = np.array(sense)
+        spec = mujoco.mjtState.mjSTATE_CTRL | mujoco.mjtState.mjSTATE_EQ_ACTIVE
+        start = np.empty(states.shape[1])
+        maps: dict = {}  # the torque maps of the switched states met so far
+        runner = rollout.Rollout(nthread=0)
+        try:
+            decide(0)
+            k, chunk, quiet = 0, 1, 0
+            while k < n_steps:
+                if ratchets or chunk == 1:
+                    mujoco.mj_RungeKutta(model, data, 4)
+                    k += 1
+                    chunk = 1 if (decide(k) or ratchets) else min(16, LOCK_CHUNK_STEPS)
+                    bar.update(1)
+                    continue
+                m = min(chunk, n_steps - k)
+                mujoco.mj_getState(model, data, start, _STATE)
+                key = (tuple(active), tuple(on), tuple(offsets[k]))
+                if key not in maps:
+                    maps[key] = self._lock_torques(model, data, start, first_row, lock_sense * active)
+                torque_map = maps[key]
+                inputs = np.hstack([controls[k:k + m], np.broadcast_to(data.eq_active, (m, model.neq))])
+                out, _ = runner.rollout(model, data, start, inputs[None], control_spec=spec,
+                                        initial_warmstart=data.qacc_warmstart.copy())
+                out = out[0]
+                # what the decisions would find at each state of the chunk, nothing switched since its start
+                v = out[:, vel]
+                s = lock_sense * (v[:, pinion_dofs] - v[:, gear_dofs])
+                on_now = np.array(active, dtype=bool)
+                rising = s > np.vstack([np.array(slip)[None], s[:-1]])
+                call = np.any(~on_now & (s > floor) & rising, axis=1)
+                a_next = controls[np.minimum(np.arange(k + 1, k + m + 1), n_steps - 1), 0]
+                torque = torque_map(out[:, pos], v, a_next)
+                if on_now.any():
+                    call |= np.any(on_now & (torque < (LOCK_MAP_TOLERANCE - RELEASE_FLOOR) * torque_scale), axis=1)
+                if idle:
+                    call |= np.any(self.gating(v, np.broadcast_to(on_now, (m, n_lock))) != np.array(on), axis=1)
+                # decide at each such state in turn, and at the chunk's last: a decision that
+                # switches nothing leaves the chunk's later states as they are
+                done, switched = 0, False
+                for c in np.flatnonzero(call[:-1]).tolist() + [m - 1]:
+                    states[k + done:k + c] = out[done:c]
+                    gates[k + 1 + done:k + 1 + c] = on
+                    locks_on[k + 1 + done:k + 1 + c] = active
+                    offsets[k + 1 + done:k + 1 + c] = offsets[k]
+                    if c:
+                        slip = s[c - 1].tolist()
+                    mujoco.mj_setState(model, data, out[c], _STATE)
+                    switched = decide(k + 1 + c, torque[c] if on_now.any() else None)
+                    done = c + 1
+                    if switched:
+                        break
+                k += done
+                bar.update(done)
+                quiet = 0 if switched else quiet + done  # steps since the last decision that switched
+                if switched and done == 1:
+                    chunk = 1
+                else:  # to just past the next crossing foreseen, and at most twice the quiet run so far
+                    last = slice(max(done - 2, 0), done)
+                    free = ~np.array(active, dtype=bool)
+                    chunk = min(2 * quiet + 16, LOCK_CHUNK_STEPS, _steps_to_crossing(
+                        [torque[last][:, ~free], s[last][:, free] - floor, v[last][:, gated] if direction else v[last][:, :0]]))
+        finally:
+            runner.close()
         return states, Switching(self._harvest(states, gates), gates, seated_log, locks_on, offsets, losses)
+
+    def _lock_torques(self, model: mujoco.MjModel, data: mujoco.MjData, state: np.ndarray, first_row: int,
+                      signs: np.ndarray):
+        """The active locks' torques as an affine function of the state, for the switched
+        state now set on `model` and `data` (locks, generators, offsets): returns
+        f(qpos (m, nq), qvel (m, nv), ag (m,)) -> (m, n_lock) [N m], the torque in each
+        chain's sense (-sign f, f the lock's `efc_force`; 0 for a lock that is off, `signs`
+        0). From `mj_forward` at `state` and at a unit step of each coordinate: exact for
+        this linear mechanism (checked at every decision, `_check_lock_torques`)."""
+        nq, nv = model.nq, model.nv
+        if not np.any(signs):
+            return lambda q, v, a: np.zeros((len(q), len(signs)))
+        scratch = mujoco.MjData(model)
+        scratch.eq_active[:] = data.eq_active
+        rows = first_row + np.cumsum(signs != 0.0) - 1  # the efc row of each lock that is on
+
+        def torques(q, v, a):
+            scratch.qpos[:], scratch.qvel[:], scratch.ctrl[0] = q, v, a
+            mujoco.mj_forward(model, scratch)
+            return np.where(signs != 0.0, -signs * scratch.efc_force[np.maximum(rows, 0)], 0.0)
+
+        q0, v0, a0 = state[1:1 + nq].copy(), state[1 + nq:1 + nq + nv].copy(), float(data.ctrl[0])
+        base = torques(q0, v0, a0)
+        eye_q, eye_v = np.eye(nq), np.eye(nv)
+        a_q = np.array([torques(q0 + eye_q[i], v0, a0) - base for i in range(nq)])
+        a_v = np.array([torques(q0, v0 + eye_v[i], a0) - base for i in range(nv)])
+        a_a = torques(q0, v0, a0 + 1.0) - base
+        return lambda q, v, a: base + (q - q0) @ a_q + (v - v0) @ a_v + np.outer(a - a0, a_a)
 
     def _next_pawl_chunk(self, last: np.ndarray, pawls, *, h: float) -> int:
         """Steps until a pawl may next lift or seat, from the last two states (2, nstate):
@@ -837,6 +980,34 @@ def _project(model: mujoco.MjModel, data: mujoco.MjData, row: int) -> float:
     loss = float(lam @ (jac @ data.qvel) + 0.5 * lam @ (jac @ dq))
     data.qvel[:] += dq
     return loss
+
+
+def _steps_to_crossing(pairs: list[np.ndarray]) -> int:
+    """Steps of `_step_locked`'s next chunk: until the first of the quantities whose last
+    two values are given ((2, n) each: lock torques, free locks' slip above the floor,
+    gated pinions' speeds) would cross zero at its last rate, and a little more, within
+    16 and LOCK_CHUNK_STEPS."""
+    steps = [float(LOCK_CHUNK_STEPS)]
+    for pair in pairs:
+        if len(pair) < 2 or not pair.shape[1]:
+            continue
+        now, rate = pair[-1], pair[-1] - pair[-2]
+        closing = now * rate < 0.0
+        if closing.any():
+            steps.append(float(np.min(np.abs(now[closing] / rate[closing]))))
+    return int(np.clip(min(steps) * 1.1 + 4, min(16, LOCK_CHUNK_STEPS), LOCK_CHUNK_STEPS))
+
+
+def _check_lock_torques(predicted: np.ndarray, solved: np.ndarray, scale: float) -> None:
+    """Raises NumericalError where the torques a decision solves for, (n_on,) [N m] for the
+    locks that are on, differ from those the chunk's affine map predicted (`Multibody._lock_torques`) by more than
+    LOCK_MAP_TOLERANCE of `scale` [N m] (the run's: `Multibody.lock_torque_scale`): the
+    mechanism was not linear between decisions."""
+    worst = float(np.max(np.abs(predicted - solved), initial=0.0))
+    if worst > LOCK_MAP_TOLERANCE * scale:
+        raise NumericalError(f"the clutch locks' torques departed from their affine map by {worst / scale:.2e} of "
+                             f"their scale (more than {LOCK_MAP_TOLERANCE:g}); report this as a bug, and run with "
+                             "--clutch viscous meanwhile")
 
 
 def _time_grid(duration: float, dt: float, h: float) -> tuple[int, int]:
