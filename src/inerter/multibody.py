@@ -1105,25 +1105,34 @@ def _outputs(body: Multibody, motion: GroundMotion, states: np.ndarray, stride: 
     eq_force = np.zeros((n, n_eq))
     ten_length = np.zeros((n, model.ntendon))
     ten_velocity = np.zeros((n, model.ntendon))
+    switched = [gates] + ([seated] if body.ratchets else []) + ([locks_on, offsets] if body.locks else [])
+    change = np.zeros(n, dtype=bool)  # where what is switched differs from the sample before
+    change[0] = True
+    for column in switched:
+        change[1:] |= np.any(column[1:] != column[:-1], axis=tuple(range(1, column.ndim)))
+    ids = np.zeros(0, dtype=int)
     for k in range(n):
         mujoco.mj_setState(model, data, samples[k], _STATE)
         data.ctrl[0] = ctrl[k]
-        body._apply(model, gates[k])
-        if body.ratchets:
-            body._seat(model, seated[k])
-        if body.locks:
-            data.eq_active[lock_ids] = locks_on[k]
-            model.eq_data[lock_ids, 0] = offsets[k]
-        damping_used[k] = model.dof_damping
+        if change[k]:  # the switched state of this sample's step, set only where it changes
+            body._apply(model, gates[k])
+            if body.ratchets:
+                body._seat(model, seated[k])
+            if body.locks:
+                data.eq_active[lock_ids] = locks_on[k]
+                model.eq_data[lock_ids, 0] = offsets[k]
+            damping = model.dof_damping.copy()
+        damping_used[k] = damping
         mujoco.mj_forward(model, data)
         acc[k] = data.qacc
         qfrc[k] = data.qfrc_constraint
         clutch_force[k] = data.actuator_force
         ne = int(data.ne)
-        ids = data.efc_id[:ne]  # the equality of each row: a lock that is off has none
-        if not (np.all(data.efc_type[:ne] == mujoco.mjtConstraint.mjCNSTR_EQUALITY)
-                and np.array_equal(ids, np.flatnonzero(data.eq_active))):
-            raise NumericalError("the constraint rows are not one per active equality, first; report this as a bug")
+        if change[k]:
+            ids = data.efc_id[:ne].copy()  # the equality of each row: a lock that is off has none
+            if not (np.all(data.efc_type[:ne] == mujoco.mjtConstraint.mjCNSTR_EQUALITY)
+                    and np.array_equal(ids, np.flatnonzero(data.eq_active))):
+                raise NumericalError("the constraint rows are not one per active equality, first; report this as a bug")
         positions[k, ids] = data.efc_pos[:ne]
         eq_force[k, ids] = data.efc_force[:ne]
         ten_length[k] = data.ten_length
