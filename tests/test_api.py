@@ -46,6 +46,14 @@ def test_a_function_returning_numbers_states_their_unit(name, function):
         assert "[" in function.__doc__, f"{name} returns {returns}: its docstring gives no unit in [brackets]"
 
 
+@pytest.mark.parametrize("name, function", FUNCTIONS, ids=[n for n, _ in FUNCTIONS])
+def test_a_function_taking_numbers_states_their_unit(name, function):
+    numbers = [p.name for p in inspect.signature(function).parameters.values()
+               if str(p.annotation).replace(" ", "") in ("float", "float|None", "<class 'float'>")]
+    if numbers:
+        assert "[" in function.__doc__, f"{name} takes {numbers}: its docstring gives no unit in [brackets]"
+
+
 @pytest.mark.parametrize("name, cls", CLASSES, ids=[n for n, _ in CLASSES])
 def test_public_dataclasses_are_frozen_and_documented(name, cls):
     assert (cls.__doc__ or "").strip(), f"{name} has no docstring"
@@ -73,7 +81,7 @@ def test_importing_the_package_does_not_switch_the_matplotlib_backend():
 # results, the paper's experiments, the tools and the command line. Each module imports
 # only modules before it (the package root, which exports from all, comes last).
 DATA_FLOW = [
-    "errors", "constants", "hardware", "io", "gearing", "design", "motions", "layout",  # descriptions
+    "errors", "constants", "hardware", "io", "gearing", "design", "motions", "layout", "timing",  # descriptions
     "response",  # the one result type
     "exact", "reduced", "mjcf", "multibody", "engines", "models",  # engines
     "crosscheck", "loads", "clutch_trial", "spectra", "plots", "pulsefit", "geometry", "meshing", "recording", "sweep",  # analyses

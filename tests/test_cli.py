@@ -600,3 +600,51 @@ def test_the_same_input_gives_the_same_bytes(designed, tmp_path, capsys, argv):
         assert status == 0, err
         files.append(sorted(p.read_bytes() for p in tmp_path.glob(f"run{k}.*")))
     assert files[0] and files[0] == files[1]
+
+
+# ------------------------------------------------------------- defaults and choices
+
+
+def test_the_parsers_defaults_and_choices_are_the_librarys_constants_and_enums():
+    """Each default or choice list the command shares with the library is the library's own
+    (its constant, enum or keyword default), so one changed there changes the command."""
+    import argparse
+    import importlib
+    import inspect
+
+    from inerter import bench, constants, spectra
+    from inerter.cli import _parser
+    from inerter.mjcf import ClutchModel
+    from inerter.paper import experiments
+    from inerter.paper.reproduce import reproduce
+    from inerter.recording import record
+
+    def default(function, name):
+        return inspect.signature(function).parameters[name].default
+
+    def choices(command, dest):
+        sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction)).choices[command]
+        return next(a for a in sub._actions if a.dest == dest).choices
+
+    design = importlib.import_module("inerter.design")  # the package's `design` is the function
+    parser = _parser()
+    args = parser.parse_args(["design", "--period", "1", "--sigma", "1", "-o", "x.toml"])
+    assert (args.mass, args.zeta, args.stages, args.braking_ratio, args.design_acceleration) == (
+        design.DEFAULT_MASS, design.DEFAULT_ZETA, design.DEFAULT_STAGES, design.DEFAULT_BRAKING_RATIO,
+        design.DEFAULT_DESIGN_ACCELERATION)
+    assert [default(design.design, k) for k in ("mass", "zeta", "stages", "braking_ratio", "design_acceleration")] \
+        == [args.mass, args.zeta, args.stages, args.braking_ratio, args.design_acceleration]
+    args = parser.parse_args(["simulate", "h.toml", "--motion", RICKER])
+    assert args.fps == constants.DEFAULT_FPS == default(record, "fps")
+    args = parser.parse_args(["loads", "h.toml", "--motion", RICKER])
+    assert args.clutch == ClutchModel.LOCK.value and choices("loads", "clutch") == [c.value for c in ClutchModel]
+    args = parser.parse_args(["paper"])
+    assert (args.points, args.jobs) == (experiments.REPRODUCE_POINTS, experiments.REPRODUCE_JOBS) \
+        == (default(reproduce, "points"), default(reproduce, "jobs"))
+    args = parser.parse_args(["spectrum"])
+    assert args.zeta == spectra.DEFAULT_ZETA == default(spectra.parse_design, "zeta")
+    assert args.peaks == spectra.Peaks.SAMPLES.value == default(spectra.response_spectrum, "peaks").value
+    assert choices("spectrum", "peaks") == [p.value for p in spectra.Peaks]
+    assert parser.parse_args(["bench"]).repeats == bench.DEFAULT_REPEATS == default(bench.run_benchmarks, "repeats")
+    assert parser.parse_args(["departure"]).ratios == list(experiments.DEPARTURE_RATIOS)
+    assert parser.parse_args(["braking"]).ratios == list(experiments.BRAKING_RATIOS)

@@ -29,7 +29,8 @@ def test_every_constant_is_written_once_in_the_source(name):
     value = getattr(constants, name)
     defined = _lines(rf"^{name}\b")
     assert len(defined) == 1 and defined[0].startswith("constants.py:")
-    assert _lines(rf"(?<![\d.]){re.escape(repr(value))}(?!\d)") == defined  # nowhere else
+    written = "|".join({re.escape(repr(value)), re.escape(repr(value).replace("'", '"'))})  # either quotes
+    assert _lines(rf"(?<![\d.])({written})(?!\d)") == defined  # nowhere else
 
 
 def test_no_module_rounds_gravity_to_9_81_or_writes_it_in_cm():

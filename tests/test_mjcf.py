@@ -12,7 +12,7 @@ import pytest
 from inerter.design import design
 from inerter.errors import InputError
 from inerter.hardware import FrameKind
-from inerter.mjcf import ClutchModel, GearMesh, Idealisation, Integrator, SolverSettings, build_spec, choose_settings, timestep_rules
+from inerter.mjcf import ClutchModel, GearMesh, Idealisation, Integrator, SolverSettings, build_spec, choose_settings, timestep_rules, to_xml
 
 HARDWARE = {
     "single": design(1.0, 1.0, stages=3),
@@ -40,6 +40,27 @@ def test_chain_elements_cite_their_chain_and_stage():
     assert "stage[2]" in spec.body("chain_shaft3").info
     assert "stage[1].gear_radius" in spec.equality("chain_mesh3").info
     assert spec.joint("u").info == "storey.stiffness, storey.damping_ratio"
+
+
+def test_the_written_mjcf_carries_every_elements_hardware_field_as_a_comment_and_loads_unchanged():
+    hardware = HARDWARE["flexible-pair"]
+    spec = build_spec(hardware, choose_settings(hardware))
+    text = to_xml(spec)
+    lines = text.splitlines()
+    annotated = 0
+    for attribute in ("bodies", "joints", "geoms", "tendons", "actuators", "equalities"):
+        for element in getattr(spec, attribute):
+            if element.info:
+                line = next(i for i, line in enumerate(lines) if f'name="{element.name}"' in line
+                            and f"<!-- {element.info} -->" in lines[i - 1])
+                annotated += line > 0
+    assert annotated >= 30
+    with_comments = mujoco.MjModel.from_xml_string(text)
+    plain = mujoco.MjModel.from_xml_string(spec.to_xml())
+    for field in ("body_mass", "body_inertia", "jnt_stiffness", "dof_damping", "eq_data", "tendon_stiffness"):
+        np.testing.assert_array_equal(getattr(with_comments, field), getattr(plain, field))
+    assert spec.to_xml().replace("\n", "").replace(" ", "") == "".join(
+        line for line in text.replace(" ", "").splitlines() if not line.startswith("<!--"))
 
 
 def test_step_resolves_the_storey_period_with_2000_steps_and_the_frame_with_20():

@@ -16,6 +16,7 @@ from conftest import DATA
 from inerter.constants import G
 from inerter.errors import InputError
 from inerter.motions import (
+    bundled_record,
     ANTISYMMETRIC_RICKER_BETA,
     AntisymmetricRickerPulse,
     GroundMotion,
@@ -301,6 +302,14 @@ def test_record_samples_are_a_read_only_copy():
 def test_record_validation_rejects_bad_input(time_step, samples, match):
     with raises_one_line(match):
         Record("r", time_step, samples)
+
+
+def test_a_bundled_record_is_read_by_name_and_an_unknown_name_lists_those_shipped():
+    elcentro = bundled_record("RSN6_IMPVALL.I_I-ELC180-hor1.AT2")
+    assert len(elcentro.samples) == 5372 and elcentro.time_step == 0.01
+    np.testing.assert_array_equal(elcentro.samples, load_at2(DATA / "RSN6_IMPVALL.I_I-ELC180-hor1.AT2").samples)
+    with pytest.raises(InputError, match=r"record 'elcentro': not one shipped with inerter; those are RSN6_"):
+        bundled_record("elcentro")
 
 
 def test_load_at2_pacoima_dam_has_npts_4172_dt_0_01_and_peak_of_raw_values():

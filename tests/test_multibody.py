@@ -499,8 +499,7 @@ def test_ratchet_engages_up_to_one_tooth_after_the_pinion_turns_back():
                         idealisation=Idealisation.PAPER)
     lags = []
     for chain in hardware.chains:
-        sense = 1.0 if chain.sense is Sense.POSITIVE else -1.0
-        c = sense * (r[f"{chain.name}_pinion"] - r[f"{chain.name}_theta1"])
+        c = chain.sense.sign * (r[f"{chain.name}_pinion"] - r[f"{chain.name}_theta1"])
         torque = r[f"{chain.name}_clutch_torque"]
         engaged = torque > 0.0
         releases = np.flatnonzero(engaged[:-1] & ~engaged[1:])
@@ -529,7 +528,8 @@ def _run(hardware, motion):
 
 
 def _same_bytes(a, b):
-    return all(x.name == y.name and x.values.tobytes() == y.values.tobytes() for x, y in zip(a.channels, b.channels))
+    return len(a.channels) == len(b.channels) and all(
+        x.name == y.name and x.values.tobytes() == y.values.tobytes() for x, y in zip(a.channels, b.channels))
 
 
 @pytest.mark.parametrize("switched", ["ratchets", "locks"])

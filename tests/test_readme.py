@@ -79,7 +79,7 @@ def test_ci_reads_the_test_command():
 
 def test_quick_start_runs_as_written(tmp_path):
     code = _python_block()
-    assert len(code.splitlines()) <= 15, "the quick start is meant to be about ten lines"
+    assert len(code.splitlines()) <= 10, "the quick start is ten lines"
     script = tmp_path / "quick_start.py"
     script.write_text(code, encoding="utf-8")
     result = subprocess.run([sys.executable, str(script)], cwd=tmp_path, capture_output=True, text=True,
@@ -154,7 +154,7 @@ def _anchors(page: Path) -> set[str]:
     return out
 
 
-PAGES = [README] + sorted(DOCS.rglob("*.md"))
+PAGES = [README] + sorted(DOCS.rglob("*.md")) + sorted((ROOT / "models").rglob("README.md"))
 
 
 @pytest.mark.parametrize("page", PAGES, ids=[str(p.relative_to(ROOT)) for p in PAGES])

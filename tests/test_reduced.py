@@ -17,6 +17,9 @@ from inerter.hardware import Hardware
 from inerter.motions import AntisymmetricRickerPulse, RickerPulse, SinePulse, load_at2
 from inerter.reduced import (
     ReducedModel,
+    frame_transfer,
+    maxwell_time_constant,
+    maxwell_transfer,
     frequency_response,
     simulate_frequency_domain,
     simulate_reduced,
@@ -201,6 +204,19 @@ def test_stiff_frame_recovers_eq15_as_its_departure_falls_like_lambda_squared():
     assert errors[0] > errors[1] > errors[2]
     assert errors[2] < 1e-4
     assert errors[0] / errors[2] > 30
+
+
+def test_the_frame_transfer_is_one_at_rest_and_on_a_rigid_frame_and_amplifies_at_the_frame_mode():
+    flexible = design(1.0, 1.0, lambda_ratio=0.02, tau_ratio=0.01)
+    w_frame = 1.0 / flexible.lambda_  # eq 41: the frame mode, 1 + i w tau_f - lambda^2 w^2 = i w tau_f there
+    w = np.array([0.0, 0.1, w_frame])
+    transfer = frame_transfer(flexible, w)
+    assert transfer[0] == 1.0
+    assert transfer[2] == pytest.approx((1.0 + 1j * w_frame * flexible.tau_f) / (1j * w_frame * flexible.tau_f))
+    assert abs(transfer[2]) == pytest.approx(math.sqrt(5.0))  # tau_f / lambda = 1/2: sqrt(1 + 1/4) / (1/2)
+    np.testing.assert_array_equal(frame_transfer(design(1.0, 1.0), w), np.ones(3))  # rigid: lambda = tau_f = 0
+    tau = maxwell_time_constant(flexible, 0.2)
+    assert maxwell_transfer(flexible, 0.2, np.array([1.0 / tau]))[0] == pytest.approx(1.0 / (1.0 + 1j))
 
 
 def test_stiff_frame_maxwell_damper_recovers_viscous_damper():

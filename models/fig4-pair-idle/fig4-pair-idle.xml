@@ -5,50 +5,80 @@
   <option timestep="0.0005" tolerance="1e-12" gravity="0 0 0" integrator="RK4" iterations="200" ls_iterations="100"/>
 
   <worldbody>
+    <!-- the shaking table (settings.base_mass_ratio) -->
     <body name="base">
       <inertial pos="0 0 0" mass="1.12178e+11" diaginertia="1.12178e+11 1.12178e+11 1.12178e+11"/>
+      <!-- ground motion ag -->
       <joint name="base" type="slide" axis="1 0 0"/>
+      <!-- picture only -->
       <geom name="ground" size="2 1 0.05" pos="0 0 -0.05" type="box" contype="0" conaffinity="0"/>
+      <!-- storey.mass -->
       <body name="storey" pos="0 0 2.5">
         <inertial pos="0 0 0" mass="100000" diaginertia="100000 100000 100000"/>
+        <!-- storey.stiffness, storey.damping_ratio -->
         <joint name="u" type="slide" stiffness="3.94784e+06" axis="1 0 0"/>
+        <!-- picture only -->
         <geom name="storey" size="1 0.6 0.2" type="box" contype="0" conaffinity="0" rgba="0.7 0.7 0.8 1"/>
+        <!-- chain 'front'.stage[0].face_width, module -->
         <geom name="front_rack" size="1.2 0.16 0.032" pos="0 -0.16 -0.232" type="box" contype="0" conaffinity="0" rgba="0.6 0.5 0.3 1"/>
+        <!-- chain 'back'.stage[0].face_width, module -->
         <geom name="back_rack" size="1.2 0.16 0.032" pos="0 0.64 -0.232" type="box" contype="0" conaffinity="0" rgba="0.6 0.5 0.3 1"/>
       </body>
+      <!-- frame.mass -->
       <body name="frame" pos="0 0 0.5">
         <inertial pos="0 0 0" mass="0.1" diaginertia="0.1 0.1 0.1"/>
+        <!-- picture only -->
         <geom name="frame" size="0.1 0.4 0.5" type="box" contype="0" conaffinity="0" rgba="0.3 0.3 0.3 1"/>
+        <!-- chain 'front'.stage[0]: pinion and gearwheel (radii, face width, flywheel mass or thickness, density) -->
         <body name="front_shaft1" pos="0 0 1.48">
           <inertial pos="0 0 0" mass="2848.9" diaginertia="508.623 822.761 508.623"/>
+          <!-- chain 'front'.stage[0].shaft_inertia, generator_damping (chain generator 'idle') -->
           <joint name="front_theta1" axis="0 1 0"/>
+          <!-- chain 'front'.stage[0].gear_radius -->
           <geom name="front_wheel1" size="0.76 0.16" pos="0 0.16 0" quat="0.707107 0.707107 0 0" type="cylinder" contype="0" conaffinity="0" rgba="0.2 0.4 0.8 0.8"/>
         </body>
+        <!-- chain 'front'.stage[0].pinion_radius, module, face_width (the clutch's pinion side) -->
         <body name="front_input" pos="0 0 1.48">
           <inertial pos="0 0 0" mass="808.108" diaginertia="48.271 41.3751 48.271"/>
+          <!-- chain 'front'.clutch: the pinion side's hinge -->
           <joint name="front_pinion" axis="0 1 0"/>
+          <!-- chain 'front'.stage[0].pinion_radius -->
           <geom name="front_pinion1" size="0.32 0.16" pos="0 -0.16 0" quat="0.707107 0.707107 0 0" type="cylinder" contype="0" conaffinity="0" rgba="0.8 0.6 0.2 1"/>
         </body>
+        <!-- chain 'front'.stage[1]: pinion and gearwheel (radii, face width, flywheel mass or thickness, density) -->
         <body name="front_shaft2" pos="0.96 0.32 1.48">
           <inertial pos="0 0 0" mass="2431.89" diaginertia="345.61 649.298 345.61"/>
+          <!-- chain 'front'.stage[1].shaft_inertia, generator_damping (chain generator 'idle') -->
           <joint name="front_theta2" axis="0 1 0"/>
+          <!-- chain 'front'.stage[1].pinion_radius -->
           <geom name="front_pinion2" size="0.2 0.1" pos="0 -0.1 0" quat="0.707107 0.707107 0 0" type="cylinder" contype="0" conaffinity="0" rgba="0.8 0.6 0.2 1"/>
+          <!-- chain 'front'.stage[1].gear_radius -->
           <geom name="front_wheel2" size="0.76 0.0784373" pos="0 0.0784373 0" quat="0.707107 0.707107 0 0" type="cylinder" contype="0" conaffinity="0" rgba="0.2 0.4 0.8 0.8"/>
         </body>
+        <!-- chain 'back'.stage[0]: pinion and gearwheel (radii, face width, flywheel mass or thickness, density) -->
         <body name="back_shaft1" pos="0 0.8 1.48">
           <inertial pos="0 0 0" mass="2848.9" diaginertia="508.623 822.761 508.623"/>
+          <!-- chain 'back'.stage[0].shaft_inertia, generator_damping (chain generator 'idle') -->
           <joint name="back_theta1" axis="0 1 0"/>
+          <!-- chain 'back'.stage[0].gear_radius -->
           <geom name="back_wheel1" size="0.76 0.16" pos="0 0.16 0" quat="0.707107 0.707107 0 0" type="cylinder" contype="0" conaffinity="0" rgba="0.2 0.4 0.8 0.8"/>
         </body>
+        <!-- chain 'back'.stage[0].pinion_radius, module, face_width (the clutch's pinion side) -->
         <body name="back_input" pos="0 0.8 1.48">
           <inertial pos="0 0 0" mass="808.108" diaginertia="48.271 41.3751 48.271"/>
+          <!-- chain 'back'.clutch: the pinion side's hinge -->
           <joint name="back_pinion" axis="0 1 0"/>
+          <!-- chain 'back'.stage[0].pinion_radius -->
           <geom name="back_pinion1" size="0.32 0.16" pos="0 -0.16 0" quat="0.707107 0.707107 0 0" type="cylinder" contype="0" conaffinity="0" rgba="0.8 0.6 0.2 1"/>
         </body>
+        <!-- chain 'back'.stage[1]: pinion and gearwheel (radii, face width, flywheel mass or thickness, density) -->
         <body name="back_shaft2" pos="0.96 1.12 1.48">
           <inertial pos="0 0 0" mass="2431.89" diaginertia="345.61 649.298 345.61"/>
+          <!-- chain 'back'.stage[1].shaft_inertia, generator_damping (chain generator 'idle') -->
           <joint name="back_theta2" axis="0 1 0"/>
+          <!-- chain 'back'.stage[1].pinion_radius -->
           <geom name="back_pinion2" size="0.2 0.1" pos="0 -0.1 0" quat="0.707107 0.707107 0 0" type="cylinder" contype="0" conaffinity="0" rgba="0.8 0.6 0.2 1"/>
+          <!-- chain 'back'.stage[1].gear_radius -->
           <geom name="back_wheel2" size="0.76 0.0784373" pos="0 0.0784373 0" quat="0.707107 0.707107 0 0" type="cylinder" contype="0" conaffinity="0" rgba="0.2 0.4 0.8 0.8"/>
         </body>
       </body>
@@ -56,10 +86,12 @@
   </worldbody>
 
   <tendon>
+    <!-- chain 'front'.clutch: c = theta_pinion - theta_1 -->
     <fixed name="front_clutch" springlength="0">
       <joint joint="front_pinion" coef="1"/>
       <joint joint="front_theta1" coef="-1"/>
     </fixed>
+    <!-- chain 'back'.clutch: c = theta_pinion - theta_1 -->
     <fixed name="back_clutch" springlength="0">
       <joint joint="back_pinion" coef="1"/>
       <joint joint="back_theta1" coef="-1"/>
@@ -67,15 +99,22 @@
   </tendon>
 
   <equality>
+    <!-- chain 'front'.stage[0].pinion_radius (eq 1: theta_1 = u / rho_1) -->
     <joint name="front_mesh1" joint1="front_pinion" joint2="u" polycoef="0 3.125 0 0 0" solref="0.001" solimp="0.9999 0.9999"/>
+    <!-- chain 'front'.stage[0].gear_radius, stage[1].pinion_radius (eq 10: theta_{j+1} = -(R_j / rho_{j+1}) theta_j) -->
     <joint name="front_mesh2" joint1="front_theta2" joint2="front_theta1" polycoef="0 -3.8 0 0 0" solref="0.001" solimp="0.9999 0.9999"/>
+    <!-- chain 'back'.stage[0].pinion_radius (eq 1: theta_1 = u / rho_1) -->
     <joint name="back_mesh1" joint1="back_pinion" joint2="u" polycoef="0 3.125 0 0 0" solref="0.001" solimp="0.9999 0.9999"/>
+    <!-- chain 'back'.stage[0].gear_radius, stage[1].pinion_radius (eq 10: theta_{j+1} = -(R_j / rho_{j+1}) theta_j) -->
     <joint name="back_mesh2" joint1="back_theta2" joint2="back_theta1" polycoef="0 -3.8 0 0 0" solref="0.001" solimp="0.9999 0.9999"/>
+    <!-- chain 'front'.clutch = 'one-way', sense = 'positive', a switched lock: theta_pinion = theta_1 + offset, switched and re-seated by the engine (inerter.multibody) -->
     <joint name="front_clutch" joint1="front_pinion" joint2="front_theta1" solref="0.001" solimp="0.9999 0.9999"/>
+    <!-- chain 'back'.clutch = 'one-way', sense = 'negative', a switched lock: theta_pinion = theta_1 + offset, switched and re-seated by the engine (inerter.multibody) -->
     <joint name="back_clutch" joint1="back_pinion" joint2="back_theta1" solref="0.001" solimp="0.9999 0.9999"/>
   </equality>
 
   <actuator>
+    <!-- ctrl = ag [m/s^2]: gear = the base mass and all it carries -->
     <general name="shaker" joint="base" ctrllimited="false" gear="1.12178e+11"/>
   </actuator>
 </mujoco>

@@ -5,30 +5,48 @@
   <option timestep="0.0005" tolerance="1e-12" gravity="0 0 0" integrator="RK4" iterations="200" ls_iterations="100"/>
 
   <worldbody>
+    <!-- the shaking table (settings.base_mass_ratio) -->
     <body name="base">
       <inertial pos="0 0 0" mass="1.06151e+11" diaginertia="1.06151e+11 1.06151e+11 1.06151e+11"/>
+      <!-- ground motion ag -->
       <joint name="base" type="slide" axis="1 0 0"/>
+      <!-- picture only -->
       <geom name="ground" size="2 1 0.05" pos="0 0 -0.05" type="box" contype="0" conaffinity="0"/>
+      <!-- storey.mass -->
       <body name="storey" pos="0 0 2.5">
         <inertial pos="0 0 0" mass="100000" diaginertia="100000 100000 100000"/>
+        <!-- storey.stiffness, storey.damping_ratio -->
         <joint name="u" type="slide" stiffness="3.94784e+06" damping="25132.7" axis="1 0 0"/>
+        <!-- picture only -->
         <geom name="storey" size="1 0.6 0.2" type="box" contype="0" conaffinity="0" rgba="0.7 0.7 0.8 1"/>
+        <!-- chain 'chain'.stage[0].face_width, module -->
         <geom name="chain_rack" size="1.2 0.16 0.032" pos="0 -0.16 -0.232" type="box" contype="0" conaffinity="0" rgba="0.6 0.5 0.3 1"/>
       </body>
+      <!-- frame.mass -->
       <body name="frame" pos="0 0 0.5">
         <inertial pos="0 0 0" mass="62.5" diaginertia="62.5 62.5 62.5"/>
+        <!-- frame.stiffness, frame.damping -->
         <joint name="uf" type="slide" stiffness="2.5e+08" damping="2.5e+06" axis="1 0 0"/>
+        <!-- picture only -->
         <geom name="frame" size="0.1 0.4 0.5" type="box" contype="0" conaffinity="0" rgba="0.3 0.3 0.3 1"/>
+        <!-- chain 'chain'.stage[0]: pinion and gearwheel (radii, face width, flywheel mass or thickness, density) -->
         <body name="chain_shaft1" pos="0 0 1.48">
           <inertial pos="0 0 0" mass="3657" diaginertia="556.894 864.137 556.894"/>
+          <!-- chain 'chain'.stage[0].shaft_inertia, generator_damping (chain generator 'none') -->
           <joint name="chain_theta1" axis="0 1 0"/>
+          <!-- chain 'chain'.stage[0].pinion_radius -->
           <geom name="chain_pinion1" size="0.32 0.16" pos="0 -0.16 0" quat="0.707107 0.707107 0 0" type="cylinder" contype="0" conaffinity="0" rgba="0.8 0.6 0.2 1"/>
+          <!-- chain 'chain'.stage[0].gear_radius -->
           <geom name="chain_wheel1" size="0.76 0.16" pos="0 0.16 0" quat="0.707107 0.707107 0 0" type="cylinder" contype="0" conaffinity="0" rgba="0.2 0.4 0.8 0.8"/>
         </body>
+        <!-- chain 'chain'.stage[1]: pinion and gearwheel (radii, face width, flywheel mass or thickness, density) -->
         <body name="chain_shaft2" pos="0.96 0.32 1.48">
           <inertial pos="0 0 0" mass="2431.89" diaginertia="345.61 649.298 345.61"/>
+          <!-- chain 'chain'.stage[1].shaft_inertia, generator_damping (chain generator 'none') -->
           <joint name="chain_theta2" axis="0 1 0"/>
+          <!-- chain 'chain'.stage[1].pinion_radius -->
           <geom name="chain_pinion2" size="0.2 0.1" pos="0 -0.1 0" quat="0.707107 0.707107 0 0" type="cylinder" contype="0" conaffinity="0" rgba="0.8 0.6 0.2 1"/>
+          <!-- chain 'chain'.stage[1].gear_radius -->
           <geom name="chain_wheel2" size="0.76 0.0784373" pos="0 0.0784373 0" quat="0.707107 0.707107 0 0" type="cylinder" contype="0" conaffinity="0" rgba="0.2 0.4 0.8 0.8"/>
         </body>
       </body>
@@ -36,6 +54,7 @@
   </worldbody>
 
   <tendon>
+    <!-- chain 'chain'.stage[0].pinion_radius: u - uf - rho_1 theta_1 -->
     <fixed name="chain_rack" springlength="0">
       <joint joint="u" coef="1"/>
       <joint joint="uf" coef="-1"/>
@@ -45,11 +64,14 @@
 
   <equality>
 
+    <!-- chain 'chain'.stage[0].pinion_radius (eq 1: theta_1 = u / rho_1) -->
     <tendon name="chain_mesh1" tendon1="chain_rack" polycoef="0 0 0 0 0" solref="0.001" solimp="0.9999 0.9999"/>
+    <!-- chain 'chain'.stage[0].gear_radius, stage[1].pinion_radius (eq 10: theta_{j+1} = -(R_j / rho_{j+1}) theta_j) -->
     <joint name="chain_mesh2" joint1="chain_theta2" joint2="chain_theta1" polycoef="0 -3.8 0 0 0" solref="0.001" solimp="0.9999 0.9999"/>
   </equality>
 
   <actuator>
+    <!-- ctrl = ag [m/s^2]: gear = the base mass and all it carries -->
     <general name="shaker" joint="base" ctrllimited="false" gear="1.06152e+11"/>
   </actuator>
 </mujoco>

@@ -9,12 +9,13 @@ both derived from one hardware description; response spectra of records::
     r = inerter.simulate(hw, "ricker:ap=0.5g,Tp=0.5,t0=1.5")  # the paper's eqs 26-27, exact
     m = inerter.simulate(hw, "ricker:ap=0.5g,Tp=0.5,t0=1.5", engine="mujoco")
     r.peaks(), m["front_clutch_torque"]                        # named channels, SI units
-    record = inerter.parse_motion("RSN6_IMPVALL.I_I-ELC180-hor1.AT2")
+    record = inerter.bundled_record("RSN6_IMPVALL.I_I-ELC180-hor1.AT2")  # El Centro 1940
     s = inerter.response_spectrum(record, np.geomspace(0.05, 10, 100),
                                   [inerter.parse_design("bare"), inerter.parse_design("pair:sigma=1")])
     s.psa                                                      # (records, designs, periods) [m/s^2]
 """
 
+from inerter.constants import G as G
 from inerter.design import at_period as at_period
 from inerter.design import design as design
 from inerter.errors import InputError as InputError
@@ -25,6 +26,7 @@ from inerter.motions import AntisymmetricRickerPulse as AntisymmetricRickerPulse
 from inerter.motions import Record as Record
 from inerter.motions import RickerPulse as RickerPulse
 from inerter.motions import SinePulse as SinePulse
+from inerter.motions import bundled_record as bundled_record
 from inerter.motions import load_at2 as load_at2
 from inerter.motions import parse_motion as parse_motion
 from inerter.reduced import Method as Method

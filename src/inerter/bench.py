@@ -14,9 +14,12 @@ from inerter.design import design
 from inerter.mjcf import Idealisation, choose_settings
 from inerter.motions import RickerPulse
 from inerter.multibody import Multibody, _outputs
-from inerter.reduced import SAMPLES_PER_PERIOD
+from inerter.timing import SAMPLES_PER_PERIOD
 
-__all__ = ["run_benchmarks"]
+__all__ = ["DEFAULT_REPEATS", "run_benchmarks"]
+
+# Runs of each multibody benchmark, of which the fastest counts (`run_benchmarks`, `inerter bench --repeats`).
+DEFAULT_REPEATS = 3
 
 
 def _best(fn, repeats: int) -> float:
@@ -28,7 +31,7 @@ def _best(fn, repeats: int) -> float:
     return best
 
 
-def engine_overhead(hardware, *, repeats: int = 3, duration: float = 10.0) -> dict[str, float]:
+def engine_overhead(hardware, *, repeats: int = DEFAULT_REPEATS, duration: float = 10.0) -> dict[str, float]:
     """The MuJoCo engine (controls, stepping, checks, measured outputs) against raw
     `mujoco.rollout` of the same compiled model with the same controls."""
     motion = RickerPulse(0.5 * G, 0.5, 1.5)
@@ -76,7 +79,7 @@ def _hardware(kwargs: dict):
                                                       for c in hardware.chains))
 
 
-def recording_overhead(*, repeats: int = 3, duration: float = 10.0) -> dict[str, float]:
+def recording_overhead(*, repeats: int = DEFAULT_REPEATS, duration: float = 10.0) -> dict[str, float]:
     """A simulation with a Rerun recording at the default frame rate against the same
     simulation without it (the ratcheted pair with idle generators)."""
     import tempfile
@@ -101,7 +104,7 @@ def recording_overhead(*, repeats: int = 3, duration: float = 10.0) -> dict[str,
     return {"plain_s": t_plain, "recorded_s": t_recorded, "overhead": t_recorded / t_plain - 1.0}
 
 
-def run_benchmarks(*, repeats: int = 3) -> list[str]:
+def run_benchmarks(*, repeats: int = DEFAULT_REPEATS) -> list[str]:
     """Runs every benchmark; returns the report lines."""
     lines = ["multibody engine against raw mujoco.rollout of the same model (real masses, RK4, 10 s):"]
     for label, kwargs in CASES.items():
@@ -228,7 +231,7 @@ def multibody_spectrum_benchmark(*, points: int = 60, jobs: int = 2) -> list[str
     import numpy as np
 
     from inerter.hardware import GeneratorMode
-    from inerter.reduced import default_duration
+    from inerter.timing import default_duration
     from inerter.response import Engine
     from inerter.spectra import DesignFamily, _pulse, pulse_spectra
 

@@ -253,8 +253,8 @@ def dvars_psa(record: Record, periods: ArrayLike, zeta: float) -> np.ndarray:
     rate 1/dt [Hz] and builds its own **log-spaced frequency** grid of ``nfreq`` values from
     ``freq1`` to ``freq2`` [Hz]; it returns that grid, the relative displacement spectrum
     ``srd`` = max|u| (in the input's unit times s^2) and the **total (absolute) acceleration**
-    spectrum ``saa``, not the PSA. PSA is formed here as (2 pi f)^2 srd, the package README's
-    formula. When the periods are log-spaced (e.g. ``np.geomspace``) one ``dars`` call
+    spectrum ``saa``, not the PSA. PSA is formed here as (2 pi f)^2 srd, as
+    `inerter.spectra.RecordSpectrum.psa` forms it. When the periods are log-spaced (e.g. ``np.geomspace``) one ``dars`` call
     covers them all; otherwise ``dars`` is called once per period (``nfreq=1``). Each call
     copies the record into a ctypes array element by element, which costs about as much as
     the integration for long records.

@@ -1,4 +1,4 @@
-"""A measured trial of the engine's two one-way clutch formulations (issue 12, point 5).
+"""A measured trial of the engine's two one-way clutch formulations (`inerter tables clutch-trial`).
 
 `inerter.mjcf.ClutchModel` (a field of `SolverSettings`):
 
@@ -46,7 +46,7 @@ from inerter.loads import Loads, compute_loads
 from inerter.mjcf import ClutchModel, GearMesh, Idealisation, SolverSettings, choose_settings
 from inerter.motions import GroundMotion, SinePulse
 from inerter.multibody import IdleRule, Multibody, _outputs, _time_grid
-from inerter.reduced import default_duration
+from inerter.timing import default_duration
 from inerter.response import Response
 
 __all__ = ["ClutchRun", "ClutchStats", "QUIET", "clutch_trial", "free_start", "simulate_clutch", "trial_table"]

@@ -47,7 +47,8 @@ def compare(
     idealisation: Idealisation = Idealisation.PAPER,
     duration: float | None = None,
 ) -> Comparison:
-    """Runs both engines on the same samples and compares u, total acceleration and F1."""
+    """Runs both engines on the same samples and compares u, total acceleration and F1;
+    `duration` [s] by default the motion and 3 periods of the slowest mode (`inerter.timing`)."""
     if settings is None:
         settings = choose_settings(hardware, max_step=motion.max_step)
     multibody = simulate_mujoco(hardware, motion, duration=duration, settings=settings, idealisation=idealisation)
@@ -67,7 +68,7 @@ def convergence(
     hardware: Hardware, motion: GroundMotion, *, settings: SolverSettings | None = None,
     idealisation: Idealisation = Idealisation.PAPER, duration: float | None = None,
 ) -> list[Comparison]:
-    """`compare` at the chosen timestep and at half of it."""
+    """`compare` at the chosen timestep and at half of it (`duration` [s] as there)."""
     if settings is None:
         settings = choose_settings(hardware, max_step=motion.max_step)
     return [compare(hardware, motion, settings=s, idealisation=idealisation, duration=duration)

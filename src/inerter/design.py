@@ -80,7 +80,13 @@ LEWIS_FORM_FACTOR = lewis_form_factor(PINION_TEETH)  # 0.322, 20 teeth, 20 deg f
 ALLOWABLE_BENDING_STRESS = 200e6  # Pa
 RATIO_RANGE = (2, 8)
 TARGET_THICKNESS_PER_DIAMETER = 0.1
+# The defaults of `design` (and of `inerter design`): storey mass m [kg], storey damping
+# ratio zeta [-], stages per chain, tau_g / T0 [-] (rule 7), design acceleration [m/s^2].
+DEFAULT_MASS = 1.0e5
+DEFAULT_ZETA = 0.0
+DEFAULT_STAGES = 2
 DEFAULT_BRAKING_RATIO = 0.05
+DEFAULT_DESIGN_ACCELERATION = 0.5 * G
 # Rule 6: through-hardened steel, 300 HB; AGMA grade 1 contact strength 2.22 HB + 200 MPa.
 GEAR_MATERIAL = GearMaterial("through-hardened-steel", 207e9, 0.292, ALLOWABLE_BENDING_STRESS, 866e6)
 ELASTIC_COEFFICIENT = elastic_coefficient(GEAR_MATERIAL.youngs_modulus, GEAR_MATERIAL.poisson_ratio)  # sqrt(Pa)
@@ -193,15 +199,15 @@ def design(
     period: float,
     sigma: float,
     *,
-    mass: float = 1.0e5,
-    zeta: float = 0.0,
-    stages: int = 2,
+    mass: float = DEFAULT_MASS,
+    zeta: float = DEFAULT_ZETA,
+    stages: int = DEFAULT_STAGES,
     lambda_ratio: float | None = None,
     tau_ratio: float | None = None,
     pair: bool = False,
     generator: GeneratorMode = GeneratorMode.NONE,
     braking_ratio: float = DEFAULT_BRAKING_RATIO,
-    design_acceleration: float = 0.5 * G,
+    design_acceleration: float = DEFAULT_DESIGN_ACCELERATION,
     name: str | None = None,
 ) -> Hardware:
     """Hardware realising the paper's parameters.

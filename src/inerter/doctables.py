@@ -43,14 +43,14 @@ from inerter.crosscheck import compare
 from inerter.design import design
 from inerter.errors import InputError
 from inerter.gearing import bending_stress, contact_stress, elastic_coefficient, lewis_form_factor
-from inerter.hardware import ClutchKind, FrameKind, Hardware, Sense
+from inerter.hardware import ClutchKind, FrameKind, Hardware
 from inerter.io import load_hardware, parse_hardware, to_toml, write_atomically
 from inerter.loads import compare_meshes, compute_loads, simulate_loads
 from inerter.mjcf import GearMesh, Idealisation, choose_settings
 from inerter.motions import AntisymmetricRickerPulse, RickerPulse, SinePulse, load_at2, parse_motion
 from inerter.multibody import Multibody, measured_sigma, simulate_mujoco
 from inerter.paper import figures
-from inerter.paper.experiments import braking_approach, braking_motions, fig8_pulse
+from inerter.paper.experiments import BRAKING_RATIOS, DEPARTURE_RATIOS, braking_approach, braking_motions, fig8_pulse
 from inerter.paper.experiments import departure_table as experiment_departures
 from inerter.paper.findings import findings
 from inerter.reduced import Method, ReducedModel, simulate_frequency_domain, simulate_reduced
@@ -229,7 +229,7 @@ def departure_table(root: pathlib.Path) -> str:
     = 1, 2, 4 (`inerter.paper.experiments.departure_table`: sigma = 1, zeta = 0.02, tau_f/T0
     = 0.01, Ricker ap = 0.5 g)."""
     rows = [(f"{d['lambda_ratio']:g}", f"{d['ratio']:g}", f"{d['u']:+.1%}", f"{d['total_acc']:+.1%}",
-             f"{d['frame_force']:+.1%}") for d in experiment_departures((1.0, 2.0, 4.0))]
+             f"{d['frame_force']:+.1%}") for d in experiment_departures(DEPARTURE_RATIOS)]
     return _table(("lambda/T0", "T0/Tp", "peak u", "peak total acc", "peak F1"), rows)
 
 
@@ -237,7 +237,7 @@ def braking_table(root: pathlib.Path) -> str:
     """How the braked pair approaches eqs 26-27 as idle braking grows (`inerter braking`):
     max |u - u(eqs 26-27)| / peak per braking time tau_g/T0, motion (`braking_motions`) and
     switching rule."""
-    rows = braking_approach((0.5, 0.2, 0.1, 0.05, 0.02, 0.01), braking_motions())
+    rows = braking_approach(BRAKING_RATIOS, braking_motions())
     keys = [k for k in rows[0] if k != "braking_ratio"]
     return _table(["tau_g/T0"] + keys, ([f"{row['braking_ratio']:g}"] + [_e(row[k]) for k in keys] for row in rows))
 
@@ -291,8 +291,9 @@ def _stage_balance(hardware: Hardware, loads) -> float:
     meshes = {m.name: m for m in loads.meshes}
     worst = 0.0
     for chain in hardware.chains:
+        senses = chain.shaft_senses  # +1, -1, ...: each external mesh reverses the sense
         for j, stage in enumerate(chain.stages):
-            sign = 1.0 if j % 2 == 0 else -1.0  # each external mesh reverses the sense
+            sign = senses[j]
             alpha, omega = sign * r[f"{chain.name}_alpha{j + 1}"], sign * r[f"{chain.name}_omega{j + 1}"]
             torque_in = meshes[f"{chain.name}_mesh{j + 1}"].tangential * stage.pinion_radius
             torque_out = (meshes[f"{chain.name}_mesh{j + 2}"].tangential * stage.gear_radius
@@ -300,7 +301,7 @@ def _stage_balance(hardware: Hardware, loads) -> float:
             on = r[f"{chain.name}_generator_on"] if f"{chain.name}_generator_on" in r else np.zeros_like(alpha)
             inertia = stage.shaft_total_inertia
             if j == 0 and chain.clutch is ClutchKind.ONE_WAY:
-                clutch = (1.0 if chain.sense is Sense.POSITIVE else -1.0) * r[f"{chain.name}_clutch_torque"]
+                clutch = chain.sense.sign * r[f"{chain.name}_clutch_torque"]
                 pinion = stage.pinion_inertia * r[f"{chain.name}_pinion_alpha"] - (torque_in - clutch)
                 worst = max(worst, float(np.max(np.abs(pinion)) / np.max(np.abs(torque_in))))
                 inertia -= stage.pinion_inertia

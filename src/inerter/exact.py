@@ -82,7 +82,7 @@ class Discrete:
 
 
 def first_order_hold(system: StateSpace, h: float) -> Discrete:
-    """Phi, G0, G1 of x(t+h) = Phi x(t) + G0 ag(t) + G1 ag(t+h), exact for linear ag."""
+    """Phi, G0, G1 of x(t+h) = Phi x(t) + G0 ag(t) + G1 ag(t+h), exact for linear ag; `h` [s]."""
     n = system.A.shape[0]
     m = np.zeros((n + 2, n + 2))
     m[:n, :n] = system.A * h

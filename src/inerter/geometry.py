@@ -19,8 +19,10 @@ import mujoco
 import numpy as np
 import trimesh
 
+from inerter.constants import MESH_FILE_TYPES
 from inerter.errors import InputError
 from inerter.hardware import Hardware
+from inerter.layout import RACK_HALF_LENGTH
 
 __all__ = [
     "attach_meshes",
@@ -35,8 +37,8 @@ __all__ = [
     "rack_outline",
 ]
 
-# Length of every rack [m]: longer than any storey drift the models see.
-RACK_LENGTH = 2.4
+# Length of every rack [m]: longer than any storey drift the models see (`inerter.layout`).
+RACK_LENGTH = 2.0 * RACK_HALF_LENGTH
 # Sides of the polygon of a plain flywheel disk. An inscribed n-gon has the disk's polar
 # moment times n sin(2 pi/n) (2 + cos(2 pi/n)) / (6 pi), about 1 - (2 pi/n)^2 / 3: -1.4e-3 here.
 FLYWHEEL_SECTIONS = 96
@@ -221,10 +223,10 @@ def hardware_meshes(hardware: Hardware) -> dict[str, trimesh.Trimesh]:
     return meshes
 
 
-def export_meshes(hardware: Hardware, folder: pathlib.Path, *, file_type: str = "stl") -> list[pathlib.Path]:
+def export_meshes(hardware: Hardware, folder: pathlib.Path, *, file_type: str = MESH_FILE_TYPES[0]) -> list[pathlib.Path]:
     """Writes every part's mesh to `folder` as STL or GLB; returns the paths."""
-    if file_type not in ("stl", "glb"):
-        raise InputError(f"file_type = {file_type!r}: allowed 'stl', 'glb'")
+    if file_type not in MESH_FILE_TYPES:
+        raise InputError(f"file_type = {file_type!r}: allowed " + ", ".join(repr(t) for t in MESH_FILE_TYPES))
     folder.mkdir(parents=True, exist_ok=True)
     paths = []
     for name, mesh in hardware_meshes(hardware).items():

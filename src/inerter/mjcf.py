@@ -52,7 +52,7 @@ from inerter.hardware import ClutchKind, FrameKind, GeneratorMode, Hardware, Sen
 from inerter.layout import ChainPlaces, Layout, layout
 
 __all__ = ["ClutchModel", "GearMesh", "Idealisation", "Integrator", "MeshMode", "SolverSettings", "build_spec", "choose_settings",
-           "compile_model", "mesh_modes"]
+           "compile_model", "mesh_modes", "timestep_rules", "to_xml"]
 
 # Translational mass of frame and shafts in the paper's idealisation, per storey mass.
 PAPER_MASS_RATIO = 1e-6
@@ -270,7 +270,7 @@ def timestep_rules(hardware: Hardware, *, max_step: float | None = None, gear_me
     - the frame's retardation time lambda (the frame mode has a period of about 2 pi lambda)
       with STEPS_PER_LAMBDA, or STEPS_PER_LAMBDA_VISCOUS under viscous one-way clutches
       (`clutch` VISCOUS, or ratchets), whose slip falls with the step;
-    - `max_step` (the ground motion's own step: a pulse's Tp/200, a record's sampling
+    - `max_step` [s] (the ground motion's own step: a pulse's Tp/200, a record's sampling
       step) with STEPS_PER_MOTION_STEP;
     - compliant meshes: the period of their fastest own vibration (`mesh_modes`) with
       STEPS_PER_MESH_PERIOD.
@@ -300,8 +300,9 @@ def choose_settings(hardware: Hardware, *, max_step: float | None = None,
 
     MuJoCo's RK4 integrator, which on this model is accurate to ~1e-5 of the peak where the
     first-order `implicitfast` gives ~1e-3 at the same cost (measured: `tests/test_crosscheck.py`),
-    at the smallest step of `timestep_rules`. The mesh constraints get the stiffest
-    softness MuJoCo allows, a time constant of two steps, critically damped.
+    at the smallest step of `timestep_rules` (`max_step` [s], the motion's own step). The
+    mesh constraints get the stiffest softness MuJoCo allows, a time constant of two steps,
+    critically damped.
     """
     rules = timestep_rules(hardware, max_step=max_step, gear_mesh=gear_mesh, clutch=clutch)
     return SolverSettings(timestep=min(rule.timestep for rule in rules), integrator=Integrator.RK4, clutch=clutch)
@@ -613,8 +614,11 @@ def build_spec(hardware: Hardware, settings: SolverSettings, *, idealisation: Id
     _add_storey(base, hardware, places)
     frame, frame_mass = _add_frame(base, hardware, settings, places, paper, tiny)
     carried = m + frame_mass
-    # What rides on the frame: the pinion side of a clutch is only as heavy as that.
-    riding = frame_mass + sum((tiny if paper else s.shaft_mass) for c in hardware.chains for s in c.stages)
+    # What rides on the frame as modelled (`Hardware.mass_on_frame`, with the frame's mass
+    # floored and, under PAPER, floor masses for the shafts): the pinion side of a clutch
+    # is only as heavy as that.
+    shafts = tiny * sum(len(c.stages) for c in hardware.chains) if paper else hardware.mass_on_frame - hardware.frame.mass
+    riding = frame_mass + shafts
     viscous = viscous_clutches(hardware, settings.clutch)
     for chain, place in zip(hardware.chains, places.chains):
         carried += _add_shafts(frame, chain, place, paper, tiny)
@@ -655,3 +659,40 @@ def compile_model(hardware: Hardware, settings: SolverSettings, *, idealisation:
                   gear_mesh: GearMesh = GearMesh.RIGID):
     """The compiled MjModel of `hardware`."""
     return build_spec(hardware, settings, idealisation=idealisation, gear_mesh=gear_mesh).compile()
+
+
+# Which MjSpec list holds the elements of each MJCF tag, by the section they sit in.
+_SPEC_LISTS = {"worldbody": {"body": "bodies", "joint": "joints", "geom": "geoms", "site": "sites"},
+               "tendon": "tendons", "actuator": "actuators", "equality": "equalities", "sensor": "sensors"}
+
+
+def to_xml(spec: mujoco.MjSpec) -> str:
+    """The MJCF of `spec`, with each element's `info` (the hardware field it comes from) as a
+    comment on the line before it: MuJoCo's XML writer drops `info`, and a reader of the
+    file should see where every number came from."""
+    import xml.etree.ElementTree as ET
+
+    infos = {}
+    for section, lists in _SPEC_LISTS.items():
+        for tag, attribute in (lists.items() if isinstance(lists, dict) else [(None, lists)]):
+            for element in getattr(spec, attribute):
+                if element.info and element.name:
+                    infos[section, tag, element.name] = element.info
+    parser = ET.XMLParser(target=ET.TreeBuilder(insert_comments=True))
+    root = ET.fromstring(spec.to_xml(), parser=parser)
+
+    def annotate(parent, section: str) -> None:
+        children = list(parent)
+        for i, child in enumerate(children):
+            inner = child.tag if parent is root else section
+            tag = child.tag if inner == "worldbody" else None
+            info = infos.get((inner, tag, child.get("name")))
+            if info is not None:
+                comment = ET.Comment(" " + info.replace("--", "- -") + " ")
+                gap = (parent.text if i == 0 else children[i - 1].tail) or ""
+                comment.tail = "\n" + gap.rsplit("\n", 1)[-1]  # the element's own indentation
+                parent.insert(list(parent).index(child), comment)
+            annotate(child, inner)
+
+    annotate(root, "")
+    return ET.tostring(root, encoding="unicode").replace(" />", "/>") + "\n"  # MuJoCo's "<tag/>"

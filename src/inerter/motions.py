@@ -47,6 +47,7 @@ __all__ = [
     "AntisymmetricRickerPulse",
     "SinePulse",
     "Record",
+    "bundled_record",
     "load_at2",
     "load_csv",
     "parse_motion",
@@ -608,6 +609,19 @@ def _parse_value(token: str, prefix: str, lineno: int, what: str = "value") -> f
     if not math.isfinite(value):
         raise InputError(f"{prefix}line {lineno}: {what} '{_short(token)}' is not finite")
     return value
+
+
+def bundled_record(name: str) -> Record:
+    """One of the PEER NGA records shipped in the package (`inerter/data`, their sources in
+    its README), by file name, e.g. ``RSN6_IMPVALL.I_I-ELC180-hor1.AT2`` (El Centro 1940),
+    read by `load_at2`: samples [m/s^2]."""
+    from importlib import resources
+
+    folder = resources.files("inerter") / "data"
+    names = sorted(p.name for p in folder.iterdir() if p.name.endswith(".AT2"))
+    if name not in names:
+        raise InputError(f"record {name!r}: not one shipped with inerter; those are {', '.join(names)}")
+    return load_at2(folder / name)
 
 
 def load_at2(path: str | os.PathLike[str]) -> Record:

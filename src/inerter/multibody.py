@@ -28,7 +28,7 @@ from inerter.hardware import ClutchKind, FrameKind, GeneratorMode, Hardware
 from inerter.mjcf import (SAMPLES_PER_MESH_PERIOD, GearMesh, Idealisation, SolverSettings, choose_settings,
                           compile_model, locked_clutches, mesh_modes)
 from inerter.motions import GroundMotion, Record
-from inerter.reduced import default_duration
+from inerter.timing import default_duration, multibody_output_step
 from inerter.response import Channel, Engine, Response
 
 __all__ = ["EnergyBalance", "IdleRule", "Multibody", "measured_sigma", "quiet_worker", "simulate_mujoco"]
@@ -190,10 +190,10 @@ class Multibody:
         """The default output step [s]: about T0/200 (with compliant meshes, a tenth of the
         fastest mesh period, so the peaks of their ringing are sampled), in whole timesteps."""
         h = self.model.opt.timestep
-        target = self.hardware.T0 / 200.0
         if self.gear_mesh is GearMesh.COMPLIANT:  # sample the meshes' ringing, not just the storey
-            target = min(target, min(m.period for m in mesh_modes(self.hardware)) / SAMPLES_PER_MESH_PERIOD)
-        return h * max(1, int(round(target / h)))
+            fastest = min(m.period for m in mesh_modes(self.hardware)) / SAMPLES_PER_MESH_PERIOD
+            return multibody_output_step(self.hardware, h, shortest=fastest)
+        return multibody_output_step(self.hardware, h)
 
     def qpos(self, joint: str) -> int:
         return int(self.model.joint(joint).qposadr[0])

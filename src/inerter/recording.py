@@ -18,6 +18,7 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
+from inerter.constants import DEFAULT_FPS
 from inerter.errors import InputError
 from inerter.geometry import hardware_meshes
 from inerter.hardware import ClutchKind, Hardware
@@ -26,7 +27,6 @@ from inerter.response import Engine, Response
 
 __all__ = ["DEFAULT_FPS", "record"]
 
-DEFAULT_FPS = 60.0
 TIMELINE = "sim_time"
 
 

@@ -41,21 +41,23 @@ from inerter.exact import (StateSpace, Switched, _linear_cases, _switched_cases,
 from inerter.hardware import Configuration, FrameKind, Hardware
 from inerter.motions import GroundMotion, Record
 from inerter.response import Channel, Engine, Response
+from inerter.timing import default_duration, default_step
 
 __all__ = [
     "Case",
     "Method",
     "ReducedModel",
     "default_model",
+    "frame_transfer",
     "frequency_response",
+    "maxwell_time_constant",
+    "maxwell_transfer",
     "peak_responses",
     "simulate_frequency_domain",
     "simulate_reduced",
 ]
 
 RTOL = 1e-10
-# The default output step resolves the storey period T0 with this many samples.
-SAMPLES_PER_PERIOD = 200
 
 
 class Method(enum.Enum):
@@ -146,23 +148,6 @@ def _check_model(hardware: Hardware, model: ReducedModel, zeta_d: float | None) 
                 f"chain '{chain.name}': generator_damping > 0, which the paper's eq 15 and eqs "
                 "38-43 leave out; set it to 0 for the reduced engine, or use --engine mujoco"
             )
-
-
-def default_duration(hardware: Hardware, motion: GroundMotion) -> float:
-    """The motion plus 3 periods of the slowest mode, T0 sqrt(1 + sigma) [s]."""
-    # Long enough for the free vibration after the motion to reach its peak: 3 periods
-    # of the slowest mode, T0 sqrt(1 + sigma).
-    sigma = hardware.sigma if hardware.configuration is not Configuration.OTHER else 0.0
-    return motion.end_time + 3.0 * hardware.T0 * math.sqrt(1.0 + sigma)
-
-
-def default_step(hardware: Hardware, motion: GroundMotion) -> float:
-    """T0 / SAMPLES_PER_PERIOD or the motion's step, whichever is smaller; for a record, its
-    step divided by the smallest whole number that reaches T0 / SAMPLES_PER_PERIOD [s]."""
-    target = hardware.T0 / SAMPLES_PER_PERIOD
-    if isinstance(motion, Record):
-        return motion.time_step / max(1, math.ceil(motion.time_step / target - 1e-9))
-    return min(target, motion.max_step)
 
 
 def _time_grid(hardware: Hardware, motion: GroundMotion, duration: float | None, dt: float | None) -> np.ndarray:
@@ -631,6 +616,21 @@ def maxwell_time_constant(hardware: Hardware, zeta_d: float) -> float:
     return 2.0 * zeta_d * storey.omega0 * storey.mass / hardware.frame.stiffness
 
 
+def frame_transfer(hardware: Hardware, omega: np.ndarray) -> np.ndarray:
+    """F1 / (M_R u'') of the inerter on its frame in the frequency domain (eqs 38, 50):
+    (1 + i w tau_f) / (1 + i w tau_f - lambda^2 w^2), 1 on a rigid frame; `omega` (n,)
+    [rad/s] -> (n,) complex [-]."""
+    w = np.asarray(omega, dtype=float)
+    tau_f, lam = hardware.tau_f, hardware.lambda_
+    return (1.0 + 1j * w * tau_f) / (1.0 + 1j * w * tau_f - lam**2 * w**2)
+
+
+def maxwell_transfer(hardware: Hardware, zeta_d: float, omega: np.ndarray) -> np.ndarray:
+    """Fd / (Cd u') of the Maxwell damper on the inerter's frame (eq 51): 1 / (1 + i w tau),
+    tau = `maxwell_time_constant`; `omega` (n,) [rad/s] -> (n,) complex [-]."""
+    return 1.0 / (1.0 + 1j * np.asarray(omega, dtype=float) * maxwell_time_constant(hardware, zeta_d))
+
+
 def state_space(hardware: Hardware, model: ReducedModel, *, zeta_d: float | None = None,
                 engaged: bool = True) -> StateSpace:
     """The reduced model as x' = A x + b ag, y = C x + d ag, per unit storey mass.
@@ -1031,11 +1031,9 @@ def frequency_response(
     if model is ReducedModel.DAMPER:
         denominator = base + 2j * zeta_d * w0 * w
     elif model is ReducedModel.MAXWELL:
-        tau = maxwell_time_constant(hardware, zeta_d)  # eq 46
-        denominator = base + 2j * zeta_d * w0 * w / (1.0 + 1j * w * tau)  # eq 51
+        denominator = base + 2j * zeta_d * w0 * w * maxwell_transfer(hardware, zeta_d, w)  # eq 51
     else:
-        sigma, lam, tau_f = hardware.sigma, hardware.lambda_, hardware.tau_f
-        denominator = base - sigma * w**2 * (1.0 + 1j * w * tau_f) / (1.0 + 1j * w * tau_f - lam**2 * w**2)  # eq 50
+        denominator = base - hardware.sigma * w**2 * frame_transfer(hardware, w)  # eq 50
     return -1.0 / denominator
 
 
@@ -1051,7 +1049,8 @@ def simulate_frequency_domain(
 ) -> Response:
     """u(t) of a linear model by FFT of the sampled ground motion through H(w) (eq 49).
 
-    The record is padded with zeros to `pad_factor` times its length so that the
+    `duration` and `dt` [s] as in `simulate_reduced`; `zeta_d` [-] a damper's added damping
+    ratio. The record is padded with zeros to `pad_factor` times its length so that the
     free vibration decays before it wraps around; without damping it never decays, and
     the wrap-around is an error of this method, not of the model.
     """
@@ -1081,11 +1080,9 @@ def simulate_frequency_domain(
         w0 = hardware.storey.omega0
         force_h = 2.0 * zeta_d * w0 * m * 1j * omega * h
         if model is ReducedModel.MAXWELL:
-            force_h = force_h / (1.0 + 1j * omega * maxwell_time_constant(hardware, zeta_d))
-    else:
-        sigma, lam, tau_f = hardware.sigma, hardware.lambda_, hardware.tau_f
-        # eq 38 in the frequency domain: F1 = M_R (1 + i w tau_f) / (1 + i w tau_f - lambda^2 w^2) (-w^2 U)
-        force_h = sigma * m * (1.0 + 1j * omega * tau_f) / (1.0 + 1j * omega * tau_f - lam**2 * omega**2) * (-(omega**2) * h)
+            force_h = force_h * maxwell_transfer(hardware, zeta_d, omega)  # eq 51
+    else:  # eq 38 in the frequency domain: F1 = M_R frame_transfer (-w^2 U)
+        force_h = hardware.sigma * m * frame_transfer(hardware, omega) * (-(omega**2) * h)
     f = np.fft.irfft(force_h * spectrum, n_fft)[:n]
     return Response(
         t=t, u=u, v=v, a=a, ag=ag_full[:n], frame_force=f,

@@ -15,6 +15,7 @@ from __future__ import annotations
 import concurrent.futures
 import contextlib
 import dataclasses
+import enum
 import functools
 import json
 import math
@@ -40,8 +41,9 @@ from inerter.reduced import OUTPUTS, Case, ReducedModel, default_model, peak_res
 from inerter.io import read_table, write_table
 from inerter.response import Engine
 
-__all__ = ["DesignFamily", "HardwareFamily", "PulseSpectrum", "RecordSpectrum", "parse_design", "parse_periods",
-           "pulse_spectra", "pulse_spectrum", "read_spectrum", "response_spectrum", "rotd_spectrum"]
+__all__ = ["DEFAULT_ZETA", "DesignFamily", "HardwareFamily", "Peaks", "PulseSpectrum", "RecordSpectrum",
+           "parse_design", "parse_periods", "pulse_spectra", "pulse_spectrum", "read_spectrum", "response_spectrum",
+           "rotd_spectrum"]
 
 
 @functools.lru_cache(maxsize=64)
@@ -301,12 +303,19 @@ _DESIGN_KEYS = {
 }
 
 
-def parse_design(spec: str, *, zeta: float = 0.05) -> DesignFamily:
-    """A design family from its command-line spec, e.g. 'inerter:sigma=1' or
-    'flexible:sigma=1,lambda=0.02,tau=0.01' (lambda and tau per T0); `zeta` is the storey's.
+# The storey damping ratio of a record spectrum's designs [-] (`parse_design`, `inerter
+# spectrum --zeta`): the 5 % of published response spectra.
+DEFAULT_ZETA = 0.05
 
-    Kinds and keys: bare; inerter, pair: sigma; damper: zeta_d; flexible, flexible-pair:
-    sigma, lambda, tau; maxwell: zeta_d and the frame's sigma, lambda, tau (eq 46).
+
+def parse_design(spec: str, *, zeta: float = DEFAULT_ZETA) -> DesignFamily:
+    """A design family from its command-line spec, e.g. 'inerter:sigma=1' or
+    'flexible:sigma=1,lambda=0.02,tau=0.01' (lambda and tau per T0); `zeta` [-] is the
+    storey's damping ratio.
+
+    Kinds and keys: bare; inerter, pair: sigma [-]; damper: zeta_d [-]; flexible,
+    flexible-pair: sigma [-], lambda [-], tau [-] (lambda/T0 and tau_f/T0); maxwell: zeta_d
+    [-] and the frame's sigma, lambda, tau [-] (eq 46).
     """
     kind, _, rest = spec.strip().partition(":")
     if kind not in _DESIGN_KEYS:
@@ -385,6 +394,17 @@ def parse_periods(text: str) -> np.ndarray:
     return periods
 
 
+class Peaks(enum.Enum):
+    """Where a record spectrum's peaks are taken (`response_spectrum`, `inerter spectrum --peaks`).
+
+    SAMPLES: at the record's samples (PEER's convention, the default).
+    CONTINUOUS: between the samples too, to 1e-6 of the peak.
+    """
+
+    SAMPLES = "samples"
+    CONTINUOUS = "continuous"
+
+
 @dataclasses.dataclass(frozen=True, eq=False)
 class RecordSpectrum:
     """Peak responses of designs against storey period, for one or more records.
@@ -409,7 +429,7 @@ class RecordSpectrum:
     sa_total: np.ndarray
     frame_force: np.ndarray
     zeta: float
-    peaks: str = "samples"
+    peaks: str = Peaks.SAMPLES.value
     mass: float = 1.0e5
     component: str = "as recorded"
 
@@ -511,7 +531,7 @@ def response_spectrum(
     hardware: Hardware | None = None,
     mass: float = 1.0e5,
     duration: float | None = None,
-    peaks: str = "samples",
+    peaks: Peaks | str = Peaks.SAMPLES,
     engine: Engine = Engine.REDUCED,
     jobs: int = 1,
     progress: bool = False,
@@ -527,8 +547,9 @@ def response_spectrum(
         mass: storey mass of the design families [kg].
         duration: simulated time [s]; by default each record's own length (the convention
             of PEER, eqsig and pyrotd): the free vibration after a record is left out.
-        peaks: 'samples' (at the record's samples, as PEER publishes them) or 'continuous'
-            (between them too, to 1e-6: up to 0.8 % higher at T = 10 dt).
+        peaks: `Peaks.SAMPLES` (at the record's samples, as PEER publishes them) or
+            `Peaks.CONTINUOUS` (between them too, to 1e-6: up to 0.8 % higher at T = 10 dt),
+            or its value ('samples', 'continuous').
         engine: the paper's reduced models (all periods together), or the multibody model
             with real masses (one MuJoCo run per design and period, over `jobs` processes,
             each with its own model: the result does not depend on `jobs`).
@@ -536,8 +557,10 @@ def response_spectrum(
     Returns:
         A RecordSpectrum, peaks taken at the record's samples.
     """
-    if peaks not in ("samples", "continuous"):
-        raise InputError(f"--peaks {peaks}: allowed 'samples' (PEER's convention) or 'continuous'")
+    try:
+        peaks = Peaks(peaks)
+    except (ValueError, TypeError):
+        raise InputError(f"--peaks {peaks}: allowed 'samples' (PEER's convention) or 'continuous'") from None
     records = [records] if isinstance(records, GroundMotion) else list(records)
     if not records:
         raise InputError("records: none given")
@@ -552,7 +575,7 @@ def response_spectrum(
             if f.model in (ReducedModel.DAMPER, ReducedModel.MAXWELL):
                 raise InputError(f"--design {f.label}: the multibody model has no viscous damper; "
                                  "use --engine reduced for the comparison dampers")
-        if peaks != "samples":
+        if peaks is not Peaks.SAMPLES:
             raise InputError("--peaks continuous: the multibody engine gives peaks at the record's samples")
         values = _mujoco_spectrum(families, records, periods, mass, duration, jobs, progress)
         return RecordSpectrum(tuple(r.name if isinstance(r, Record) else r.label for r in records),
@@ -563,11 +586,12 @@ def response_spectrum(
         step = record.time_step if isinstance(record, Record) else None
         length = duration if duration is not None else record.end_time
         cases = [Case(hw, f.model, f.zeta_d, dt=step, duration=length) for f, hw in machines]
-        values = peak_responses(cases, record, continuous=peaks == "continuous").reshape(len(families), len(periods), 3)
+        values = peak_responses(cases, record, continuous=peaks is Peaks.CONTINUOUS)
+        values = values.reshape(len(families), len(periods), 3)
         sd[i], sa[i], force[i] = values[..., 0], values[..., 1], values[..., 2]
     return RecordSpectrum(tuple(r.name if isinstance(r, Record) else r.label for r in records),
-                          tuple(f.label for f in families), periods, sd, sa, force, families[0].zeta, peaks=peaks,
-                          mass=mass)
+                          tuple(f.label for f in families), periods, sd, sa, force, families[0].zeta,
+                          peaks=peaks.value, mass=mass)
 
 
 def _mujoco_record_peaks(family, record: GroundMotion, period: float, mass: float, duration: float | None,

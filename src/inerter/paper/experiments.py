@@ -15,7 +15,18 @@ from inerter.motions import GroundMotion, RickerPulse, SinePulse
 from inerter.multibody import IdleRule, simulate_mujoco
 from inerter.reduced import simulate_reduced
 
-__all__ = ["braking_approach", "braking_motions", "departure", "departure_table", "fig8_pulse"]
+__all__ = ["BRAKING_RATIOS", "DEPARTURE_RATIOS", "REPRODUCE_JOBS", "REPRODUCE_POINTS", "braking_approach",
+           "braking_motions", "departure", "departure_table", "fig8_pulse"]
+
+# The T0/Tp values [-] of `inerter departure` and of the documentation's departure table.
+DEPARTURE_RATIOS = (1.0, 2.0, 4.0)
+# The braking times tau_g/T0 [-] of `inerter braking` and of the documentation's braking table.
+BRAKING_RATIOS = (0.5, 0.2, 0.1, 0.05, 0.02, 0.01)
+# The defaults of `inerter.paper.reproduce.reproduce` (and of `inerter paper`, whose parser
+# reads them here: that module imports Rerun and Matplotlib): T0/Tp values per spectrum
+# (the paper's figures have 60) and processes for the spectra.
+REPRODUCE_POINTS = 60
+REPRODUCE_JOBS = 2
 
 
 def departure(hardware: Hardware, motion: GroundMotion) -> dict[str, float]:

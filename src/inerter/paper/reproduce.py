@@ -19,6 +19,7 @@ from inerter.io import write_atomically
 from inerter.motions import SinePulse, load_at2
 from inerter.multibody import simulate_mujoco
 from inerter.paper import figures
+from inerter.paper.experiments import REPRODUCE_JOBS, REPRODUCE_POINTS
 from inerter.paper.findings import Finding, findings, format_findings, write_findings
 from inerter.pulsefit import SAN_FERNANDO_1971_FAULT_NORMAL_DEG, PulseFit, PulseKind, rotate
 from inerter.recording import record
@@ -118,8 +119,8 @@ class _Manifest:
                        "settings": self.settings, "steps": self.steps}, handle, indent=1)
 
 
-def reproduce(out: pathlib.Path, *, points: int = 60, jobs: int = 2, recordings: pathlib.Path | None = None,
-              fig8: bool = True, log: Callable[[str], None] = print,
+def reproduce(out: pathlib.Path, *, points: int = REPRODUCE_POINTS, jobs: int = REPRODUCE_JOBS,
+              recordings: pathlib.Path | None = None, fig8: bool = True, log: Callable[[str], None] = print,
               ratio_range: tuple[float, float] = (0.1, 6.0)) -> list[Finding]:
     """Figs. 4, 5, 6 (with its multibody twin) and 8 and the findings into `out`, the Rerun
     recordings of Fig. 4 into `recordings` (none if None), `points` values of T0/Tp [-] in
