@@ -7,6 +7,7 @@ import pytest
 
 from conftest import DATA
 from inerter.constants import G
+from inerter.hardware import GeneratorMode
 from inerter.reduced import ReducedModel
 from inerter.spectra import DesignFamily, pulse_spectrum
 
@@ -224,6 +225,21 @@ def test_response_spectrum_is_exported_from_the_package_for_notebooks():
 
     s = inerter.response_spectrum(ELCENTRO, np.array([0.5, 1.0]), designs=[inerter.parse_design("bare")])
     assert s.psa.shape == (1, 1, 2) and np.all(s.psa > 0)
+
+
+@pytest.mark.parametrize("family", [DesignFamily(1.0, pair=True, generator=GeneratorMode.IDLE, label="pair"),
+                                    DesignFamily(model=ReducedModel.MAXWELL, zeta_d=0.2, lambda_ratio=0.02,
+                                                 frame_sigma=1.0, tau_ratio=0.01)])
+def test_a_pulse_spectrum_csv_reads_back_to_the_bit_with_its_family(tmp_path, family):
+    from inerter.spectra import read_pulse_spectrum
+
+    s = pulse_spectrum(family, np.array([0.5, 1.0, 2.0]), ap=0.4 * G, Tp=0.8)
+    s.to_csv(tmp_path / "p.csv")
+    back = read_pulse_spectrum(tmp_path / "p.csv")
+    assert back.family == family and (back.pulse, back.ap, back.Tp, back.mass) == (s.pulse, s.ap, s.Tp, s.mass)
+    for name in ("period_ratio", "peak_u", "peak_total_acc", "peak_frame_force"):
+        assert getattr(back, name).tobytes() == getattr(s, name).tobytes(), name
+    assert "# pulse spectrum: " in (tmp_path / "p.csv").read_text()
 
 
 @pytest.mark.parametrize("n_records", [1, 3])

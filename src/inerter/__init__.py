@@ -62,6 +62,7 @@ _LAZY = {
     "HardwareFamily": "inerter.spectra",
     "RecordSpectrum": "inerter.spectra",
     "read_spectrum": "inerter.spectra",
+    "read_pulse_spectrum": "inerter.spectra",
     "PulseSpectrum": "inerter.spectra",
     "fit_pulse": "inerter.pulsefit",
     "PulseKind": "inerter.pulsefit",

@@ -13,7 +13,7 @@ from inerter.constants import G
 from inerter.design import design
 from inerter.mjcf import Idealisation, choose_settings
 from inerter.motions import RickerPulse
-from inerter.multibody import Multibody, _outputs
+from inerter.multibody import Multibody
 from inerter.timing import SAMPLES_PER_PERIOD
 
 __all__ = ["DEFAULT_REPEATS", "run_benchmarks"]
@@ -48,7 +48,7 @@ def engine_overhead(hardware, *, repeats: int = DEFAULT_REPEATS, duration: float
 
     def engine():
         states, switching = body.step_with_harvest(motion, n_steps)
-        _outputs(body, motion, states, stride, switching)
+        body.measure(motion, states, stride=stride, switching=switching)
 
     raw()  # warm up
     t_raw = _best(raw, repeats)
@@ -60,9 +60,9 @@ def engine_overhead(hardware, *, repeats: int = DEFAULT_REPEATS, duration: float
 CASES = {
     "Fig. 8 single chain (sigma = 1, lambda/T0 = 0.02)":
         dict(period=1.0, sigma=1.0, zeta=0.02, lambda_ratio=0.02, tau_ratio=0.01),
-    "ratcheted pair, clutch locks, no generators (chunked rollout, locks decided where their torque map calls)":
+    "ratcheted pair, clutch locks, no generators (chunked rollout, locks switched where their torque map calls)":
         dict(period=1.0, sigma=1.0, zeta=0.02, pair=True),
-    "ratcheted pair, clutch locks, idle generators (chunked rollout, locks and generators decided between chunks)":
+    "ratcheted pair, clutch locks, idle generators (chunked rollout, locks and generators switched between chunks)":
         dict(period=1.0, sigma=1.0, zeta=0.02, pair=True, generator="idle"),
     "ratcheted pair, 1000-tooth ratchets, idle generators (chunked rollout, switched between chunks)":
         dict(period=1.0, sigma=1.0, zeta=0.02, pair=True, generator="idle", ratchet_teeth=1000),

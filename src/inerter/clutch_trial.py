@@ -45,7 +45,7 @@ from inerter.hardware import Hardware
 from inerter.loads import Loads, compute_loads
 from inerter.mjcf import ClutchModel, GearMesh, Idealisation, SolverSettings, choose_settings
 from inerter.motions import GroundMotion, SinePulse
-from inerter.multibody import IdleRule, Multibody, _outputs, _time_grid
+from inerter.multibody import IdleRule, Multibody, _time_grid
 from inerter.timing import default_duration
 from inerter.response import Response
 
@@ -201,7 +201,7 @@ def simulate_clutch(hardware: Hardware, motion: GroundMotion, *, clutch: ClutchM
     states, switching = body.step_with_harvest(motion, n_steps)
     wall = time.perf_counter() - tic
     balance = body.energy_balance(motion, states, switching)
-    response = _outputs(body, motion, states, stride, switching, balance)
+    response = body.measure(motion, states, stride=stride, switching=switching, balance=balance)
     balance.check(h)
     return ClutchRun(clutch, body, response, compute_loads(body, response, stresses=False),
                      _stats(body, states, switching, balance, wall))

@@ -11,7 +11,6 @@ from inerter.mjcf import Idealisation, SolverSettings, choose_settings
 from inerter.motions import GroundMotion
 from inerter.multibody import simulate_mujoco
 from inerter.reduced import simulate_reduced
-from inerter.response import Response
 
 __all__ = ["CHANNELS", "Comparison", "compare", "convergence"]
 
@@ -35,10 +34,6 @@ class Comparison:
     peak_multibody: dict[str, float]
 
 
-def _channels(r: Response) -> dict[str, np.ndarray]:
-    return {"u": r.u, "total_acc": r.total_acc, "frame_force": r.frame_force}
-
-
 def compare(
     hardware: Hardware,
     motion: GroundMotion,
@@ -55,7 +50,7 @@ def compare(
     dt = float(multibody.t[1] - multibody.t[0])
     reduced = simulate_reduced(hardware, motion, duration=float(multibody.t[-1]), dt=dt)
     n = min(len(reduced.t), len(multibody.t))
-    a, b = _channels(multibody), _channels(reduced)
+    a, b = ({k: r[k] for k in CHANNELS} for r in (multibody, reduced))
     return Comparison(
         timestep=settings.timestep,
         difference={k: float(np.max(np.abs(a[k][:n] - b[k][:n])) / np.max(np.abs(b[k][:n]))) for k in CHANNELS},

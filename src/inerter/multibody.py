@@ -182,9 +182,19 @@ class Multibody:
             raise InputError(f"dt = {dt:g} s: longer than the duration {duration:g} s")
         states, switching = self.step_with_harvest(motion, n_steps, progress=progress)
         balance = self.energy_balance(motion, states, switching)
-        response = _outputs(self, motion, states, stride, switching, balance)  # checks the meshes first
-        balance.check(self.model.opt.timestep)
+        response = self.measure(motion, states, stride=stride, switching=switching, balance=balance)
+        balance.check(self.model.opt.timestep)  # after the meshes' check in `measure`
         return response
+
+    def measure(self, motion: GroundMotion, states: np.ndarray, *, stride: int = 1,
+                switching: "Switching | None" = None, balance: "EnergyBalance | None" = None) -> Response:
+        """The Response measured from a run's states, (n_steps, nstate) as `step_with_harvest`
+        returns them with its `switching`, at t = 0 and every `stride`-th state: u and uf
+        from their joints, accelerations and constraint forces from `mj_forward` on each
+        sample with what was switched during the step it starts, tooth, shaft and clutch
+        loads, the energy residual of `balance` (`energy_balance`). Checks the mesh
+        constraints' violation (MESH_TOLERANCE)."""
+        return _outputs(self, motion, states, stride, switching, balance)
 
     def output_step(self) -> float:
         """The default output step [s]: about T0/200 (with compliant meshes, a tenth of the

@@ -42,7 +42,8 @@ from inerter.io import read_table, write_table
 from inerter.response import Engine
 
 __all__ = ["DEFAULT_ZETA", "DesignFamily", "HardwareFamily", "Peaks", "PulseSpectrum", "RecordSpectrum",
-           "parse_design", "parse_periods", "pulse_spectra", "pulse_spectrum", "read_spectrum", "response_spectrum",
+           "parse_design", "parse_periods", "pulse_spectra", "pulse_spectrum", "read_pulse_spectrum", "read_spectrum",
+           "response_spectrum",
            "rotd_spectrum"]
 
 
@@ -175,9 +176,40 @@ class PulseSpectrum:
         }
 
     def at(self, ratio: float) -> dict[str, float]:
-        """The normalised peaks at the sample nearest T0/Tp = `ratio`."""
+        """The normalised peaks at the sample nearest T0/Tp = `ratio` [-]."""
         i = int(np.argmin(np.abs(self.period_ratio - ratio)))
         return {k: float(v[i]) for k, v in self.normalized().items()}
+
+    def to_csv(self, path) -> None:
+        """Writes the peaks against T0/Tp (`inerter.io`: units in the line above the column
+        names), with the family and the pulse on a comment line; `read_pulse_spectrum`
+        reads it back to the bit."""
+        family = {f.name: (v.value if isinstance(v, enum.Enum) else v)
+                  for f in dataclasses.fields(self.family) for v in [getattr(self.family, f.name)]}
+        meta = dict(family=family, pulse=self.pulse, ap=self.ap, Tp=self.Tp, mass=self.mass)
+        write_table(path, {"period_ratio": self.period_ratio, "peak_u": self.peak_u,
+                           "peak_total_acc": self.peak_total_acc, "peak_frame_force": self.peak_frame_force},
+                    {"period_ratio": "-", "peak_u": "m", "peak_total_acc": "m/s^2", "peak_frame_force": "N"},
+                    comments=[f"inerter pulse spectrum: {self.family.label or 'design'}, {self.pulse} pulse, "
+                              f"ap = {self.ap:.6g} m/s^2, Tp = {self.Tp:g} s, m = {self.mass:g} kg",
+                              _PULSE_META + json.dumps(meta)])
+
+
+_PULSE_META = "pulse spectrum: "
+
+
+def read_pulse_spectrum(path) -> PulseSpectrum:
+    """The PulseSpectrum that `PulseSpectrum.to_csv` wrote to `path`, equal to it to the bit."""
+    table = read_table(path)
+    meta = next((c[len(_PULSE_META):] for c in table.comments if c.startswith(_PULSE_META)), None)
+    if meta is None:
+        raise InputError(f"{path}: not a pulse spectrum written by inerter (no '# {_PULSE_META.strip()}' line)")
+    meta = json.loads(meta)
+    kinds = {"model": ReducedModel, "generator": GeneratorMode, "engine": Engine}
+    family = DesignFamily(**{k: (kinds[k](v) if k in kinds and v is not None else v) for k, v in meta["family"].items()})
+    cols = table.columns
+    return PulseSpectrum(family, meta["pulse"], meta["ap"], meta["Tp"], meta["mass"],
+                         *(np.asarray(cols[k]) for k in ("period_ratio", "peak_u", "peak_total_acc", "peak_frame_force")))
 
 
 def _pulse_step(period: float, Tp: float) -> float:

@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 
 from inerter.constants import G
-from inerter.crosscheck import CHANNELS, _channels
+from inerter.crosscheck import CHANNELS
 from inerter.design import design
 from inerter.hardware import Hardware
 from inerter.mjcf import Idealisation, choose_settings
@@ -35,8 +35,7 @@ def departure(hardware: Hardware, motion: GroundMotion) -> dict[str, float]:
     settings = choose_settings(hardware, max_step=motion.max_step)
     paper = simulate_mujoco(hardware, motion, settings=settings, idealisation=Idealisation.PAPER)
     real = simulate_mujoco(hardware, motion, settings=settings, idealisation=Idealisation.HARDWARE)
-    a, b = _channels(real), _channels(paper)
-    return {k: float(np.max(np.abs(a[k])) / np.max(np.abs(b[k])) - 1.0) for k in CHANNELS}
+    return {k: float(np.max(np.abs(real[k])) / np.max(np.abs(paper[k])) - 1.0) for k in CHANNELS}
 
 
 def departure_table(ratios, *, lambda_ratios=(0.01, 0.02, 0.04), period: float = 1.0, sigma: float = 1.0,
