@@ -83,7 +83,7 @@ def test_importing_the_package_does_not_switch_the_matplotlib_backend():
 DATA_FLOW = [
     "errors", "constants", "hardware", "io", "gearing", "design", "motions", "layout", "timing",  # descriptions
     "response",  # the one result type
-    "exact", "reduced", "mjcf", "multibody", "engines", "models",  # engines
+    "exact", "reduced", "mjcf", "switching", "multibody", "engines", "models",  # engines
     "crosscheck", "loads", "clutch_trial", "spectra", "plots", "pulsefit", "geometry", "meshing", "recording", "sweep",  # analyses
     "paper", "paper.figures", "paper.findings", "paper.experiments", "paper.reproduce",  # the paper
     "bench_tools", "bench", "doctables", "cli",  # tools (doctables times with bench)

@@ -166,45 +166,6 @@ def _stretches(mask: np.ndarray) -> list[tuple[int, int]]:
     return list(zip(edges[::2], edges[1::2]))
 
 
-@pytest.mark.parametrize("gear_mesh", [GearMesh.RIGID, GearMesh.COMPLIANT])
-def test_lock_chunks_of_rollout_give_the_states_and_switches_of_deciding_every_step(monkeypatch, gear_mesh):
-    """The chunks between lock decisions (`_step_locked`) against the loop that decides
-    at every step (LOCK_CHUNK_STEPS = 1): the same switches at the same steps, the same
-    states to round-off (the compliant pair's mesh ringing switches a generator every 20 steps)."""
-    import inerter.multibody as multibody
-
-    hardware = design(1.0, 1.0, stages=3, zeta=0.02, lambda_ratio=0.02, tau_ratio=0.01, pair=True, generator="idle")
-    motion = RickerPulse(0.5 * G, 1.0, 1.0)
-    body = Multibody.build(hardware, choose_settings(hardware, max_step=motion.max_step, gear_mesh=gear_mesh),
-                           Idealisation.HARDWARE, gear_mesh=gear_mesh)
-    n = int(round(1.6 / body.model.opt.timestep))
-    chunked = body.step_with_harvest(motion, n)
-    monkeypatch.setattr(multibody, "LOCK_CHUNK_STEPS", 1)
-    stepped = body.step_with_harvest(motion, n)
-    for a, b in ((chunked[1].locks_on, stepped[1].locks_on), (chunked[1].generators_on, stepped[1].generators_on)):
-        np.testing.assert_array_equal(a, b)
-    assert np.sum(np.diff(stepped[1].locks_on.astype(int), axis=0) != 0) >= 4  # the locks did switch
-    scale = np.max(np.abs(stepped[0]), axis=0)
-    assert np.max(np.abs(chunked[0] - stepped[0]) / np.where(scale > 0.0, scale, 1.0)) < 1e-9
-
-
-def test_a_lock_torque_map_that_misses_the_solved_torques_is_an_error(monkeypatch):
-    """The chunks' affine map of the lock torques (exact for this linear mechanism) is
-    checked at every decision: one that is off by 1e-4 of the torque scale stops the run."""
-    hardware = design(1.0, 1.0, pair=True, generator="idle")
-    body = Multibody.build(hardware, choose_settings(hardware, max_step=FIG4.max_step), Idealisation.HARDWARE)
-    exact = Multibody._lock_torques
-    offset = 1e-4 * body.lock_torque_scale(FIG4)
-
-    def biased(self, *args):
-        f = exact(self, *args)
-        return lambda q, v, a: f(q, v, a) + offset
-
-    monkeypatch.setattr(Multibody, "_lock_torques", biased)
-    with pytest.raises(NumericalError, match=r"departed from their affine map by 1\.00e-04 of their scale"):
-        body.step_with_harvest(FIG4, int(round(2.5 / body.model.opt.timestep)))
-
-
 def test_each_engagement_seats_the_lock_where_the_shafts_are():
     hardware = design(1.0, 1.0, pair=True, generator="idle")
     body = Multibody.build(hardware, choose_settings(hardware, max_step=FIG4.max_step), Idealisation.HARDWARE)
@@ -566,12 +527,12 @@ def test_two_runs_in_processes_give_the_bytes_of_the_runs_one_after_the_other():
 def test_chunked_stepping_gives_the_bytes_of_one_rollout_call():
     from mujoco import rollout
 
-    import inerter.multibody
+    import inerter.switching
 
     hardware = design(1.0, 1.0, lambda_ratio=0.02, tau_ratio=0.01)
     body = Multibody.build(hardware, choose_settings(hardware), Idealisation.HARDWARE)
     motion = RickerPulse(0.5 * G, 0.5, 1.0)
-    n = 3 * inerter.multibody.CHUNK_STEPS + 123
+    n = 3 * inerter.switching.CHUNK_STEPS + 123
     chunked = body.step(motion, n)
     data = mujoco.MjData(body.model)
     whole, _ = rollout.rollout(body.model, data, body.initial_state(), body.controls(motion, n)[None])

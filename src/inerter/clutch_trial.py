@@ -8,8 +8,8 @@
   first order in the step.
 - LOCK, the default since this trial: a joint equality `<chain>_clutch` (theta_pinion =
   theta_1 + offset) with the meshes' softness, switched at step boundaries by the engine
-  (`inerter.multibody.Multibody._step_locked`): it engages when the free pinion catches up
-  with the gearwheel (slip rate above `inerter.multibody.SLIP_FLOOR` and growing), seated
+  (`inerter.switching.Run._step_locked`): it engages when the free pinion catches up
+  with the gearwheel (slip rate above `inerter.switching.SLIP_FLOOR` and growing), seated
   at the shafts' relative angle with the velocities projected onto the locked motion (a
   plastic impact), and releases when the torque it transmits in the chain's sense turns
   negative.
