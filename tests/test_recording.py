@@ -90,3 +90,36 @@ def test_a_frame_rate_beyond_the_samples_gives_one_frame_or_every_sample(recorde
     response = recorded[1]
     shown = _frames(response, fps)
     assert len(shown) == (len(response.t) if frames is None else frames) and shown[0] == 0
+
+
+def test_the_recordings_rest_poses_are_mujocos_kinematics(recorded):
+    """Every logged body and its pinion and wheel, at t = 0 (at rest), where MuJoCo puts
+    them (to Rerun's float32): the scene and the simulation share `inerter.layout`."""
+    import mujoco
+
+    from inerter.mjcf import build_spec, choose_settings
+
+    hardware, _, _, data = recorded
+    model = build_spec(hardware, choose_settings(hardware), idealisation=Idealisation.PAPER).compile()
+    rest = mujoco.MjData(model)
+    mujoco.mj_forward(model, rest)
+
+    def logged(*entities) -> np.ndarray:  # world position: the entity's and its parents' translations at t = 0
+        return sum(np.array(data[e]["Transform3D:translation"][0][0], dtype=float) for e in entities)
+
+    def near(a, b):
+        np.testing.assert_allclose(a, b, atol=1e-6)
+
+    near(logged("/world/storey"), rest.xpos[model.body("storey").id])
+    near(logged("/world/frame"), rest.xpos[model.body("frame").id])
+    checked = 0
+    for chain in hardware.chains:
+        for j in range(1, len(chain.stages) + 1):
+            shaft = f"/world/frame/{chain.name}_shaft{j}"
+            near(logged("/world/frame", shaft), rest.xpos[model.body(f"{chain.name}_shaft{j}").id])
+            near(logged("/world/frame", shaft, shaft + "/wheel"), rest.geom_xpos[model.geom(f"{chain.name}_wheel{j}").id])
+            pinion = f"/world/frame/{chain.name}_input" if j == 1 else shaft
+            near(logged("/world/frame", pinion, pinion + "/pinion"),
+                 rest.geom_xpos[model.geom(f"{chain.name}_pinion{j}").id])
+            checked += 3
+    assert checked == 3 * sum(len(c.stages) for c in hardware.chains) > 0

@@ -22,7 +22,7 @@ import trimesh
 from inerter.constants import MESH_FILE_TYPES
 from inerter.errors import InputError
 from inerter.hardware import Hardware
-from inerter.layout import RACK_HALF_LENGTH
+from inerter.layout import RACK_HALF_LENGTH, Layout, layout
 
 __all__ = [
     "attach_meshes",
@@ -239,24 +239,14 @@ def export_meshes(hardware: Hardware, folder: pathlib.Path, *, file_type: str = 
 # ----------------------------------------------------------------------------- MuJoCo
 
 
-def _rest(model: mujoco.MjModel) -> mujoco.MjData:
-    """The model's kinematics at its reference configuration (every joint at 0)."""
-    data = mujoco.MjData(model)
-    mujoco.mj_kinematics(model, data)
-    return data
-
-
-def _rack_placement(model: mujoco.MjModel, data: mujoco.MjData, chain) -> tuple[np.ndarray, np.ndarray]:
-    """(position, quaternion) of `<chain>_rack`'s mesh in the frame of the rack geom's body:
+def _rack_placement(places: Layout, chain_places, chain) -> tuple[np.ndarray, np.ndarray]:
+    """(position, quaternion) of `<chain>_rack`'s mesh in the storey body (`inerter.layout`):
     its pitch line on top of pinion 1's pitch circle, along the world's x, a tooth over
     pinion 1's axis at rest, centred on pinion 1's face."""
-    rack = model.geom(f"{chain.name}_rack")
-    body = int(rack.bodyid[0])
-    pitch_point = data.geom_xpos[model.geom(f"{chain.name}_pinion1").id] + [0.0, 0.0, chain.stages[0].pinion_radius]
-    position = data.xmat[body].reshape(3, 3).T @ (pitch_point - data.xpos[body])
-    quaternion = np.empty(4)
-    mujoco.mju_negQuat(quaternion, data.xquat[body])
-    return position, quaternion
+    first = chain_places.shafts[0]
+    pinion = places.frame_pos + first.pos + np.array([0.0, first.pinion_offset, 0.0])
+    pitch_point = pinion + np.array([0.0, 0.0, chain.stages[0].pinion_radius])
+    return pitch_point - places.storey_pos, np.array([1.0, 0.0, 0.0, 0.0])  # the storey body is not turned
 
 
 def attach_meshes(spec: mujoco.MjSpec, hardware: Hardware) -> None:
@@ -288,9 +278,8 @@ def attach_meshes(spec: mujoco.MjSpec, hardware: Hardware) -> None:
         if geom.type == mujoco.mjtGeom.mjGEOM_MESH:
             raise InputError(f"geom '{name}': is a mesh already (attach_meshes was called on this spec)")
         geoms[name] = geom
-    model = spec.copy().compile()
-    data = _rest(model)
-    placements = {f"{c.name}_rack": _rack_placement(model, data, c) for c in hardware.chains}
+    places = layout(hardware)
+    placements = {f"{c.name}_rack": _rack_placement(places, p, c) for c, p in zip(hardware.chains, places.chains)}
     for name, mesh in meshes.items():
         asset = spec.add_mesh(name=name)
         asset.uservert = np.asarray(mesh.vertices, dtype=float).ravel().tolist()
