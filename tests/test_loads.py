@@ -383,3 +383,16 @@ def test_loads_command_reports_the_discretisation_error_of_every_peak(tmp_path, 
     assert "largest change of a peak" in captured.err  # one line per run of the refinement
     document = json.loads(out.read_text())["discretisation"]
     assert len(document["timesteps [s]"]) >= 2 and max(document["errors [-]"].values()) < 0.01
+
+
+def test_load_histories_read_back_to_the_bit_with_units_and_descriptions(tmp_path):
+    from inerter.loads import read_load_channels
+
+    _, loads = _run(load_hardware(MODELS / "fig4-single" / "fig4-single.toml"), duration=1.0)
+    loads.to_csv(tmp_path / "loads.csv")
+    back = read_load_channels(tmp_path / "loads.csv")
+    assert [c.name for c in back] == [c.name for c in loads.channels] and back[0].name == "t"
+    for mine, read in zip(loads.channels, back):
+        assert (read.unit, read.description) == (mine.unit, mine.description) and read.description
+        assert read.values.tobytes() == np.asarray(mine.values, dtype=float).tobytes(), mine.name
+    assert {c.unit for c in back} == {"s", "N", "N m", "Pa"}

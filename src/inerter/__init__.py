@@ -50,6 +50,7 @@ _LAZY = {
     "simulate_loads": "inerter.loads",
     "compute_loads": "inerter.loads",
     "Loads": "inerter.loads",
+    "read_load_channels": "inerter.loads",
     "record": "inerter.recording",
     "load_model": "inerter.models",
     "response_spectrum": "inerter.spectra",

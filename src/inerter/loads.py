@@ -40,11 +40,25 @@ from inerter.mjcf import GearMesh, Idealisation, SolverSettings, choose_settings
 from inerter.constants import G
 from inerter.motions import GroundMotion
 from inerter.multibody import IdleRule, Multibody
-from inerter.io import write_table
-from inerter.response import Response
+from inerter.io import read_table, write_table
+from inerter.response import Channel, Response
 
 __all__ = ["ClutchLoad", "Loads", "MeshLoad", "ShaftLoad", "compare_meshes", "compute_loads", "peak_changes",
-           "simulate_loads"]
+           "read_load_channels", "simulate_loads"]
+
+_META = "load channels: "
+
+
+def read_load_channels(path) -> tuple[Channel, ...]:
+    """The load histories that `Loads.to_csv` wrote to `path`, as channels (name, SI unit,
+    description, values (n,)), equal to them to the bit; the first is t [s]."""
+    table = read_table(path)
+    meta = next((c[len(_META):] for c in table.comments if c.startswith(_META)), None)
+    if meta is None:
+        raise InputError(f"{path}: not loads written by inerter (no '# {_META.strip()}' line)")
+    descriptions = json.loads(meta)
+    return tuple(Channel(name, table.units[name], descriptions.get(name, ""), np.asarray(values))
+                 for name, values in table.columns.items())
 
 # A mesh "reverses" when its tooth force reaches this fraction of its peak in both senses.
 REVERSING_FRACTION = 0.05
@@ -231,34 +245,45 @@ class Loads:
     def to_json(self) -> str:
         return json.dumps(self.peaks(), indent=2)
 
-    def histories(self) -> dict[str, tuple[str, np.ndarray]]:
-        """Every load history by column name: (unit, values (n,))."""
-        out = {"t": ("s", self.response.t)}
+    @property
+    def channels(self) -> tuple[Channel, ...]:
+        """Every load history as a named channel with its SI unit and description, each
+        (n,), on the run's output times (the first channel, t [s])."""
+        out = [Channel("t", "s", "time", self.response.t)]
+
+        def add(name: str, unit: str, description: str, values) -> None:
+            out.append(Channel(name, unit, description, values))
+
         for mesh in self.meshes:
-            out[f"{mesh.name}_tangential"] = ("N", mesh.tangential)
-            out[f"{mesh.name}_radial"] = ("N", mesh.radial)
-            out[f"{mesh.name}_normal"] = ("N", mesh.normal)
+            add(f"{mesh.name}_tangential", "N", f"tangential tooth force W_t of mesh {mesh.name}", mesh.tangential)
+            add(f"{mesh.name}_radial", "N", f"radial tooth force W_r = W_t tan(phi) of mesh {mesh.name}", mesh.radial)
+            add(f"{mesh.name}_normal", "N", f"normal tooth force W_t / cos(phi) of mesh {mesh.name}", mesh.normal)
             if mesh.driven_bending is not None:
-                out[f"{mesh.name}_driver_bending"] = ("Pa", mesh.driver_bending)
-                out[f"{mesh.name}_driven_bending"] = ("Pa", mesh.driven_bending)
-            out[f"{mesh.name}_contact"] = ("Pa", mesh.contact)
+                add(f"{mesh.name}_driver_bending", "Pa", f"Lewis bending stress of the driver's teeth, {mesh.name}",
+                    mesh.driver_bending)
+                add(f"{mesh.name}_driven_bending", "Pa", f"Lewis bending stress of the driven pinion, {mesh.name}",
+                    mesh.driven_bending)
+            add(f"{mesh.name}_contact", "Pa", f"Hertz contact stress of mesh {mesh.name}", mesh.contact)
         for shaft in self.shafts:
-            out[f"{shaft.name}_torque"] = ("N m", shaft.torque)
-            out[f"{shaft.name}_bearing_x"] = ("N", shaft.reaction_x)
-            out[f"{shaft.name}_bearing_z"] = ("N", shaft.reaction_z)
+            add(f"{shaft.name}_torque", "N m", f"torque carried by shaft {shaft.name}", shaft.torque)
+            add(f"{shaft.name}_bearing_x", "N", f"bearing reaction of shaft {shaft.name} along x", shaft.reaction_x)
+            add(f"{shaft.name}_bearing_z", "N", f"bearing reaction of shaft {shaft.name} along z", shaft.reaction_z)
         for clutch in self.clutches:
-            out[f"{clutch.name}_torque"] = ("N m", clutch.torque)
-        out["frame_load"] = ("N", self.frame_load)
-        out["support_force"] = ("N", self.support_force)
-        return out
+            add(f"{clutch.name}_torque", "N m", f"torque the one-way clutch {clutch.name} passes on", clutch.torque)
+        add("frame_load", "N", "force the chains put on the frame along x (the bearing reactions, reversed)",
+            self.frame_load)
+        add("support_force", "N", "what the frame's support carries along x", self.support_force)
+        return tuple(out)
 
     def to_csv(self, path) -> None:
         """Writes the load histories as a CSV table (`inerter.io`: units in the line above
-        the column names)."""
-        columns = self.histories()
+        the column names, descriptions on a comment line): `read_load_channels` reads them
+        back to the bit."""
+        channels = self.channels
         r = self.response
-        write_table(path, {k: v for k, (_, v) in columns.items()}, {k: u for k, (u, _) in columns.items()},
-                    comments=[f"inerter loads: {r.model}; hardware {self.hardware.name}; motion {r.motion}"])
+        write_table(path, {c.name: c.values for c in channels}, {c.name: c.unit for c in channels},
+                    comments=[f"inerter loads: {r.model}; hardware {self.hardware.name}; motion {r.motion}",
+                              _META + json.dumps({c.name: c.description for c in channels})])
 
     def table(self) -> str:
         """The peaks as a readable table (kN, kN m, MPa)."""
