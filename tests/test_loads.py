@@ -297,6 +297,7 @@ def test_flexible_frame_rack_force_is_m_r_times_the_racks_acceleration_on_the_fr
     assert errors[1] == pytest.approx(10.0 * errors[0], rel=0.05)
 
 
+@pytest.mark.slow  # over 5 s on a quiet 2-core machine (measured with --durations)
 def test_an_idle_generator_switching_on_rings_the_compliant_meshes_and_the_ringing_converges_in_the_step():
     # The braked three-stage pair of the README's study at T0/Tp = 1: a generator's torque
     # step rings the last mesh of the back chain to 1.5 times its rigid peak.

@@ -516,3 +516,19 @@ def test_the_frame_force_rate_of_a_stiff_frame_is_the_derivative_of_the_frame_fo
     rate = r["F1_rate"]
     derivative = np.gradient(r["frame_force"], r.t)
     assert np.median(np.abs(rate - derivative)) < 1e-3 * np.max(np.abs(rate))
+
+
+def test_a_single_inerter_on_a_flexible_frame_reports_its_frame_deflection_by_both_methods():
+    """uf from the exact engine's state and from DOP853's F1, F1' and u'' (eqs 33, 35): the
+    two agree, and F1 = kf uf + cf uf' holds on the samples."""
+    hw = MODELS["flexible"][0]()
+    motion = RickerPulse(0.5 * G, 0.5, 1.5)
+    exact = simulate_reduced(hw, motion)
+    check = simulate_reduced(hw, motion, method=Method.DOP853)
+    uf, uf_check = exact["uf"], check["uf"]
+    assert exact.channel("uf").unit == "m" and np.max(np.abs(uf)) > 0.0
+    assert np.max(np.abs(uf - uf_check)) < 1e-8 * np.max(np.abs(uf))
+    spring = hw.frame.stiffness * uf + hw.frame.damping * np.gradient(uf, exact.t)  # uf' to O(dt^2)
+    assert np.max(np.abs(spring - exact.frame_force)) < 1e-3 * np.max(np.abs(exact.frame_force))
+    for name in ("pair", "flexible-pair", "single"):  # no frame to deflect, or none defined while a chain is free
+        assert "uf" not in [c.name for c in simulate_reduced(MODELS[name][0](), motion).channels]

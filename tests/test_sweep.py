@@ -128,6 +128,7 @@ def test_second_run_of_a_finished_sweep_computes_nothing(scheduler, tmp_path):
     assert {p: (tmp_path / "out" / p).stat().st_mtime_ns for p in parts(tmp_path / "out")} == before
 
 
+@pytest.mark.slow  # over 5 s on a quiet 2-core machine (measured with --durations)
 def test_killed_run_resumes_computing_only_missing_cases_and_equals_a_clean_run(scheduler, tmp_path):
     records = [f"ricker:ap={0.2 + 0.05 * i:.2f}g,Tp=0.3,t0=0.5" for i in range(4)]
     designs = ["bare", "inerter:sigma=1", "pair:sigma=1", "damper:zeta_d=0.2", "flexible:sigma=1,lambda=0.02,tau=0.01",
@@ -259,6 +260,7 @@ def test_bad_values_raise_input_error_naming_the_field(tmp_path):
         load_study(tmp_path / "none.toml")
 
 
+@pytest.mark.slow  # over 5 s on a quiet 2-core machine (measured with --durations)
 def test_unreachable_scheduler_raises_input_error_within_seconds(tmp_path):
     with socket.socket() as s:  # a port that nobody listens on
         s.bind(("127.0.0.1", 0))

@@ -533,10 +533,14 @@ def _after_event(system: _System, t: float, y: np.ndarray, *, zero_v: bool, zero
     return engaged, directions
 
 
-def _channels(model: ReducedModel, f1_rate: np.ndarray | None, harvested: np.ndarray | None) -> tuple[Channel, ...]:
-    """The reduced engine's further channels: F1' [N/s] on a flexible frame, the energy [J]
-    a ratcheted pair's free chains leave behind (harvested by their generators)."""
+def _channels(model: ReducedModel, f1_rate: np.ndarray | None, harvested: np.ndarray | None,
+              uf: np.ndarray | None = None) -> tuple[Channel, ...]:
+    """The reduced engine's further channels: the frame deflection uf [m] under a single
+    inerter on a flexible frame, F1' [N/s] on a flexible frame, the energy [J] a ratcheted
+    pair's free chains leave behind (harvested by their generators)."""
     out = []
+    if uf is not None:
+        out.append(Channel("uf", "m", "frame deflection (eq 33: F1 = kf uf + cf uf')", uf))
     if f1_rate is not None:
         out.append(Channel("F1_rate", "N/s", "F1', the rate of the frame force (it jumps where ag does, eq 38)",
                            f1_rate))
@@ -593,7 +597,13 @@ def simulate_reduced(
     ag = np.asarray(motion.acceleration(t_out), dtype=float)
     if not np.all(np.isfinite(states)):
         raise NumericalError(f"{model.equations}: the response is not finite; check the hardware and motion")
-    extra = _channels(model, states[:, 3] * m if model.flexible else None, harvested * m if system.switching else None)
+    uf = None
+    if model is ReducedModel.FLEXIBLE:  # from F1, F1' and u'': uf'' = u'' - F1 / M_R (eq 35), F1 = kf uf + cf uf'
+        f1, f1_rate = states[:, 2], states[:, 3]  # per unit storey mass
+        uf_rate = (f1_rate - system.cf_m * (a - f1 / system.sigma)) / system.kf_m
+        uf = (f1 - system.cf_m * uf_rate) / system.kf_m
+    extra = _channels(model, states[:, 3] * m if model.flexible else None, harvested * m if system.switching else None,
+                      uf)
     return Response(
         t=t_out, u=u, v=v, a=a, ag=ag, frame_force=f * m,
         model=model.equations, engine=Engine.REDUCED, hardware=hardware, motion=motion.label,
@@ -605,9 +615,10 @@ def simulate_reduced(
 
 # --------------------------------------------------------- exact discrete-time engine
 
-OUTPUTS = ("u", "v", "a", "total_acc", "frame_force", "frame_force_rate")
+OUTPUTS = ("u", "v", "a", "total_acc", "frame_force", "frame_force_rate", "uf")
 """The outputs of `state_space`, per unit storey mass: u [m], u' [m/s], u'' [m/s^2], u'' + ag
-[m/s^2], F/m [m/s^2] (F1, or Fd of a damper) and F1'/m [m/s^3]."""
+[m/s^2], F/m [m/s^2] (F1, or Fd of a damper), F1'/m [m/s^3] and the frame's deflection uf
+[m] (a single inerter on a flexible frame; 0 otherwise)."""
 
 
 def maxwell_time_constant(hardware: Hardware, zeta_d: float) -> float:
@@ -687,6 +698,8 @@ def state_space(hardware: Hardware, model: ReducedModel, *, zeta_d: float | None
     C[4], d[4] = force, d_force
     if model in (ReducedModel.FLEXIBLE, ReducedModel.FLEXIBLE_PAIR):
         C[5], d[5] = force @ A, force @ b  # F1'/m: it jumps where ag does (tau_f u''' of eq 38)
+    if model is ReducedModel.FLEXIBLE:
+        C[6, 2] = 1.0  # uf (a free chain of the pair leaves the idealised frame undefined, eq 53)
     return StateSpace(A, b, C, d)
 
 
@@ -825,7 +838,8 @@ def _response_exact(hardware: Hardware, motion: GroundMotion, model: ReducedMode
         raise NumericalError(f"{model.equations}: the response is not finite; check the hardware and motion")
     m = hardware.storey.mass
     f = out[:, 4] * m
-    extra = _channels(model, out[:, 5] * m if model.flexible else None, harvested * m if engaged is not None else None)
+    extra = _channels(model, out[:, 5] * m if model.flexible else None, harvested * m if engaged is not None else None,
+                      out[:, 6] if model is ReducedModel.FLEXIBLE else None)
     return Response(
         t=t_out, u=out[:, 0], v=out[:, 1], a=out[:, 2], ag=np.asarray(motion.acceleration(t_out), dtype=float),
         frame_force=f, model=model.equations, engine=Engine.REDUCED, hardware=hardware, motion=motion.label,

@@ -30,7 +30,7 @@ from mujoco import rollout
 from inerter.errors import NumericalError
 from inerter.motions import GroundMotion
 
-__all__ = ["IdleGenerator", "IdleRule", "Lock", "Ratchet", "Run", "Switching"]
+__all__ = ["IdleGenerator", "IdleRule", "Lock", "Pawl", "Ratchet", "Run", "Switching"]
 
 _STATE = mujoco.mjtState.mjSTATE_FULLPHYSICS
 # Steps per call of mujoco.rollout, which does not return to Python (nor hear Ctrl-C) until
@@ -105,6 +105,15 @@ class Lock(NamedTuple):
     pinion_dof: int
     gear_dof: int
     sense: float  # +1 / -1: the chain's `Sense.sign`
+
+
+class Pawl(NamedTuple):
+    """A ratchet pawl's state during a run (`Run._step_switched`): whether it sits on a tooth,
+    the relative angle c of that tooth [rad], and the lowest c reached while lifted [rad]."""
+
+    seated: bool
+    lock: float
+    low: float
 
 
 class Ratchet(NamedTuple):
@@ -235,7 +244,7 @@ class Run:
         vel = slice(1 + model.nq, 1 + model.nq + model.nv)
         on = self.body.gating(state[vel])
         gates = np.empty((n_steps, len(on)), dtype=bool)  # the idle generators during each step
-        pawls = [[True, 0.0, 0.0] for _ in self.body.ratchets]  # seated, lock, lowest c while lifted
+        pawls = [Pawl(True, 0.0, 0.0) for _ in self.body.ratchets]
         seated_log = np.empty((n_steps, len(pawls)), dtype=bool)
         k = 0
         chunk = 64
@@ -243,7 +252,7 @@ class Run:
         runner = rollout.Rollout(nthread=0)  # one for all chunks
         while k < n_steps:
             self._apply(model, on)
-            self._seat(model, [p[0] for p in pawls])
+            self._seat(model, [p.seated for p in pawls])
             m = min(chunk, n_steps - k)
             out, _ = runner.rollout(model, data, state, controls[k:k + m][None])
             out = out[0]
@@ -257,11 +266,10 @@ class Run:
             j = int(changed[0]) + 1 if changed.size else m
             states[k:k + j] = out[:j]
             gates[k:k + j] = on
-            seated_log[k:k + j] = [p[0] for p in pawls]
+            seated_log[k:k + j] = [p.seated for p in pawls]
             state = out[j - 1]
             on = wanted[j - 1]
-            for pawl, (seated, memory) in zip(pawls, tracks):
-                pawl[:] = [bool(seated[j - 1]), *memory(j - 1)]
+            pawls = [Pawl(bool(seated[j - 1]), *memory(j - 1)) for seated, memory in tracks]
             k += j
             bar.update(j)
             # run to just past the next pinion reversal (an idle switch); pawls switch where
@@ -355,7 +363,7 @@ class Run:
         qpos, qvel = data.qpos, data.qvel
         n_idle = len(self.body.idle_generators)
         gates = np.empty((n_steps, n_idle))
-        pawls = [[True, 0.0, 0.0] for _ in ratchets]  # seated, lock, lowest c while lifted (_step_switched)
+        pawls = [Pawl(True, 0.0, 0.0) for _ in ratchets]
         seated_log = np.empty((n_steps, len(pawls)), dtype=bool)
         locks_on = np.empty((n_steps + 1, n_lock), dtype=bool)
         offsets = np.empty((n_steps + 1, n_lock))
@@ -398,7 +406,7 @@ class Run:
         on = plain(active)
         eq_data = model.eq_data
         self._apply(model, on)
-        self._seat(model, [p[0] for p in pawls])
+        self._seat(model, [p.seated for p in pawls])
         forward, ctrl = mujoco.mj_forward, data.ctrl
 
         def decide(k: int, predicted: np.ndarray | None = None) -> bool:
@@ -408,12 +416,12 @@ class Run:
             nonlocal on, slip
             switched = False
             if k and ratchets:
-                for ratchet, pawl in zip(ratchets, pawls):
+                for i, (ratchet, pawl) in enumerate(zip(ratchets, pawls)):
                     seated, memory = self._pawl_track(qpos[None], ratchet, pawl)
-                    switched |= bool(seated[0]) != pawl[0]
-                    pawl[:] = [bool(seated[0]), *memory(0)]
+                    switched |= bool(seated[0]) != pawl.seated
+                    pawls[i] = Pawl(bool(seated[0]), *memory(0))
                 if switched:
-                    self._seat(model, [p[0] for p in pawls])
+                    self._seat(model, [p.seated for p in pawls])
             ctrl[0] = ag[min(k, n_steps - 1)]
             wanted = plain(active)
             if wanted != on:
@@ -481,7 +489,7 @@ class Run:
                 mujoco.mj_getState(model, data, states[k - 1], _STATE)
             if k < n_steps:
                 gates[k] = on
-                seated_log[k] = [p[0] for p in pawls]
+                seated_log[k] = [p.seated for p in pawls]
             return switched
 
         nq, nv = model.nq, model.nv
@@ -607,7 +615,7 @@ class Run:
     @staticmethod
     def _pawl_changes(tracks, pawls) -> np.ndarray:
         """Rows where a pawl would seat or lift, (m,) bool."""
-        return np.any([seated != pawl[0] for (seated, _), pawl in zip(tracks, pawls)], axis=0)
+        return np.any([seated != pawl.seated for (seated, _), pawl in zip(tracks, pawls)], axis=0)
 
     @staticmethod
     def _pawl_track(qpos: np.ndarray, ratchet, pawl):
