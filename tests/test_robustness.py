@@ -144,14 +144,20 @@ OUTPUTS = {
 }
 
 
+def _read_only_even_as_root(monkeypatch) -> None:
+    """Root writes anywhere: there the folder `ro` says it is not writable."""
+    if os.geteuid() == 0:
+        real_access = os.access
+        monkeypatch.setattr(os, "access", lambda p, mode, **kw: False if Path(p).name == "ro" else real_access(p, mode, **kw))
+
+
 @pytest.mark.parametrize("output", OUTPUTS)
 @pytest.mark.parametrize("command", OUTPUT_COMMANDS)
 def test_unusable_output_paths_are_refused_in_one_line(folder, capsys, monkeypatch, command, output):
     _make_targets(folder)
     path, pattern = OUTPUTS[output]
-    if output == "read-only folder" and os.geteuid() == 0:  # root writes anywhere: the folder says it is read-only
-        real_access = os.access
-        monkeypatch.setattr(os, "access", lambda p, mode, **kw: False if Path(p).name == "ro" else real_access(p, mode, **kw))
+    if output == "read-only folder":
+        _read_only_even_as_root(monkeypatch)
     before = snapshot(folder)
     status, out, err = run(capsys, *OUTPUT_COMMANDS[command], path)
     assert status == 2, err
@@ -560,9 +566,8 @@ def test_unusable_output_folders_are_refused_in_one_line(folder, capsys, monkeyp
     (folder / "study.toml").write_text('records = ["ricker:ap=0.5g,Tp=0.5,t0=1.5"]\nperiods = [1.0]\n'
                                        'designs = ["bare"]\n')
     path, pattern = FOLDERS[output]
-    if output == "read-only folder" and os.geteuid() == 0:
-        real_access = os.access
-        monkeypatch.setattr(os, "access", lambda p, mode, **kw: False if Path(p).name == "ro" else real_access(p, mode, **kw))
+    if output == "read-only folder":
+        _read_only_even_as_root(monkeypatch)
     hardware_bytes = (folder / "sys.toml").read_bytes()
     before = snapshot(folder)
     status, out, err = run(capsys, *FOLDER_COMMANDS[command], path)

@@ -319,19 +319,23 @@ class Multibody:
         dissipated = np.cumsum(dissipated)
         return EnergyBalance(energy[1:] - energy[0] + dissipated - work, energy[1:] + dissipated, dissipated)
 
+    @property
+    def _rack_radius(self) -> float:
+        """The smallest rack pinion radius rho_1 of the one-way chains [m] (1 without any)."""
+        return min((c.stages[0].pinion_radius for c in self.clutches), default=1.0)
+
     def slip_floor(self, motion: GroundMotion) -> float:
         """The slip rate a free lock must exceed to engage [rad/s]: SLIP_FLOOR of the
         pinions' speed scale, the ground's peak velocity ag_peak T0 / 2 pi over the
         smallest rack pinion radius rho_1."""
-        rho = min((c.stages[0].pinion_radius for c in self.clutches), default=1.0)
-        return SLIP_FLOOR * float(motion.peak) * self.hardware.T0 / (2.0 * math.pi) / rho
+        return SLIP_FLOOR * float(motion.peak) * self.hardware.T0 / (2.0 * math.pi) / self._rack_radius
 
     def lock_torque_scale(self, motion: GroundMotion) -> float:
         """The torque scale of a lock [N m]: the storey's mass at the ground's peak
         acceleration on the smallest rack pinion radius rho_1 (what a lock transmits where
         the chains hold the storey back)."""
-        rho = min((c.stages[0].pinion_radius for c in self.clutches), default=1.0)
-        return self.hardware.storey.mass * float(motion.peak) * rho
+        return self.hardware.storey.mass * float(motion.peak) * self._rack_radius
+
 
 def _clutch_quadrature(start: np.ndarray, end: np.ndarray, h: float) -> np.ndarray:
     """The energy a viscous clutch takes over each step [J], from its power at the step's
