@@ -648,3 +648,12 @@ def test_the_parsers_defaults_and_choices_are_the_librarys_constants_and_enums()
     assert parser.parse_args(["bench"]).repeats == bench.DEFAULT_REPEATS == default(bench.run_benchmarks, "repeats")
     assert parser.parse_args(["departure"]).ratios == list(experiments.DEPARTURE_RATIOS)
     assert parser.parse_args(["braking"]).ratios == list(experiments.BRAKING_RATIOS)
+
+
+def test_the_documented_spectrum_example_reads_the_bundled_record_by_name(tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # docs/records-and-spectra.md's first command, from a folder without the file
+    status, _, err = run(capsys, "spectrum", "--motion", "RSN6_IMPVALL.I_I-ELC180-hor1.AT2", "--periods", "0.05:10:5",
+                         "--zeta", "0.05", "--design", "bare", "--design", "pair:sigma=1", "-o", "spec.csv")
+    assert status == 0, err
+    rows = (tmp_path / "spec.csv").read_text().splitlines()
+    assert sum(row.startswith("RSN6_IMPVALL.I_I-ELC180-hor1.AT2,") for row in rows) == 2 * 5

@@ -572,3 +572,12 @@ def test_record_lookup_is_np_interp_to_the_bit_and_costs_the_same_on_a_long_reco
 
     # one lookup at a time, as the DOP853 path and the controls make them: O(1) in the length
     assert per_call(long) < 3.0 * per_call(short)
+
+
+def test_a_motion_spec_that_is_a_bundled_record_name_reads_the_shipped_record(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # no file of that name here: the package's copy is read
+    record = parse_motion("RSN6_IMPVALL.I_I-ELC180-hor1.AT2")
+    np.testing.assert_array_equal(record.samples, bundled_record("RSN6_IMPVALL.I_I-ELC180-hor1.AT2").samples)
+    with pytest.raises(InputError, match=r"^motion 'elcentro.AT2': no such file here, and not a record shipped "
+                                         r"with inerter \(RSN6_IMPVALL"):
+        parse_motion("elcentro.AT2")

@@ -48,6 +48,7 @@ __all__ = [
     "SinePulse",
     "Record",
     "bundled_record",
+    "bundled_record_names",
     "load_at2",
     "load_csv",
     "parse_motion",
@@ -617,11 +618,17 @@ def bundled_record(name: str) -> Record:
     read by `load_at2`: samples [m/s^2]."""
     from importlib import resources
 
-    folder = resources.files("inerter") / "data"
-    names = sorted(p.name for p in folder.iterdir() if p.name.endswith(".AT2"))
+    names = bundled_record_names()
     if name not in names:
         raise InputError(f"record {name!r}: not one shipped with inerter; those are {', '.join(names)}")
-    return load_at2(folder / name)
+    return load_at2(resources.files("inerter") / "data" / name)
+
+
+def bundled_record_names() -> tuple[str, ...]:
+    """The file names of the records shipped in the package (`bundled_record`), sorted."""
+    from importlib import resources
+
+    return tuple(sorted(p.name for p in (resources.files("inerter") / "data").iterdir() if p.name.endswith(".AT2")))
 
 
 def load_at2(path: str | os.PathLike[str]) -> Record:
@@ -900,7 +907,9 @@ def parse_motion(spec: str) -> GroundMotion:
     - ``ricker-anti:ap=0.3g,Tp=1.0,t0=3``: antisymmetric Ricker pulse
       (`AntisymmetricRickerPulse`);
     - ``sine:ap=0.5g,Tp=0.5`` (optional ``t0``, default 0): one-cycle `SinePulse`;
-    - a path ending in ``.AT2`` (any case, `load_at2`) or ``.csv`` (`load_csv`).
+    - a path ending in ``.AT2`` (any case, `load_at2`) or ``.csv`` (`load_csv`); a bare
+      file name that is not a file here but one of `bundled_record_names` reads the record
+      shipped with the package (``RSN6_IMPVALL.I_I-ELC180-hor1.AT2``, El Centro 1940).
 
     ``ap`` is a number with unit ``g``, ``m/s2`` or ``m/s^2`` (bare number: m/s^2); ``Tp``
     and ``t0`` are seconds with an optional ``s``. Key names are matched case-insensitively.
@@ -928,6 +937,11 @@ def parse_motion(spec: str) -> GroundMotion:
     prefix = f"motion '{_short(spec, 80)}': "
     lowered = spec.lower()
     if lowered.endswith(".at2"):
+        if not os.path.exists(spec) and os.path.basename(spec) == spec:  # a bare name: a shipped record?
+            if spec in bundled_record_names():
+                return bundled_record(spec)
+            raise InputError(f"{prefix}no such file here, and not a record shipped with inerter "
+                             f"({', '.join(bundled_record_names())})")
         return load_at2(spec)
     if lowered.endswith(".csv"):
         return load_csv(spec)
