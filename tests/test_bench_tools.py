@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import json
 import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -21,15 +20,13 @@ from inerter import bench_tools
 from inerter.constants import G
 from inerter.motions import Record, load_at2
 
-PUBLISHED = Path("/work/shared/data/records/peer_published_RSN8883.json")
+PUBLISHED = DATA / "peer_published_RSN8883.json"  # committed, with its source in tests/data/README.md
 MIN_PERIOD = 0.05
 
 
 @pytest.fixture(scope="module")
 def peer() -> dict:
     """PEER's periods (>= 0.05 s), component records and spectra (converted to m/s^2)."""
-    if not PUBLISHED.exists():
-        pytest.skip(f"{PUBLISHED} not available")
     data = json.loads(PUBLISHED.read_text())
     periods = np.array(data["period_s"])
     keep = periods >= MIN_PERIOD
@@ -54,7 +51,6 @@ def test_eqsig_psa_is_at_most_1_5_percent_above_peer_and_never_below(peer, compo
     """eqsig resamples the record (linearly, 2x here), so its peaks include points between
     samples: measured +0.94 % (h1, T = 0.07 s) and +1.17 % (h2, T = 0.065 s) above PEER's
     sample peaks, and never more than 1.5e-5 below."""
-    pytest.importorskip("eqsig")
     err = _relative_error(
         bench_tools.eqsig_psa(peer["records"][component], peer["periods"], 0.05),
         peer["spectra"][0.05][component],
@@ -67,7 +63,6 @@ def test_eqsig_psa_is_at_most_1_5_percent_above_peer_and_never_below(peer, compo
 def test_pyrotd_psa_matches_peer_within_3_percent(peer, component):
     """pyrotd works in the frequency domain without zero padding (circular response): measured
     max error 1.26 % (h1, T = 9.5 s) and 2.56 % (h2, T = 20 s), at the long periods."""
-    pytest.importorskip("pyrotd")
     err = _relative_error(
         bench_tools.pyrotd_psa(peer["records"][component], peer["periods"], 0.05),
         peer["spectra"][0.05][component],
@@ -80,7 +75,6 @@ def test_zero_padding_brings_pyrotd_within_1_5_percent_of_peer(peer, component):
     """Zero padded, pyrotd's long-period wrap-around goes: measured max error 0.68 % (h1) and
     1.20 % (h2), both now at T = 0.05 s (band-limited against piecewise-linear input), and
     1.6e-4 for T >= 1 s."""
-    pytest.importorskip("pyrotd")
     err = _relative_error(
         bench_tools.pyrotd_psa(
             peer["records"][component], peer["periods"], 0.05, zero_pad=True
@@ -95,7 +89,6 @@ def test_zero_padding_brings_pyrotd_within_1_5_percent_of_peer(peer, component):
 def test_dvars_psa_matches_peer_within_2e_4(peer, component):
     """dvars (C Nigam-Jennings, peaks at the samples) is PEER's method: measured max error
     3.6e-5 (h1) and 8.1e-5 (h2), the published digits (0.00023846 g at 20 s)."""
-    pytest.importorskip("dvars")
     err = _relative_error(
         bench_tools.dvars_psa(peer["records"][component], peer["periods"], 0.05),
         peer["spectra"][0.05][component],
@@ -111,7 +104,6 @@ def test_pyrotd_rotd50_matches_peer(peer, zeta, tolerance):
     """RotD50 from pyrotd, unpadded: measured max error 1.23 % at 5 % (T = 9 s) and 8.7 % at
     2 % (T = 6.5 s): lightly damped long-period responses wrap around the unpadded record.
     RotD100 is never below RotD50."""
-    pytest.importorskip("pyrotd")
     rotd = bench_tools.pyrotd_rotd(
         peer["records"]["h1"], peer["records"]["h2"], peer["periods"], zeta
     )
@@ -124,7 +116,6 @@ def test_pyrotd_rotd50_matches_peer(peer, zeta, tolerance):
 def test_zero_padded_pyrotd_rotd50_matches_peer_within_1_5_percent(peer, zeta):
     """Zero padded, pyrotd's RotD50 is within 1.5 %: measured 0.84 % at 5 % and 1.23 % at 2 %
     (both at T = 0.067 s)."""
-    pytest.importorskip("pyrotd")
     rotd = bench_tools.pyrotd_rotd(
         peer["records"]["h1"], peer["records"]["h2"], peer["periods"], zeta,
         percentiles=(50,), zero_pad=True,
@@ -140,7 +131,6 @@ def _short_record() -> Record:
 
 def test_dvars_single_log_grid_call_equals_one_call_per_period():
     """Log-spaced periods take one dars call, other periods one call each: same values."""
-    pytest.importorskip("dvars")
     record = _short_record()
     log_periods = np.geomspace(0.1, 5.0, 12)
     shuffled = log_periods[[3, 0, 11, 5, 1, 2, 4, 6, 7, 8, 9, 10]]
@@ -160,7 +150,6 @@ def test_tools_agree_with_each_other_on_a_synthetic_record():
     periods = np.array([0.2, 0.5, 1.0, 2.0, 5.0])
     results = {}
     for name, fn in bench_tools.TOOLS.items():
-        pytest.importorskip(name)
         results[name] = fn(record, periods, 0.05)
         assert results[name].shape == periods.shape
     padded = bench_tools.pyrotd_psa(record, periods, 0.05, zero_pad=True)
@@ -170,7 +159,6 @@ def test_tools_agree_with_each_other_on_a_synthetic_record():
 
 
 def test_eqsig_psa_is_returned_in_the_callers_period_order():
-    pytest.importorskip("eqsig")
     record = _short_record()
     periods = np.array([2.0, 0.3, 1.0])
     forward = bench_tools.eqsig_psa(record, np.sort(periods), 0.05)

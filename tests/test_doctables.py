@@ -100,3 +100,13 @@ def test_a_fast_table_regenerates_to_the_text_on_its_page(name):
 @pytest.mark.parametrize("name", SLOW)
 def test_a_slow_table_regenerates_to_the_text_on_its_page(name):
     _regenerates_as_on_its_page(name)
+
+
+def test_a_round_off_residual_is_printed_by_its_decade_with_a_margin_and_a_floor():
+    # 1.5e-12 on one machine, 1.6e-12 on another: the same page
+    assert doctables._order(1.5e-12) == doctables._order(1.6e-12) == "< 1e-11"
+    assert doctables._order(9.99e-15) == doctables._order(1.02e-14) == "< 1e-13"  # 45 and 46 units of rounding
+    assert doctables._order(7.0e-12) == "< 1e-10"  # the decade is at least 1.5x above
+    assert doctables._order(0.0) == doctables._order(2.8e-16) == "< 1e-15"
+    with pytest.raises(ValueError, match="finite and >= 0"):
+        doctables._order(float("nan"))

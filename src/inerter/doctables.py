@@ -136,6 +136,20 @@ def _e(x: float) -> str:
     return f"{x:.1e}"
 
 
+def _order(x: float) -> str:
+    """A round-off residual by its order: the first decade at least 1.5 times above it
+    ("< 1e-11"), and never below 1e-15 (a few units of double rounding at 1).
+
+    Its digits change with the machine and the libraries' versions (1.5e-12 here, 1.6e-12
+    from a fresh install), so a page checked as text holds only the decade; the margin of
+    1.5 keeps a residual that moves by a few units of rounding in its decade.
+    """
+    if not math.isfinite(x) or x < 0.0:
+        raise ValueError(f"a residual is finite and >= 0, got {x!r}")
+    exponent = math.ceil(math.log10(1.5 * x)) if x > 0.0 else -15
+    return f"< 1e{max(exponent, -15):d}"
+
+
 def _thousands(x: float) -> str:
     """`x` rounded to a whole number, thousands set apart by a space (72 400)."""
     return f"{x:,.0f}".replace(",", " ")
@@ -399,7 +413,7 @@ def loads_checks_table(root: pathlib.Path) -> str:
     rows = [
         ("each stage's inertia x angular acceleration = its torque difference (meshes, clutch, generator), "
          "rigid / compliant, single chain, braked pair, flexible frame",
-         f"<= {_e(balance[GearMesh.RIGID])} / {_e(balance[GearMesh.COMPLIANT])} of the input torque"),
+         f"{_order(balance[GearMesh.RIGID])} / {_order(balance[GearMesh.COMPLIANT])} of the input torque (round-off)"),
         ("rigid chain: rack force = sigma m u'' (eq 24), paper masses",
          f"{_e(c['eq24'])} of peak, x{c['eq24_halving']:.2f} at half the step (the constraint's softness)"),
         ("rigid chain: rack force = the reduced model's F1", _e(c["reduced_f1"])),
@@ -409,7 +423,7 @@ def loads_checks_table(root: pathlib.Path) -> str:
         ("three stages: W_t at mesh j = (rotational mass downstream of it) u'' / v_j (power balance)",
          f"<= {_e(c['power'])}"),
         ("flexible frame: bearing loads less the frame's inertia = kf uf + cf uf', rigid / compliant",
-         f"{_e(frame[GearMesh.RIGID])} / {_e(frame[GearMesh.COMPLIANT])}"),
+         f"{_order(frame[GearMesh.RIGID])} / {_order(frame[GearMesh.COMPLIANT])} (round-off)"),
         ("the flywheel shaft's bearings carry exactly the normal tooth force", _e(c["last_bearing"])),
         ("compliant meshes approach rigid ones as c_gamma grows (x16), last mesh",
          f"{_e(small)} -> {_e(large)} (x{large / small:.2f})"),
@@ -707,9 +721,9 @@ def _validation_rows(root: pathlib.Path, *, full: bool) -> list[tuple[str, str, 
         ("energy", "undamped inerter: stored against input energy (exact engine), stored after the pulse (MuJoCo)",
          f"{_e(reduced_energy)}, {_e(mujoco_energy)}"),
         ("loads", "Newton's law on every stage of 3 set-ups; eq 24 ([checks](docs/loads.md#checks))",
-         f"{_e(max(loads['stage_balance'].values()))}; {_e(loads['eq24'])}"),
+         f"{_order(max(loads['stage_balance'].values()))} (round-off); {_e(loads['eq24'])}"),
         ("properties", f"{designs} designs: sigma of eq 20 against MuJoCo's; TOML written and read back",
-         f"{_e(sigma)}; {equal} of {designs} equal"),
+         f"{_order(sigma)} (round-off); {equal} of {designs} equal"),
         ("bad input", "each number of a hardware file set to -1, 0, nan, inf, 1e300, a string; bad motion specs",
          f"{tried}: {refused} refused naming the field, {zeros} allowed zeros accepted, {accepted + other} else"),
     ]
@@ -717,7 +731,7 @@ def _validation_rows(root: pathlib.Path, *, full: bool) -> list[tuple[str, str, 
         return rows
     return rows + [
         ("loads: frames", "flexible frame: bearing loads less the frame's inertia against kf uf + cf uf', rigid / "
-         "compliant meshes", f"{_e(loads['frame'][GearMesh.RIGID])} / {_e(loads['frame'][GearMesh.COMPLIANT])}"),
+         "compliant meshes", f"{_order(loads['frame'][GearMesh.RIGID])} / {_order(loads['frame'][GearMesh.COMPLIANT])} (round-off)"),
         ("loads: stresses", "Lewis (Shigley Problem 14-4, printed 32.6 MPa) and Hertz (Example 14-3, printed "
          "72 400 psi)", f"{loads['lewis'] / 1e6:.1f} MPa, {_thousands(loads['hertz'][0])} psi"),
     ]
