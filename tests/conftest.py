@@ -13,10 +13,10 @@ import numpy as np
 import pytest
 
 from inerter.constants import G
-from inerter.design import design
-from inerter.geometry import attach_meshes
-from inerter.mjcf import build_spec, choose_settings
-from inerter.motions import AntisymmetricRickerPulse, RickerPulse, SinePulse, load_at2
+from inerter.hardware.design import design
+from inerter.multibody.part_meshes import attach_meshes
+from inerter.multibody.mjcf import build_spec, choose_settings
+from inerter.motions.records import AntisymmetricRickerPulse, RickerPulse, SinePulse, load_at2
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 DATA = ROOT / "tests" / "data"

@@ -12,8 +12,8 @@ import pytest
 import inerter
 
 MODULES = [importlib.import_module(m.name) for m in pkgutil.walk_packages(inerter.__path__, "inerter.")]
-# The command line is a thin layer over the library, not part of its API.
-LIBRARY = [m for m in MODULES if m.__name__ != "inerter.cli"]
+# The command line (inerter.cli) is a thin layer over the library, not part of its API.
+LIBRARY = [m for m in MODULES if not m.__name__.startswith("inerter.cli")]
 
 
 def _public(module):
@@ -72,21 +72,28 @@ def test_importing_the_package_does_not_switch_the_matplotlib_backend():
     import subprocess
     import sys
 
-    code = ("import matplotlib; before = matplotlib.get_backend(); import inerter, inerter.paper.figures, inerter.plots, "
-            "inerter.pulsefit; assert matplotlib.get_backend() == before, (before, matplotlib.get_backend())")
+    code = ("import matplotlib; before = matplotlib.get_backend(); import inerter, inerter.paper.figures, inerter.analysis.plots, "
+            "inerter.analysis.pulsefit; assert matplotlib.get_backend() == before, (before, matplotlib.get_backend())")
     subprocess.run([sys.executable, "-c", code], check=True, env={"MPLBACKEND": "svg", "PATH": ""})
 
 
-# The data flow, one module after another: a description, its engines, the analyses of their
-# results, the paper's experiments, the tools and the command line. Each module imports
-# only modules before it (the package root, which exports from all, comes last).
+# The data flow, one module after another, a subpackage before its modules: a description,
+# its engines, the analyses of their results, the paper's experiments and the command line.
+# Each module imports only modules before it (the package root, which exports from all,
+# comes last); the harness (tools/, outside the package) may import any.
 DATA_FLOW = [
-    "errors", "constants", "hardware", "io", "gearing", "design", "motions", "layout", "timing",  # descriptions
-    "response",  # the one result type
-    "exact", "reduced", "mjcf", "switching", "multibody", "engines", "models",  # engines
-    "crosscheck", "loads", "clutch_trial", "spectra", "plots", "pulsefit", "geometry", "meshing", "recording", "sweep",  # analyses
+    "errors", "constants", "io", "io.tables", "io.toml_files",  # the shared ground: errors, units, files
+    "hardware", "hardware.description", "hardware.files", "hardware.gearing", "hardware.design", "hardware.layout",
+    "motions", "motions.records",  # ground motions
+    "sampling", "response",  # how long and how finely a run is sampled; the one result type
+    "reduced", "reduced.kernels", "reduced.models",  # the reduced engine
+    "multibody", "multibody.mjcf", "multibody.switching", "multibody.engine", "multibody.model_folders",
+    "multibody.part_meshes", "multibody.recording",  # the multibody engine
+    "engines",  # one entry point to both
+    "analysis", "analysis.crosscheck", "analysis.loads", "analysis.spectra", "analysis.plots", "analysis.pulsefit",
+    "analysis.tooth_contact", "analysis.sweep",  # the analyses of their results
     "paper", "paper.figures", "paper.findings", "paper.experiments", "paper.reproduce",  # the paper
-    "bench_tools", "bench", "doctables", "cli",  # tools (doctables times with bench)
+    "cli", "cli.main", "cli.__main__",  # the command line
 ]
 
 

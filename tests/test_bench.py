@@ -1,4 +1,4 @@
-"""Tests of inerter.bench: what each benchmark times is what its label says, and its
+"""Tests of tools.bench: what each benchmark times is what its label says, and its
 alternative kernels compute the engine's numbers, so that a speed ratio compares like with like."""
 
 from __future__ import annotations
@@ -8,13 +8,13 @@ import numpy as np
 import pytest
 from mujoco import rollout
 
-from inerter import bench
+from tools import bench
 from inerter.constants import G
-from inerter.hardware import GeneratorMode
-from inerter.mjcf import Idealisation, choose_settings
-from inerter.motions import Record, RickerPulse
-from inerter.multibody import Multibody
-from inerter.spectra import parse_design, response_spectrum
+from inerter.hardware.description import GeneratorMode
+from inerter.multibody.mjcf import Idealisation, choose_settings
+from inerter.motions.records import Record, RickerPulse
+from inerter.multibody.engine import Multibody
+from inerter.analysis.spectra import parse_design, response_spectrum
 
 
 def test_lfilter_with_the_same_exact_maps_gives_the_engines_bare_spectrum(elcentro):

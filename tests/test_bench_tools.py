@@ -1,4 +1,4 @@
-"""The third-party response-spectrum tools of `inerter.bench_tools` against PEER's spectra.
+"""The third-party response-spectrum tools of `tools.bench_tools` against PEER's spectra.
 
 Reference: PEER NGA-West2 published spectra of RSN8883 (2008 Chino Hills, Anaheim - Lakeview &
 Riverdale; h1 = the 360 file, h2 = the 90 file, 16396 samples at dt = 0.005 s), 5 %-damped
@@ -16,9 +16,9 @@ import numpy as np
 import pytest
 
 from conftest import DATA
-from inerter import bench_tools
+from tools import bench_tools
 from inerter.constants import G
-from inerter.motions import Record, load_at2
+from inerter.motions.records import Record, load_at2
 
 PUBLISHED = DATA / "peer_published_RSN8883.json"  # committed, with its source in tests/data/README.md
 MIN_PERIOD = 0.05

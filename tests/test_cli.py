@@ -1,6 +1,6 @@
 """Tests of the `inerter` command: design, info and simulate, their outputs and their errors.
 
-The command runs in-process through `inerter.cli.main(argv)`, and as a subprocess to prove
+The command runs in-process through `inerter.cli.main.main(argv)`, and as a subprocess to prove
 that `python -m inerter.cli` works. Expected values come from the paper's equations
 (Makris & Kampas 2016) applied to the written CSV columns, not from the code's output.
 """
@@ -22,7 +22,7 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from conftest import DATA
-from inerter.cli import main
+from inerter.cli.main import main
 
 HARDWARE = DATA / "hardware"
 PACOIMA = DATA / "RSN77_SFERN_PUL164-hor1.AT2"
@@ -493,8 +493,8 @@ ELCENTRO = DATA / "RSN6_IMPVALL.I_I-ELC180-hor1.AT2"
 
 
 def test_spectrum_writes_the_tidy_csv_of_the_librarys_spectrum_with_units(tmp_path, capsys):
-    from inerter.motions import load_at2
-    from inerter.spectra import parse_design, response_spectrum
+    from inerter.motions.records import load_at2
+    from inerter.analysis.spectra import parse_design, response_spectrum
 
     out = tmp_path / "spec.csv"
     status, stdout, err = run(capsys, "spectrum", "--motion", ELCENTRO, "--periods", "0.1,0.5,2", "--design", "bare",
@@ -612,12 +612,14 @@ def test_the_parsers_defaults_and_choices_are_the_librarys_constants_and_enums()
     import importlib
     import inspect
 
-    from inerter import bench, constants, spectra
-    from inerter.cli import _parser
-    from inerter.mjcf import ClutchModel
+    from inerter import constants
+    from tools import bench
+    from inerter.analysis import spectra
+    from inerter.cli.main import _parser
+    from inerter.multibody.mjcf import ClutchModel
     from inerter.paper import experiments
     from inerter.paper.reproduce import reproduce
-    from inerter.recording import record
+    from inerter.multibody.recording import record
 
     def default(function, name):
         return inspect.signature(function).parameters[name].default
@@ -626,7 +628,7 @@ def test_the_parsers_defaults_and_choices_are_the_librarys_constants_and_enums()
         sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction)).choices[command]
         return next(a for a in sub._actions if a.dest == dest).choices
 
-    design = importlib.import_module("inerter.design")  # the package's `design` is the function
+    design = importlib.import_module("inerter.hardware.design")  # the package's `design` is the function
     parser = _parser()
     args = parser.parse_args(["design", "--period", "1", "--sigma", "1", "-o", "x.toml"])
     assert (args.mass, args.zeta, args.stages, args.braking_ratio, args.design_acceleration) == (
@@ -645,7 +647,8 @@ def test_the_parsers_defaults_and_choices_are_the_librarys_constants_and_enums()
     assert args.zeta == spectra.DEFAULT_ZETA == default(spectra.parse_design, "zeta")
     assert args.peaks == spectra.Peaks.SAMPLES.value == default(spectra.response_spectrum, "peaks").value
     assert choices("spectrum", "peaks") == [p.value for p in spectra.Peaks]
-    assert parser.parse_args(["bench"]).repeats == bench.DEFAULT_REPEATS == default(bench.run_benchmarks, "repeats")
+    assert parser.parse_args(["bench"]).repeats is None  # the harness's own: it is not in the package
+    assert bench.DEFAULT_REPEATS == default(bench.run_benchmarks, "repeats") == default(bench.engine_overhead, "repeats")
     assert parser.parse_args(["departure"]).ratios == list(experiments.DEPARTURE_RATIOS)
     assert parser.parse_args(["braking"]).ratios == list(experiments.BRAKING_RATIOS)
 
@@ -657,3 +660,13 @@ def test_the_documented_spectrum_example_reads_the_bundled_record_by_name(tmp_pa
     assert status == 0, err
     rows = (tmp_path / "spec.csv").read_text().splitlines()
     assert sum(row.startswith("RSN6_IMPVALL.I_I-ELC180-hor1.AT2,") for row in rows) == 2 * 5
+
+
+def test_the_harness_commands_say_in_one_line_that_they_need_a_checkout(capsys, monkeypatch, tmp_path):
+    import inerter.cli.main as cli
+
+    monkeypatch.setattr(cli, "__file__", str(tmp_path / "site-packages" / "inerter" / "cli" / "main.py"))
+    for argv in (["tables", "--list"], ["bench", "spectra"]):
+        status, out, err = run(capsys, *argv)
+        assert status == 2 and out == "", argv
+        assert err.count("\n") == 1 and f"inerter {argv[0]}: needs a checkout of the repository" in err, err

@@ -5,11 +5,11 @@ from __future__ import annotations
 
 import pytest
 
-from inerter.clutch_trial import QUIET, clutch_trial, simulate_clutch
+from tools.clutch_trial import QUIET, clutch_trial, simulate_clutch
 from inerter.constants import G
-from inerter.design import design
-from inerter.mjcf import ClutchModel
-from inerter.motions import SinePulse
+from inerter.hardware.design import design
+from inerter.multibody.mjcf import ClutchModel
+from inerter.motions.records import SinePulse
 
 FIG4 = SinePulse(0.5 * G, 0.5)
 

@@ -1,4 +1,4 @@
-"""Tests of inerter.crosscheck: the multibody model against the paper's equations, where
+"""Tests of inerter.analysis.crosscheck: the multibody model against the paper's equations, where
 both describe the same physics (the paper's masses), and its convergence in the step."""
 
 from __future__ import annotations
@@ -8,8 +8,8 @@ import dataclasses
 import pytest
 
 from conftest import CASES
-from inerter.crosscheck import compare, convergence
-from inerter.mjcf import Idealisation, Integrator, choose_settings
+from inerter.analysis.crosscheck import compare, convergence
+from inerter.multibody.mjcf import Idealisation, Integrator, choose_settings
 
 
 @pytest.mark.parametrize("name", CASES)

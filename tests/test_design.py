@@ -1,4 +1,4 @@
-"""Tests of inerter.design: from (T0, sigma, lambda/T0, tau_f/T0) to plausible hardware.
+"""Tests of inerter.hardware.design: from (T0, sigma, lambda/T0, tau_f/T0) to plausible hardware.
 
 sigma is recomputed here from the stages' geometry (eq 20 with pinions: M_R = sum_j I_j
 (theta_j'/u')^2, uniform disks I = m r^2 / 2, steel 7850 kg/m^3), and the sizing rules of
@@ -13,11 +13,11 @@ import math
 
 import pytest
 
-from inerter.cli import main
-from inerter.design import ISO_MODULES, design
+from inerter.cli.main import main
+from inerter.hardware.design import ISO_MODULES, design
 from inerter.errors import InputError
-from inerter.hardware import ClutchKind, Configuration, FrameKind, Sense
-from inerter.io import load_hardware, parse_hardware, to_toml
+from inerter.hardware.description import ClutchKind, Configuration, FrameKind, Sense
+from inerter.hardware.files import load_hardware, parse_hardware, to_toml
 
 REL = 1e-9
 STEEL = 7850.0  # kg/m^3

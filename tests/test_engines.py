@@ -5,13 +5,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from inerter.design import design
+from inerter.hardware.design import design
 from inerter.engines import ENGINE_OPTIONS, simulate
 from inerter.errors import InputError
-from inerter.io import to_toml
-from inerter.motions import parse_motion
-from inerter.multibody import simulate_mujoco
-from inerter.reduced import Method, ReducedModel, simulate_frequency_domain, simulate_reduced
+from inerter.hardware.files import to_toml
+from inerter.motions.records import parse_motion
+from inerter.multibody.engine import simulate_mujoco
+from inerter.reduced.models import Method, ReducedModel, simulate_frequency_domain, simulate_reduced
 from inerter.response import Engine
 
 RICKER = "ricker:ap=0.5g,Tp=0.5,t0=1.5"

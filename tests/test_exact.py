@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from inerter.exact import (StateSpace, _state_at, first_order_hold, first_order_hold_many, modal, propagate_linear)
+from inerter.reduced.kernels import (StateSpace, _state_at, first_order_hold, first_order_hold_many, modal, propagate_linear)
 
 
 def _oscillator(w0: float, zeta: float) -> StateSpace:
@@ -70,9 +70,9 @@ def test_an_overdamped_stiff_frame_does_not_set_the_substeps_of_a_switched_run()
     # At lambda/T0 = 1e-5 the engaged flexible pair has a real mode at -2e8 1/s (the frame's
     # decay). Real modes cannot hide a double zero crossing nor a crest between samples, so
     # the substeps follow the oscillations, as for the rigid pair (5775 a sample before).
-    from inerter.design import design
-    from inerter.exact import substeps
-    from inerter.reduced import ReducedModel, switched_system
+    from inerter.hardware.design import design
+    from inerter.reduced.kernels import substeps
+    from inerter.reduced.models import ReducedModel, switched_system
 
     stiff = switched_system(design(1.0, 1.0, lambda_ratio=1e-5, tau_ratio=0.01, pair=True), ReducedModel.FLEXIBLE_PAIR)
     rigid = switched_system(design(1.0, 1.0, pair=True), ReducedModel.PAIR)
@@ -84,9 +84,9 @@ def test_an_overdamped_stiff_frame_does_not_set_the_substeps_of_a_switched_run()
 def test_the_flexible_pair_approaches_the_rigid_pair_as_its_frame_stiffens():
     # kf = M_R / lambda^2 -> infinity (lambda -> 0 at a fixed tau_f/T0): eqs 52-53 go over
     # to eqs 26-27. The exact engine runs lambda/T0 = 1e-5 in about a second.
-    from inerter.design import design
+    from inerter.hardware.design import design
     from inerter.engines import simulate
-    from inerter.motions import RickerPulse
+    from inerter.motions.records import RickerPulse
 
     motion = RickerPulse(0.5 * 9.80665, 1.0, 1.5)
     rigid = simulate(design(1.0, 1.0, pair=True), motion, duration=3.0)

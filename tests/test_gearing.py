@@ -5,7 +5,7 @@ import math
 import pytest
 
 from inerter.errors import InputError
-from inerter.gearing import RACK, bending_stress, contact_stress, elastic_coefficient, lewis_form_factor
+from inerter.hardware.gearing import RACK, bending_stress, contact_stress, elastic_coefficient, lewis_form_factor
 
 PSI = 6894.757293168  # Pa
 INCH = 0.0254  # m

@@ -11,9 +11,9 @@ import pytest
 import scipy.linalg
 
 from conftest import FLOAT32_M, MESHED_MODELS, MODELS, meshed_models, rest, world_vertices
-from inerter.design import design
+from inerter.hardware.design import design
 from inerter.errors import InputError
-from inerter.geometry import (
+from inerter.multibody.part_meshes import (
     FLYWHEEL_SECTIONS,
     attach_meshes,
     flank_chord_error,
@@ -23,8 +23,8 @@ from inerter.geometry import (
     rack_mesh,
     rack_outline,
 )
-from inerter.io import load_hardware
-from inerter.mjcf import build_spec, choose_settings
+from inerter.hardware.files import load_hardware
+from inerter.multibody.mjcf import build_spec, choose_settings
 
 NAMES = MESHED_MODELS
 

@@ -1,4 +1,4 @@
-"""Tests of inerter.hardware: the TOML hardware file, its validation and derived quantities.
+"""Tests of inerter.hardware.description: the TOML hardware file, its validation and derived quantities.
 
 Expected values are computed here by hand from the paper's definitions (Makris & Kampas
 2016): M_R = sum_j I_j (theta_j' / u')^2 with theta_1' = u' / rho_1 and
@@ -17,8 +17,8 @@ import re
 import pytest
 
 from inerter.errors import InputError
-from inerter.hardware import ClutchKind, Configuration, FrameKind, Sense
-from inerter.io import load_hardware, parse_hardware, to_toml
+from inerter.hardware.description import ClutchKind, Configuration, FrameKind, Sense
+from inerter.hardware.files import load_hardware, parse_hardware, to_toml
 
 REL = 1e-12
 
@@ -488,7 +488,7 @@ def test_missing_hardware_file_raises_one_line_input_error_naming_it(tmp_path):
 
 
 def test_directly_built_rigid_frame_with_stiffness_is_refused():
-    from inerter.hardware import Frame
+    from inerter.hardware.description import Frame
 
     with pytest.raises(InputError, match="rigid") as error:
         Frame(FrameKind.RIGID, stiffness=1.0e9)
@@ -510,15 +510,15 @@ def test_integer_too_large_for_a_float_raises_input_error():
 # ----------------------------------------------------------------------- ratchets
 
 def _pair_text(extra: str) -> str:
-    from inerter.design import design
-    from inerter.io import to_toml
+    from inerter.hardware.design import design
+    from inerter.hardware.files import to_toml
 
     text = to_toml(design(1.0, 1.0, pair=True))
     return text.replace('sense = "positive"\n', 'sense = "positive"\n' + extra, 1)
 
 
 def test_ratchet_teeth_round_trip_through_toml():
-    from inerter.io import parse_hardware, to_toml
+    from inerter.hardware.files import parse_hardware, to_toml
 
     hardware = parse_hardware(_pair_text("ratchet_teeth = 36\n"))
     assert hardware.chains[0].ratchet_teeth == 36 and hardware.chains[1].ratchet_teeth is None
@@ -527,15 +527,15 @@ def test_ratchet_teeth_round_trip_through_toml():
 
 @pytest.mark.parametrize("value", ["1", "0", "2.5", "true", '"many"'])
 def test_ratchet_teeth_must_be_a_whole_number_of_at_least_two(value):
-    from inerter.io import parse_hardware
+    from inerter.hardware.files import parse_hardware
 
     with pytest.raises(InputError, match=r"chain\[0\]\.ratchet_teeth = .*allowed a whole number >= 2"):
         parse_hardware(_pair_text(f"ratchet_teeth = {value}\n"))
 
 
 def test_ratchet_teeth_need_a_one_way_clutch():
-    from inerter.design import design
-    from inerter.io import parse_hardware, to_toml
+    from inerter.hardware.design import design
+    from inerter.hardware.files import parse_hardware, to_toml
 
     text = to_toml(design(1.0, 1.0)).replace('clutch = "none"\n', 'clutch = "none"\nratchet_teeth = 24\n')
     with pytest.raises(InputError, match="only a one-way clutch has teeth"):

@@ -1,4 +1,4 @@
-"""Tests of inerter.io: the project's one CSV convention and atomic writes."""
+"""Tests of inerter.io.tables: the project's one CSV convention and atomic writes."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from inerter.errors import InputError
-from inerter.io import read_table, write_atomically, write_table
+from inerter.io.tables import read_table, write_atomically, write_table
 
 
 def test_table_round_trips_doubles_to_the_bit_and_text_as_text(tmp_path):

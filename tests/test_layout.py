@@ -1,4 +1,4 @@
-"""Tests of inerter.layout: the rest poses that the MJCF and the Rerun recording share."""
+"""Tests of inerter.hardware.layout: the rest poses that the MJCF and the Rerun recording share."""
 
 from __future__ import annotations
 
@@ -6,9 +6,9 @@ import mujoco
 import numpy as np
 import pytest
 
-from inerter.design import design
-from inerter.layout import layout
-from inerter.mjcf import GearMesh, build_spec, choose_settings
+from inerter.hardware.design import design
+from inerter.hardware.layout import layout
+from inerter.multibody.mjcf import GearMesh, build_spec, choose_settings
 
 HARDWARE = {
     "single": design(1.0, 1.0, stages=3),

@@ -10,17 +10,17 @@ import numpy as np
 import pytest
 
 from conftest import MODELS
-from inerter.cli import main
-from inerter.design import design
+from inerter.cli.main import main
+from inerter.hardware.design import design
 from inerter.errors import InputError, NumericalError
-from inerter.io import read_table
-from inerter.hardware import ClutchKind, GearMaterial, Hardware
-from inerter.io import load_hardware
-from inerter.loads import compute_loads, simulate_loads
-from inerter.mjcf import ClutchModel, GearMesh, Idealisation, choose_settings, mesh_modes
-from inerter.motions import RickerPulse, SinePulse
-from inerter.multibody import Multibody
-from inerter.reduced import simulate_reduced
+from inerter.io.tables import read_table
+from inerter.hardware.description import ClutchKind, GearMaterial, Hardware
+from inerter.hardware.files import load_hardware
+from inerter.analysis.loads import compute_loads, simulate_loads
+from inerter.multibody.mjcf import ClutchModel, GearMesh, Idealisation, choose_settings, mesh_modes
+from inerter.motions.records import RickerPulse, SinePulse
+from inerter.multibody.engine import Multibody
+from inerter.reduced.models import simulate_reduced
 
 G = 9.80665
 RICKER = RickerPulse(3.0, 0.5, 0.8)
@@ -387,7 +387,7 @@ def test_loads_command_reports_the_discretisation_error_of_every_peak(tmp_path, 
 
 
 def test_load_histories_read_back_to_the_bit_with_units_and_descriptions(tmp_path):
-    from inerter.loads import read_load_channels
+    from inerter.analysis.loads import read_load_channels
 
     _, loads = _run(load_hardware(MODELS / "fig4-single" / "fig4-single.toml"), duration=1.0)
     loads.to_csv(tmp_path / "loads.csv")

@@ -1,4 +1,4 @@
-"""Tests of inerter.meshing: the tooth outlines of every mesh in contact, never overlapping."""
+"""Tests of inerter.analysis.tooth_contact: the tooth outlines of every mesh in contact, never overlapping."""
 
 from __future__ import annotations
 
@@ -12,12 +12,12 @@ import pytest
 from conftest import FLOAT32_M, MESHED_MODELS, MODELS, meshed_models, world_vertices
 from inerter.constants import G
 from inerter.errors import InputError
-from inerter.hardware import ClutchKind
-from inerter.io import load_hardware
-from inerter.geometry import flank_chord_error
-from inerter.meshing import CHECK_POINTS_PER_FLANK, mesh_penetration, outline_overlap
-from inerter.motions import RickerPulse
-from inerter.multibody import simulate_mujoco
+from inerter.hardware.description import ClutchKind
+from inerter.hardware.files import load_hardware
+from inerter.multibody.part_meshes import flank_chord_error
+from inerter.analysis.tooth_contact import CHECK_POINTS_PER_FLANK, mesh_penetration, outline_overlap
+from inerter.motions.records import RickerPulse
+from inerter.multibody.engine import simulate_mujoco
 from inerter.response import Channel, Engine, Response
 
 NAMES = MESHED_MODELS
@@ -72,7 +72,7 @@ def _modules(hardware):
 
 
 def test_the_checks_flanks_lie_within_1_7e_5_modules_of_the_involute():
-    # inerter.meshing's premise: chords within 1.7e-5 modules (20 teeth, 20 deg), so an
+    # inerter.analysis.tooth_contact's premise: chords within 1.7e-5 modules (20 teeth, 20 deg), so an
     # overlap deeper than twice that cannot hide between them
     assert flank_chord_error(20, 1.0, 20.0, points_per_flank=CHECK_POINTS_PER_FLANK) < 1.7e-5
 

@@ -1,4 +1,4 @@
-"""Tests of inerter.mjcf: the MjSpec built from the hardware, every element traced to its
+"""Tests of inerter.multibody.mjcf: the MjSpec built from the hardware, every element traced to its
 field, and the solver settings chosen from the hardware's fastest dynamics."""
 
 from __future__ import annotations
@@ -9,10 +9,10 @@ import mujoco
 import numpy as np
 import pytest
 
-from inerter.design import design
+from inerter.hardware.design import design
 from inerter.errors import InputError
-from inerter.hardware import FrameKind
-from inerter.mjcf import ClutchModel, GearMesh, Idealisation, Integrator, SolverSettings, build_spec, choose_settings, timestep_rules, to_xml
+from inerter.hardware.description import FrameKind
+from inerter.multibody.mjcf import ClutchModel, GearMesh, Idealisation, Integrator, SolverSettings, build_spec, choose_settings, timestep_rules, to_xml
 
 HARDWARE = {
     "single": design(1.0, 1.0, stages=3),
@@ -107,9 +107,9 @@ def test_one_way_clutches_on_a_flexible_frame_need_lambda_over_80_only_when_visc
     # against 8.9e-2). The locks slip only by their softness (3e-5 at lambda / 20): 8.1e-3
     # off at both steps, the real masses' departure.
     from inerter.constants import G
-    from inerter.motions import RickerPulse
-    from inerter.multibody import simulate_mujoco
-    from inerter.reduced import simulate_reduced
+    from inerter.motions.records import RickerPulse
+    from inerter.multibody.engine import simulate_mujoco
+    from inerter.reduced.models import simulate_reduced
 
     motion = RickerPulse(0.5 * G, 0.5, 1.0)
     hardware = design(1.0, 1.0, zeta=0.02, pair=True, generator="idle", lambda_ratio=0.02, tau_ratio=0.01)

@@ -1,4 +1,4 @@
-"""The model folders under models/ and `inerter.models`: every committed file is what its
+"""The model folders under models/ and `inerter.multibody.model_folders`: every committed file is what its
 recorded command generates, every XML (models and scenes) compiles and steps cleanly, each
 scene's keyframe is a pose of its model, and `load_model` gives the engine with the
 switching the XML leaves out."""
@@ -13,15 +13,15 @@ import numpy as np
 import pytest
 from mujoco import rollout
 
-from inerter.cli import main
+from inerter.cli.main import main
 from inerter.constants import G
 from inerter.errors import InputError
-from inerter.hardware import GeneratorMode
-from inerter.io import load_hardware
-from inerter.mjcf import choose_settings
-from inerter.models import load_model, model_folders
-from inerter.motions import RickerPulse
-from inerter.multibody import Multibody, simulate_mujoco
+from inerter.hardware.description import GeneratorMode
+from inerter.hardware.files import load_hardware
+from inerter.multibody.mjcf import choose_settings
+from inerter.multibody.model_folders import load_model, model_folders
+from inerter.motions.records import RickerPulse
+from inerter.multibody.engine import Multibody, simulate_mujoco
 
 REPO = pathlib.Path(__file__).parent.parent
 MODELS = REPO / "models"

@@ -1,4 +1,4 @@
-"""Tests of inerter.motions: pulses, records, readers and the command-line motion spec."""
+"""Tests of inerter.motions.records: pulses, records, readers and the command-line motion spec."""
 
 from __future__ import annotations
 
@@ -15,7 +15,7 @@ from scipy.optimize import brentq
 from conftest import DATA
 from inerter.constants import G
 from inerter.errors import InputError
-from inerter.motions import (
+from inerter.motions.records import (
     bundled_record,
     ANTISYMMETRIC_RICKER_BETA,
     AntisymmetricRickerPulse,

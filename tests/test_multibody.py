@@ -12,12 +12,12 @@ import pytest
 
 from conftest import CASES, MODELS
 from inerter.constants import G
-from inerter.design import design
+from inerter.hardware.design import design
 from inerter.errors import InputError, NumericalError
-from inerter.io import load_hardware
-from inerter.mjcf import ClutchModel, GearMesh, Idealisation, Integrator, SolverSettings, build_spec, choose_settings
-from inerter.motions import RickerPulse, SinePulse
-from inerter.multibody import Multibody, measured_sigma, simulate_mujoco
+from inerter.hardware.files import load_hardware
+from inerter.multibody.mjcf import ClutchModel, GearMesh, Idealisation, Integrator, SolverSettings, build_spec, choose_settings
+from inerter.motions.records import RickerPulse, SinePulse
+from inerter.multibody.engine import Multibody, measured_sigma, simulate_mujoco
 
 
 @pytest.mark.parametrize("kwargs", [dict(), dict(stages=3), dict(lambda_ratio=0.02, tau_ratio=0.01), dict(sigma=0.3, stages=1)])
@@ -105,9 +105,9 @@ def test_mujoco_warning_during_a_run_is_an_error_with_advice(tmp_path, monkeypat
 
 # ----------------------------------------------------------- the ratcheted pair (clutches)
 
-from inerter.hardware import Sense  # noqa: E402
-from inerter.multibody import IdleRule  # noqa: E402
-from inerter.reduced import simulate_reduced  # noqa: E402
+from inerter.hardware.description import Sense  # noqa: E402
+from inerter.multibody.engine import IdleRule  # noqa: E402
+from inerter.reduced.models import simulate_reduced  # noqa: E402
 
 FIG4 = SinePulse(0.5 * G, 0.5)
 
@@ -527,12 +527,12 @@ def test_two_runs_in_processes_give_the_bytes_of_the_runs_one_after_the_other():
 def test_chunked_stepping_gives_the_bytes_of_one_rollout_call():
     from mujoco import rollout
 
-    import inerter.switching
+    import inerter.multibody.switching
 
     hardware = design(1.0, 1.0, lambda_ratio=0.02, tau_ratio=0.01)
     body = Multibody.build(hardware, choose_settings(hardware), Idealisation.HARDWARE)
     motion = RickerPulse(0.5 * G, 0.5, 1.0)
-    n = 3 * inerter.switching.CHUNK_STEPS + 123
+    n = 3 * inerter.multibody.switching.CHUNK_STEPS + 123
     chunked = body.step(motion, n)
     data = mujoco.MjData(body.model)
     whole, _ = rollout.rollout(body.model, data, body.initial_state(), body.controls(motion, n)[None])
@@ -548,8 +548,8 @@ def test_ctrl_c_stops_a_long_multibody_run_within_a_second():
     # Python's Ctrl-C handler, as a terminal gives it (a background job, such as CI's, starts
     # with SIGINT ignored, and the child would inherit that)
     code = ("import signal; signal.signal(signal.SIGINT, signal.default_int_handler); "
-            "from inerter.design import design; from inerter.mjcf import Idealisation, choose_settings; "
-            "from inerter.motions import SinePulse; from inerter.multibody import Multibody; "
+            "from inerter.hardware.design import design; from inerter.multibody.mjcf import Idealisation, choose_settings; "
+            "from inerter.motions.records import SinePulse; from inerter.multibody.engine import Multibody; "
             "hw = design(1.0, 1.0); body = Multibody.build(hw, choose_settings(hw), Idealisation.HARDWARE); "
             "print('stepping', flush=True); body.simulate(SinePulse(3.0, 0.5), duration=3000.0, dt=0.1)")
     process = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, stderr=subprocess.PIPE)

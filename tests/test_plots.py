@@ -1,14 +1,14 @@
-"""Tests of inerter.plots: the spectra and tooth-force figures a user asks for."""
+"""Tests of inerter.analysis.plots: the spectra and tooth-force figures a user asks for."""
 
 from __future__ import annotations
 
 import numpy as np
 
-from inerter.design import design
-from inerter.loads import simulate_loads
-from inerter.motions import RickerPulse
-from inerter.plots import record_spectrum, tooth_forces
-from inerter.spectra import parse_design, response_spectrum
+from inerter.hardware.design import design
+from inerter.analysis.loads import simulate_loads
+from inerter.motions.records import RickerPulse
+from inerter.analysis.plots import record_spectrum, tooth_forces
+from inerter.analysis.spectra import parse_design, response_spectrum
 
 PNG = b"\x89PNG\r\n\x1a\n"
 

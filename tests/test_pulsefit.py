@@ -1,4 +1,4 @@
-"""Tests of inerter.pulsefit: Ricker wavelet fits (the paper's Fig. 5) and component rotation.
+"""Tests of inerter.analysis.pulsefit: Ricker wavelet fits (the paper's Fig. 5) and component rotation.
 
 About the noise tests. With white noise of standard deviation sigma = 0.2 ap at dt = 0.01 s,
 no estimator can recover ap and Tp to 1 %: the Cramer-Rao bound (computed below from the
@@ -21,8 +21,8 @@ import pytest
 from conftest import DATA
 from inerter.errors import InputError
 from inerter.constants import G
-from inerter.motions import AntisymmetricRickerPulse, Record, RickerPulse, load_at2
-from inerter.pulsefit import (
+from inerter.motions.records import AntisymmetricRickerPulse, Record, RickerPulse, load_at2
+from inerter.analysis.pulsefit import (
     SAN_FERNANDO_1971_FAULT_NORMAL_DEG,
     PulseFit,
     PulseKind,
@@ -293,7 +293,7 @@ def test_plot_fit_writes_a_png(tmp_path):
 
 def test_importing_pulsefit_leaves_the_matplotlib_backend_alone():
     code = (
-        "import matplotlib; matplotlib.use('svg'); import inerter.pulsefit; "
+        "import matplotlib; matplotlib.use('svg'); import inerter.analysis.pulsefit; "
         "assert matplotlib.get_backend() == 'svg', matplotlib.get_backend()"
     )
     subprocess.run([sys.executable, "-c", code], check=True)

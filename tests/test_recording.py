@@ -10,11 +10,11 @@ import pytest
 from rerun.chunk import RrdReader
 
 from inerter.constants import G
-from inerter.design import design
-from inerter.mjcf import Idealisation
-from inerter.motions import SinePulse
-from inerter.multibody import simulate_mujoco
-from inerter.recording import record
+from inerter.hardware.design import design
+from inerter.multibody.mjcf import Idealisation
+from inerter.motions.records import SinePulse
+from inerter.multibody.engine import simulate_mujoco
+from inerter.multibody.recording import record
 
 
 def _read(path) -> dict[str, dict[str, list]]:
@@ -85,7 +85,7 @@ def test_recording_samples_about_the_requested_frame_rate(recorded):
 
 @pytest.mark.parametrize("fps, frames", [(1e-300, 1), (1e300, None)])
 def test_a_frame_rate_beyond_the_samples_gives_one_frame_or_every_sample(recorded, fps, frames):
-    from inerter.recording import _frames
+    from inerter.multibody.recording import _frames
 
     response = recorded[1]
     shown = _frames(response, fps)
@@ -94,10 +94,10 @@ def test_a_frame_rate_beyond_the_samples_gives_one_frame_or_every_sample(recorde
 
 def test_the_recordings_rest_poses_are_mujocos_kinematics(recorded):
     """Every logged body and its pinion and wheel, at t = 0 (at rest), where MuJoCo puts
-    them (to Rerun's float32): the scene and the simulation share `inerter.layout`."""
+    them (to Rerun's float32): the scene and the simulation share `inerter.hardware.layout`."""
     import mujoco
 
-    from inerter.mjcf import build_spec, choose_settings
+    from inerter.multibody.mjcf import build_spec, choose_settings
 
     hardware, _, _, data = recorded
     model = build_spec(hardware, choose_settings(hardware), idealisation=Idealisation.PAPER).compile()

@@ -11,11 +11,11 @@ from scipy.integrate import cumulative_simpson, solve_ivp
 
 from conftest import DATA
 from inerter.constants import G
-from inerter.design import design
+from inerter.hardware.design import design
 from inerter.errors import InputError
-from inerter.hardware import Hardware
-from inerter.motions import AntisymmetricRickerPulse, RickerPulse, SinePulse, load_at2
-from inerter.reduced import (
+from inerter.hardware.description import Hardware
+from inerter.motions.records import AntisymmetricRickerPulse, RickerPulse, SinePulse, load_at2
+from inerter.reduced.models import (
     ReducedModel,
     frame_transfer,
     maxwell_time_constant,
@@ -354,13 +354,13 @@ def test_ratcheted_pair_obeys_eq27_at_every_sample():
 def test_ratcheted_pair_switching_converges_without_chattering(monkeypatch):
     # Located events: the switch count does not grow as the integrator's tolerance tightens,
     # and the exact engine (switches located to 1e-15 of a step) finds the same ones.
-    import inerter.reduced
+    import inerter.reduced.models
 
     hw = design(1.0, 1.0, pair=True)
     motion = SinePulse(0.5 * G, 0.5)
     runs = []
     for rtol in (1e-7, 1e-12):
-        monkeypatch.setattr(inerter.reduced, "RTOL", rtol)
+        monkeypatch.setattr(inerter.reduced.models, "RTOL", rtol)
         runs.append(simulate_reduced(hw, motion, duration=4.0, dt=1e-3, method=Method.DOP853))
     exact = simulate_reduced(hw, motion, duration=4.0, dt=1e-3)
     assert runs[0].switches == runs[1].switches == exact.switches
@@ -413,8 +413,8 @@ def test_pair_has_no_frequency_response():
 
 # --------------------------------------------- the exact engine against DOP853
 
-from inerter.motions import Record  # noqa: E402
-from inerter.reduced import Method, _integrate, _simulate_exact, _System, _time_grid, _first_motion_time  # noqa: E402
+from inerter.motions.records import Record  # noqa: E402
+from inerter.reduced.models import Method, _integrate, _simulate_exact, _System, _time_grid, _first_motion_time  # noqa: E402
 
 ELCENTRO = load_at2(DATA / "RSN6_IMPVALL.I_I-ELC180-hor1.AT2")
 # its first 8 s: the strong part, starting and ending away from zero (0.001 g, -0.036 g)

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from inerter.constants import G
-from inerter.design import design
+from inerter.hardware.design import design
 from inerter.engines import simulate
 from inerter.errors import InputError
 from inerter.response import Channel, Response, read_response

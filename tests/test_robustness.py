@@ -3,7 +3,7 @@
 Issue 12, point 2: bad input (status 2), numerical trouble (1), Ctrl-C (130) and bugs
 (1, "internal error") each print one line naming the thing to change, with no traceback
 unless `--debug` is given; nothing is left behind: no output file, no temporary file, no
-MUJOCO_LOG.TXT in the working folder. The commands run in-process (`inerter.cli.main`)
+MUJOCO_LOG.TXT in the working folder. The commands run in-process (`inerter.cli.main.main`)
 in a fresh working folder (`tmp_path`).
 """
 
@@ -74,10 +74,10 @@ import mujoco
 import numpy as np
 import pytest
 
-from inerter import cli
-from inerter.cli import main
-from inerter.hardware import MAX_DAMPING_RATIO, MAX_LENGTH, MAX_PERIOD, MIN_LENGTH, MIN_PERIOD
-from inerter.io import load_hardware, parse_hardware
+from inerter.cli import main as cli  # the module
+from inerter.cli.main import main
+from inerter.hardware.description import MAX_DAMPING_RATIO, MAX_LENGTH, MAX_PERIOD, MIN_LENGTH, MIN_PERIOD
+from inerter.hardware.files import load_hardware, parse_hardware
 from inerter.errors import InputError
 
 SINE = "sine:ap=0.5g,Tp=0.5"
@@ -167,12 +167,12 @@ def test_unusable_output_paths_are_refused_in_one_line(folder, capsys, monkeypat
 
 
 def test_an_os_error_while_writing_is_one_line_naming_the_path(folder, capsys, monkeypatch):
-    import inerter.io
+    import inerter.io.tables
 
     def refuse(self):
         raise PermissionError(13, "Permission denied", str(self.path))
 
-    monkeypatch.setattr(inerter.io.write_atomically, "__enter__", refuse)
+    monkeypatch.setattr(inerter.io.tables.write_atomically, "__enter__", refuse)
     status, _, err = run(capsys, "design", "--period", "1", "--sigma", "0.5", "-o", "new.toml")
     assert status == 2
     assert_one_line(err, r"^inerter: error: new\.toml: Permission denied")
@@ -432,10 +432,10 @@ def test_a_mujoco_warning_is_in_the_one_line_and_not_in_a_log(folder, capsys, mo
 
 
 def test_a_diverging_mujoco_run_leaves_no_log(folder, capsys, monkeypatch):
-    import inerter.motions
+    import inerter.motions.records
 
     # a ground acceleration of 1e11 g, beyond what a motion spec may give (100 g), diverges
-    monkeypatch.setattr(inerter.motions, "parse_motion", lambda spec: inerter.motions.SinePulse(1e12, 0.5))
+    monkeypatch.setattr(inerter.motions.records, "parse_motion", lambda spec: inerter.motions.records.SinePulse(1e12, 0.5))
     status, out, err = run(capsys, "simulate", "sys.toml", "--motion", "sine:ap=1e12,Tp=0.5", "--engine", "mujoco",
                            "--duration", "0.01")
     assert status == 1
@@ -469,14 +469,14 @@ def test_a_log_that_was_there_before_is_left_alone(folder, capsys):
 def test_the_integrator_failing_before_its_first_output_gives_its_message(folder, capsys, monkeypatch):
     """reduced.py read sol.t[-1] of an empty array when DOP853 failed before its first
     output time, so the intended message never printed."""
-    import inerter.reduced
+    import inerter.reduced.models
     from scipy.integrate._ivp.ivp import OdeResult
 
     def failing(fun, span, y0, **options):
         return OdeResult(t=np.empty(0), y=np.empty((len(y0), 0)), status=-1, t_events=None, y_events=None,
                          message="Required step size is less than spacing between numbers.")
 
-    monkeypatch.setattr(inerter.reduced, "solve_ivp", failing)
+    monkeypatch.setattr(inerter.reduced.models, "solve_ivp", failing)
     status, out, err = run(capsys, "simulate", "sys.toml", "--motion", SINE, "--method", "dop853")
     assert status == 1
     assert_one_line(err, r"^inerter: numerical trouble: .*the integrator failed after t = 0 s \(Required step size")
@@ -676,10 +676,10 @@ class _Bar:
 def test_a_long_mujoco_run_shows_a_progress_bar_with_its_step_count(folder, capsys, monkeypatch):
     """--duration 1e4 s ran for minutes with nothing on the screen: 2e7 steps, within the
     bounds, so it runs, with a bar (on a terminal) that knows the step count."""
-    import inerter.multibody
+    import inerter.multibody.engine
 
     _Bar.made = []
-    monkeypatch.setattr(inerter.multibody, "tqdm", _Bar)
+    monkeypatch.setattr(inerter.multibody.engine, "tqdm", _Bar)
     status, out, err = run(capsys, "simulate", "sys.toml", "--motion", SINE, "--engine", "mujoco", "--duration", "1e4")
     assert status == 130 and err == "inerter: interrupted\n"
     (bar,) = _Bar.made
@@ -691,10 +691,10 @@ def test_a_long_mujoco_run_shows_a_progress_bar_with_its_step_count(folder, caps
 def test_a_long_dop853_run_shows_a_progress_bar_of_the_simulated_time(folder, capsys, monkeypatch):
     """--method dop853 --duration 1e4 ran for a minute with nothing on the screen; its bar
     (on a terminal) counts simulated seconds, each integrator call at most 100 T0 long."""
-    import inerter.reduced
+    import inerter.reduced.models
 
     _Bar.made = []
-    monkeypatch.setattr(inerter.reduced, "tqdm", _Bar)
+    monkeypatch.setattr(inerter.reduced.models, "tqdm", _Bar)
     status, out, err = run(capsys, "simulate", "sys.toml", "--motion", SINE, "--method", "dop853", "--duration", "1e4")
     assert status == 130 and err == "inerter: interrupted\n"
     (bar,) = _Bar.made
@@ -711,10 +711,10 @@ def test_a_long_table_is_written_with_a_progress_bar_and_the_bytes_of_the_csv_mo
 
     import tqdm
 
-    import inerter.io
+    import inerter.io.tables
 
     rng = np.random.default_rng(7)
-    n = 2 * inerter.io._CHUNK_ROWS + 17
+    n = 2 * inerter.io.tables._CHUNK_ROWS + 17
     columns = {"t": np.arange(n) * 0.01, "big": rng.standard_normal(n) * 10.0 ** rng.integers(-300, 300, n),
                "whole": np.arange(n), "flag": np.arange(n) % 3 == 0}
     columns["big"][:5] = [np.nan, np.inf, -np.inf, 0.0, -0.0]
@@ -726,36 +726,36 @@ def test_a_long_table_is_written_with_a_progress_bar_and_the_bytes_of_the_csv_mo
         return real(*args, **{**options, "disable": True})
 
     monkeypatch.setattr(tqdm, "tqdm", recorded)
-    inerter.io.write_table(tmp_path / "t.csv", columns, {k: "-" for k in columns}, comments=["a, \"quoted\" line"])
+    inerter.io.tables.write_table(tmp_path / "t.csv", columns, {k: "-" for k in columns}, comments=["a, \"quoted\" line"])
     expected = text_io.StringIO()
     writer = csv.writer(expected, lineterminator="\n")
     for row in zip(*columns.values()):
-        writer.writerow([inerter.io._cell(v) for v in row])
+        writer.writerow([inerter.io.tables._cell(v) for v in row])
     text = (tmp_path / "t.csv").read_text()
     assert text.split("\n", 3)[3] == expected.getvalue()
     assert made and made[0]["total"] == n and made[0]["disable"] is None
-    back = inerter.io.read_table(tmp_path / "t.csv")
+    back = inerter.io.tables.read_table(tmp_path / "t.csv")
     assert back.columns["big"].tobytes() == columns["big"].tobytes()
     # a text column still goes through the csv module, quoted where it must be
-    inerter.io.write_table(tmp_path / "s.csv", {"name": ["a,b", 'c"d'], "x": np.array([1.0, 2.0])},
+    inerter.io.tables.write_table(tmp_path / "s.csv", {"name": ["a,b", 'c"d'], "x": np.array([1.0, 2.0])},
                            {"name": "-", "x": "m"})
-    assert inerter.io.read_table(tmp_path / "s.csv").columns["name"] == ["a,b", 'c"d']
+    assert inerter.io.tables.read_table(tmp_path / "s.csv").columns["name"] == ["a,b", 'c"d']
 
 
 def test_a_pulse_fit_on_a_long_record_shows_a_progress_bar(monkeypatch):
     """fit-pulse took a minute on a million-sample record with nothing on the screen."""
-    import inerter.pulsefit
-    from inerter.motions import Record
+    import inerter.analysis.pulsefit
+    from inerter.motions.records import Record
 
     _Bar.made = []
-    monkeypatch.setattr(inerter.pulsefit, "tqdm", _Bar)
+    monkeypatch.setattr(inerter.analysis.pulsefit, "tqdm", _Bar)
     t = np.arange(2000) * 0.01
     record = Record("r", 0.01, np.exp(-((t - 8.0) / 1.0) ** 2) * np.cos(3.0 * (t - 8.0)))
     with pytest.raises(KeyboardInterrupt):
-        inerter.pulsefit.fit_pulse(record, "ricker", progress=True)
+        inerter.analysis.pulsefit.fit_pulse(record, "ricker", progress=True)
     (bar,) = _Bar.made
     assert bar["disable"] is None and bar["delay"] == pytest.approx(2.0)
-    assert inerter.pulsefit.fit_pulse(record, "ricker").Tp > 0  # without progress, no bar is asked for
+    assert inerter.analysis.pulsefit.fit_pulse(record, "ricker").Tp > 0  # without progress, no bar is asked for
     assert _Bar.made[1]["disable"] is True
 
 
@@ -785,8 +785,8 @@ CSV_TEXTS = {
 def test_the_csv_fast_reader_gives_what_the_line_reader_gives(tmp_path, monkeypatch, case):
     """The C-parsed path (`_load_csv_fast`) accepts no more than the line-by-line reader, and
     what it accepts comes back to the bit as that reader gives it."""
-    import inerter.motions
-    from inerter.motions import load_csv
+    import inerter.motions.records
+    from inerter.motions.records import load_csv
 
     path = tmp_path / "r.csv"
     path.write_bytes(CSV_TEXTS[case].encode())
@@ -799,7 +799,7 @@ def test_the_csv_fast_reader_gives_what_the_line_reader_gives(tmp_path, monkeypa
             return str(error)
 
     fast = read()
-    monkeypatch.setattr(inerter.motions, "_load_csv_fast", lambda text: None)
+    monkeypatch.setattr(inerter.motions.records, "_load_csv_fast", lambda text: None)
     assert read() == fast
 
 
@@ -808,8 +808,8 @@ def test_the_csv_reader_reads_a_long_record_fast_and_as_the_line_reader_does(tmp
     by numpy's C reader now, several times faster than line by line, to the same doubles."""
     import time
 
-    import inerter.motions
-    from inerter.motions import load_csv
+    import inerter.motions.records
+    from inerter.motions.records import load_csv
 
     n = 200_000
     t = np.arange(n) * 0.001
@@ -823,7 +823,7 @@ def test_the_csv_reader_reads_a_long_record_fast_and_as_the_line_reader_does(tmp
         return time.perf_counter() - start, record
 
     fast, record = timed()
-    monkeypatch.setattr(inerter.motions, "_load_csv_fast", lambda text: None)
+    monkeypatch.setattr(inerter.motions.records, "_load_csv_fast", lambda text: None)
     slow, reference = timed()
     assert record.samples.tobytes() == reference.samples.tobytes() and record.time_step == reference.time_step
     assert record.samples.size == n
@@ -831,16 +831,16 @@ def test_the_csv_reader_reads_a_long_record_fast_and_as_the_line_reader_does(tmp
 
 
 def test_a_record_file_larger_than_any_record_is_refused_by_size(tmp_path, monkeypatch, capsys):
-    import inerter.motions
+    import inerter.motions.records
 
-    monkeypatch.setattr(inerter.motions, "MAX_RECORD_FILE_SIZE", 1000)
+    monkeypatch.setattr(inerter.motions.records, "MAX_RECORD_FILE_SIZE", 1000)
     path = tmp_path / "big.csv"
     path.write_text("time [s],acceleration [g]\n" + "".join(f"{k * 0.01:.2f},0.1\n" for k in range(200)))
     with pytest.raises(InputError, match=r"^record big\.csv: is larger than 0 MiB, more than any record"):
-        inerter.motions.load_csv(path)
-    assert inerter.motions.MAX_RECORD_FILE_SIZE == 1000
+        inerter.motions.records.load_csv(path)
+    assert inerter.motions.records.MAX_RECORD_FILE_SIZE == 1000
     monkeypatch.undo()
-    assert inerter.motions.load_csv(path).samples.size == 200
+    assert inerter.motions.records.load_csv(path).samples.size == 200
 
 
 @pytest.mark.parametrize("what", ["hardware", "record", "study"])
@@ -848,8 +848,8 @@ def test_a_named_pipe_without_a_writer_reads_as_empty_instead_of_hanging(tmp_pat
     """open() of a named pipe blocks until a writer comes: `inerter info PIPE` never ended."""
     import threading
 
-    from inerter.motions import load_csv
-    from inerter.sweep import load_study
+    from inerter.motions.records import load_csv
+    from inerter.analysis.sweep import load_study
 
     path = tmp_path / {"hardware": "p.toml", "record": "p.csv", "study": "s.toml"}[what]
     os.mkfifo(path)
@@ -972,7 +972,7 @@ def test_a_closed_stdout_ends_the_command_quietly(folder):
     import subprocess
     import sys
 
-    code = "import sys; from inerter.cli import main; sys.exit(main(['info', 'sys.toml']))"
+    code = "import sys; from inerter.cli.main import main; sys.exit(main(['info', 'sys.toml']))"
     process = subprocess.Popen([sys.executable, "-c", code], cwd=folder, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     process.stdout.close()  # no one reads
     err = process.stderr.read().decode()
@@ -990,7 +990,7 @@ def test_workers_start_with_ctrl_c_ignored_and_are_ended_with_their_pool():
     import signal
     import time
 
-    from inerter.spectra import _pool
+    from inerter.analysis.spectra import _pool
 
     start = time.perf_counter()
     with pytest.raises(RuntimeError, match="stop"):
@@ -1013,7 +1013,7 @@ def test_ctrl_c_in_a_command_with_worker_processes_is_one_line(folder):
     import time
 
     code = ("import signal, sys; signal.signal(signal.SIGINT, signal.default_int_handler); "
-            "from inerter.cli import main; sys.exit(main(['spectrum', '--motion', 'sine:ap=0.5g,Tp=0.5', '--engine', "
+            "from inerter.cli.main import main; sys.exit(main(['spectrum', '--motion', 'sine:ap=0.5g,Tp=0.5', '--engine', "
             "'mujoco', '--jobs', '2', '--periods', '0.5:2:5000', '--design', 'inerter:sigma=1']))")
     process = subprocess.Popen([sys.executable, "-c", code], cwd=folder, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                                start_new_session=True)

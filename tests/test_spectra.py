@@ -7,9 +7,9 @@ import pytest
 
 from conftest import DATA
 from inerter.constants import G
-from inerter.hardware import GeneratorMode
-from inerter.reduced import ReducedModel
-from inerter.spectra import DesignFamily, pulse_spectrum
+from inerter.hardware.description import GeneratorMode
+from inerter.reduced.models import ReducedModel
+from inerter.analysis.spectra import DesignFamily, pulse_spectrum
 
 
 def test_family_hardware_keeps_sigma_and_lambda_ratio_at_every_period():
@@ -60,10 +60,10 @@ def test_parallel_jobs_give_identical_spectrum():
 
 import json  # noqa: E402
 
-from inerter.design import at_period, design  # noqa: E402
-from inerter.motions import Record, load_at2  # noqa: E402
-from inerter.reduced import Case, peak_responses, simulate_reduced  # noqa: E402
-from inerter.spectra import parse_design, parse_periods, response_spectrum, rotd_spectrum  # noqa: E402
+from inerter.hardware.design import at_period, design  # noqa: E402
+from inerter.motions.records import Record, load_at2  # noqa: E402
+from inerter.reduced.models import Case, peak_responses, simulate_reduced  # noqa: E402
+from inerter.analysis.spectra import parse_design, parse_periods, response_spectrum, rotd_spectrum  # noqa: E402
 from inerter.errors import InputError  # noqa: E402
 
 PEER = json.loads((DATA / "peer_published_RSN8883.json").read_text())
@@ -201,7 +201,7 @@ def test_peak_responses_reject_a_model_that_does_not_describe_the_hardware():
 @pytest.mark.slow
 def test_multibody_spectrum_in_parallel_processes_equals_the_same_runs_one_after_the_other():
     # Each run owns its own compiled model: two at once give the bytes of two in turn.
-    from inerter.motions import Record
+    from inerter.motions.records import Record
     from inerter.response import Engine
 
     record = Record("ELC180-2s", ELCENTRO.time_step, ELCENTRO.samples[100:301])
@@ -231,7 +231,7 @@ def test_response_spectrum_is_exported_from_the_package_for_notebooks():
                                     DesignFamily(model=ReducedModel.MAXWELL, zeta_d=0.2, lambda_ratio=0.02,
                                                  frame_sigma=1.0, tau_ratio=0.01)])
 def test_a_pulse_spectrum_csv_reads_back_to_the_bit_with_its_family(tmp_path, family):
-    from inerter.spectra import read_pulse_spectrum
+    from inerter.analysis.spectra import read_pulse_spectrum
 
     s = pulse_spectrum(family, np.array([0.5, 1.0, 2.0]), ap=0.4 * G, Tp=0.8)
     s.to_csv(tmp_path / "p.csv")
@@ -244,7 +244,7 @@ def test_a_pulse_spectrum_csv_reads_back_to_the_bit_with_its_family(tmp_path, fa
 
 @pytest.mark.parametrize("n_records", [1, 3])
 def test_spectrum_csv_reads_back_to_the_bit(tmp_path, n_records):
-    from inerter.spectra import read_spectrum
+    from inerter.analysis.spectra import read_spectrum
 
     records = [ELCENTRO] + [Record(f"scaled{k}", ELCENTRO.time_step, (0.5 + 0.2 * k) * ELCENTRO.samples)
                             for k in range(n_records - 1)]

@@ -22,9 +22,9 @@ import pyarrow.parquet as pq
 import pytest
 
 from inerter.errors import InputError
-from inerter.motions import parse_motion
-from inerter.spectra import parse_design, response_spectrum
-from inerter.sweep import SCHEMA, load_study, local_cluster, read_sweep, run_from_cli, run_sweep
+from inerter.motions.records import parse_motion
+from inerter.analysis.spectra import parse_design, response_spectrum
+from inerter.analysis.sweep import SCHEMA, load_study, local_cluster, read_sweep, run_from_cli, run_sweep
 
 STUDIES = Path(__file__).parent / "data" / "studies"
 SRC = Path(__file__).parents[1] / "src"
@@ -136,7 +136,7 @@ def test_killed_run_resumes_computing_only_missing_cases_and_equals_a_clean_run(
     path = write_study(tmp_path / "kill.toml", records, designs, periods='"0.2:2:4"')
     study = load_study(path)
     killed = tmp_path / "killed"
-    code = ("import sys; from inerter.sweep import run_from_cli\n"
+    code = ("import sys; from inerter.analysis.sweep import run_from_cli\n"
             f"sys.exit(run_from_cli({str(path)!r}, {str(killed)!r}, scheduler=None, workers=2, quiet=True))\n")
     env = {**os.environ, "PYTHONPATH": f"{SRC}{os.pathsep}{os.environ.get('PYTHONPATH', '')}"}
     # its own session, so that SIGKILL reaches the client and its LocalCluster's workers at once
@@ -296,7 +296,7 @@ def test_run_from_cli_prints_the_summary_line(scheduler, tmp_path, capsys):
 MEMORY_PROBE = textwrap.dedent("""
     import gc, json, resource, sys, tracemalloc
     from pathlib import Path
-    import inerter.sweep as sweep
+    import inerter.analysis.sweep as sweep
 
     address, tmp, specs = sys.argv[1], Path(sys.argv[2]), json.loads(sys.argv[3])
     # ru_maxrss survives fork + exec (the parent's peak); reset this process's own mark

@@ -1,18 +1,18 @@
-"""How a run switches the hardware's idle generators, pawls and clutch locks (`inerter.switching`)."""
+"""How a run switches the hardware's idle generators, pawls and clutch locks (`inerter.multibody.switching`)."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from inerter import switching
+from inerter.multibody import switching
 from inerter.constants import G
-from inerter.design import design
+from inerter.hardware.design import design
 from inerter.errors import NumericalError
-from inerter.mjcf import GearMesh, Idealisation, choose_settings
-from inerter.motions import RickerPulse, SinePulse
-from inerter.multibody import Multibody
-from inerter.switching import Run
+from inerter.multibody.mjcf import GearMesh, Idealisation, choose_settings
+from inerter.motions.records import RickerPulse, SinePulse
+from inerter.multibody.engine import Multibody
+from inerter.multibody.switching import Run
 
 FIG4 = SinePulse(0.5 * G, 0.5)
 

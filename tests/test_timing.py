@@ -1,4 +1,4 @@
-"""The run set-up both engines share: default duration and output steps (`inerter.timing`)."""
+"""The run set-up both engines share: default duration and output steps (`inerter.sampling`)."""
 
 from __future__ import annotations
 
@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 from inerter.constants import G
-from inerter.design import design
-from inerter.motions import Record, RickerPulse
-from inerter.timing import SAMPLES_PER_PERIOD, default_duration, default_step, multibody_output_step
+from inerter.hardware.design import design
+from inerter.motions.records import Record, RickerPulse
+from inerter.sampling import SAMPLES_PER_PERIOD, default_duration, default_step, multibody_output_step
 
 
 def test_the_default_duration_is_the_motion_and_three_periods_of_the_slowest_mode():

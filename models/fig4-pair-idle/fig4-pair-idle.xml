@@ -107,9 +107,9 @@
     <joint name="back_mesh1" joint1="back_pinion" joint2="u" polycoef="0 3.125 0 0 0" solref="0.001" solimp="0.9999 0.9999"/>
     <!-- chain 'back'.stage[0].gear_radius, stage[1].pinion_radius (eq 10: theta_{j+1} = -(R_j / rho_{j+1}) theta_j) -->
     <joint name="back_mesh2" joint1="back_theta2" joint2="back_theta1" polycoef="0 -3.8 0 0 0" solref="0.001" solimp="0.9999 0.9999"/>
-    <!-- chain 'front'.clutch = 'one-way', sense = 'positive', a switched lock: theta_pinion = theta_1 + offset, switched and re-seated by the engine (inerter.multibody) -->
+    <!-- chain 'front'.clutch = 'one-way', sense = 'positive', a switched lock: theta_pinion = theta_1 + offset, switched and re-seated by the engine (inerter.multibody.engine) -->
     <joint name="front_clutch" joint1="front_pinion" joint2="front_theta1" solref="0.001" solimp="0.9999 0.9999"/>
-    <!-- chain 'back'.clutch = 'one-way', sense = 'negative', a switched lock: theta_pinion = theta_1 + offset, switched and re-seated by the engine (inerter.multibody) -->
+    <!-- chain 'back'.clutch = 'one-way', sense = 'negative', a switched lock: theta_pinion = theta_1 + offset, switched and re-seated by the engine (inerter.multibody.engine) -->
     <joint name="back_clutch" joint1="back_pinion" joint2="back_theta1" solref="0.001" solimp="0.9999 0.9999"/>
   </equality>
 

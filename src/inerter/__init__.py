@@ -16,25 +16,25 @@ both derived from one hardware description; response spectra of records::
 """
 
 from inerter.constants import G as G
-from inerter.design import at_period as at_period
-from inerter.design import design as design
+from inerter.hardware.design import at_period as at_period
+from inerter.hardware.design import design as design
 from inerter.errors import InputError as InputError
 from inerter.errors import NumericalError as NumericalError
-from inerter.hardware import Hardware as Hardware
-from inerter.io import load_hardware as load_hardware
-from inerter.motions import AntisymmetricRickerPulse as AntisymmetricRickerPulse
-from inerter.motions import Record as Record
-from inerter.motions import RickerPulse as RickerPulse
-from inerter.motions import SinePulse as SinePulse
-from inerter.motions import bundled_record as bundled_record
-from inerter.motions import load_at2 as load_at2
-from inerter.motions import parse_motion as parse_motion
-from inerter.reduced import Method as Method
-from inerter.reduced import ReducedModel as ReducedModel
-from inerter.reduced import frequency_response as frequency_response
-from inerter.reduced import peak_responses as peak_responses
-from inerter.reduced import simulate_frequency_domain as simulate_frequency_domain
-from inerter.reduced import simulate_reduced as simulate_reduced
+from inerter.hardware.description import Hardware as Hardware
+from inerter.hardware.files import load_hardware as load_hardware
+from inerter.motions.records import AntisymmetricRickerPulse as AntisymmetricRickerPulse
+from inerter.motions.records import Record as Record
+from inerter.motions.records import RickerPulse as RickerPulse
+from inerter.motions.records import SinePulse as SinePulse
+from inerter.motions.records import bundled_record as bundled_record
+from inerter.motions.records import load_at2 as load_at2
+from inerter.motions.records import parse_motion as parse_motion
+from inerter.reduced.models import Method as Method
+from inerter.reduced.models import ReducedModel as ReducedModel
+from inerter.reduced.models import frequency_response as frequency_response
+from inerter.reduced.models import peak_responses as peak_responses
+from inerter.reduced.models import simulate_frequency_domain as simulate_frequency_domain
+from inerter.reduced.models import simulate_reduced as simulate_reduced
 from inerter.response import Channel as Channel
 from inerter.response import Engine as Engine
 from inerter.response import Response as Response
@@ -46,27 +46,27 @@ __version__ = __import__("importlib.metadata").metadata.version("inerter")  # py
 _LAZY = {
     "simulate": "inerter.engines",
     "Domain": "inerter.engines",
-    "simulate_mujoco": "inerter.multibody",
-    "simulate_loads": "inerter.loads",
-    "compute_loads": "inerter.loads",
-    "Loads": "inerter.loads",
-    "read_load_channels": "inerter.loads",
-    "record": "inerter.recording",
-    "load_model": "inerter.models",
-    "response_spectrum": "inerter.spectra",
-    "rotd_spectrum": "inerter.spectra",
-    "pulse_spectrum": "inerter.spectra",
-    "pulse_spectra": "inerter.spectra",
-    "parse_design": "inerter.spectra",
-    "parse_periods": "inerter.spectra",
-    "DesignFamily": "inerter.spectra",
-    "HardwareFamily": "inerter.spectra",
-    "RecordSpectrum": "inerter.spectra",
-    "read_spectrum": "inerter.spectra",
-    "read_pulse_spectrum": "inerter.spectra",
-    "PulseSpectrum": "inerter.spectra",
-    "fit_pulse": "inerter.pulsefit",
-    "PulseKind": "inerter.pulsefit",
+    "simulate_mujoco": "inerter.multibody.engine",
+    "simulate_loads": "inerter.analysis.loads",
+    "compute_loads": "inerter.analysis.loads",
+    "Loads": "inerter.analysis.loads",
+    "read_load_channels": "inerter.analysis.loads",
+    "record": "inerter.multibody.recording",
+    "load_model": "inerter.multibody.model_folders",
+    "response_spectrum": "inerter.analysis.spectra",
+    "rotd_spectrum": "inerter.analysis.spectra",
+    "pulse_spectrum": "inerter.analysis.spectra",
+    "pulse_spectra": "inerter.analysis.spectra",
+    "parse_design": "inerter.analysis.spectra",
+    "parse_periods": "inerter.analysis.spectra",
+    "DesignFamily": "inerter.analysis.spectra",
+    "HardwareFamily": "inerter.analysis.spectra",
+    "RecordSpectrum": "inerter.analysis.spectra",
+    "read_spectrum": "inerter.analysis.spectra",
+    "read_pulse_spectrum": "inerter.analysis.spectra",
+    "PulseSpectrum": "inerter.analysis.spectra",
+    "fit_pulse": "inerter.analysis.pulsefit",
+    "PulseKind": "inerter.analysis.pulsefit",
 }
 
 

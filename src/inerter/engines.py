@@ -1,7 +1,7 @@
 """One entry point to both engines: `simulate(hardware, motion, *, engine=..., **options)`.
 
-The paper's reduced equations (`inerter.reduced`) and the multibody model
-(`inerter.multibody`) take different options. They are checked here, in one place, for the
+The paper's reduced equations (`inerter.reduced.models`) and the multibody model
+(`inerter.multibody.engine`) take different options. They are checked here, in one place, for the
 command line and for a notebook alike: an option that the chosen engine does not take is an
 `InputError` naming the option, never silently ignored.
 
@@ -19,10 +19,10 @@ import os
 from typing import Any
 
 from inerter.errors import InputError
-from inerter.hardware import Hardware
-from inerter.io import load_hardware
-from inerter.motions import GroundMotion, parse_motion
-from inerter.reduced import Method, ReducedModel, simulate_frequency_domain, simulate_reduced
+from inerter.hardware.description import Hardware
+from inerter.hardware.files import load_hardware
+from inerter.motions.records import GroundMotion, parse_motion
+from inerter.reduced.models import Method, ReducedModel, simulate_frequency_domain, simulate_reduced
 from inerter.response import Engine, Response
 
 __all__ = ["Domain", "ENGINE_OPTIONS", "simulate"]
@@ -83,7 +83,7 @@ def simulate(
         method: reduced only: "exact" (default) or "dop853" (the independent check).
         domain: reduced only: "time" (default) or "frequency" (linear models).
         timestep: mujoco only: the integration step [s]; by default chosen from the
-            hardware (`inerter.mjcf.choose_settings`).
+            hardware (`inerter.multibody.mjcf.choose_settings`).
         integrator: mujoco only: "Euler", "implicitfast" or "RK4".
         idealisation: mujoco only: "hardware" (real masses, default) or "paper".
         gear_mesh: mujoco only: "rigid" (default) or "compliant" meshes.
@@ -110,8 +110,8 @@ def simulate(
     if not isinstance(motion, GroundMotion):
         motion = parse_motion(motion)
     if engine is Engine.MUJOCO:
-        from inerter.mjcf import GearMesh, Idealisation, Integrator, SolverSettings, choose_settings
-        from inerter.multibody import simulate_mujoco
+        from inerter.multibody.mjcf import GearMesh, Idealisation, Integrator, SolverSettings, choose_settings
+        from inerter.multibody.engine import simulate_mujoco
 
         mesh = _choice(GearMesh, gear_mesh or GearMesh.RIGID, "gear_mesh")
         settings = choose_settings(hardware, max_step=motion.max_step, gear_mesh=mesh)

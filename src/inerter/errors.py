@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 
-__all__ = ["InputError", "NumericalError", "check_positive", "check_finite", "check_nonnegative"]
+__all__ = ["InputError", "NumericalError", "check_bounded", "check_finite", "check_nonnegative", "check_positive"]
 
 
 class InputError(ValueError):
@@ -51,3 +51,16 @@ def check_nonnegative(field: str, value: object) -> float:
         raise InputError(f"{field} = {value:g}: must be >= 0")
     return value
 
+
+
+def check_bounded(field: str, value: object, high: float, unit: str, *, low: float = 0.0,
+                  zero: bool = False) -> float:
+    """`value` as a float [in `unit`, the unit of `field`, "" for none], > 0 (>= 0 with
+    `zero`), >= `low` and <= `high` [same unit]; else an InputError naming the field, the value and the
+    allowed range."""
+    value = check_nonnegative(field, value) if zero else check_positive(field, value)
+    if not low <= value <= high:
+        unit = f" {unit}" if unit else ""
+        allowed = f"{low:g} to {high:g}" if low > 0.0 else f"0 to {high:g}" if zero else f"> 0 and up to {high:g}"
+        raise InputError(f"{field} = {value:g}{unit}: allowed {allowed}{unit}")
+    return value

@@ -2,7 +2,7 @@
 
 A `Response` holds named channels with units: `r["u"]`, `r["uf"]`, and `r.channels` lists
 each one's name, unit and description. The hardware it came from travels with it.
-`r.to_csv(path)` writes it in the project's CSV convention (`inerter.io`), with the
+`r.to_csv(path)` writes it in the project's CSV convention (`inerter.io.tables`), with the
 hardware file and the run's description in the comment lines, and `read_response(path)`
 gives back an equal Response, every number to the bit.
 """
@@ -18,9 +18,9 @@ import os
 import numpy as np
 
 from inerter.errors import InputError
-from inerter.hardware import Hardware
-from inerter.io import parse_hardware, to_toml
-from inerter.io import read_table, write_table
+from inerter.hardware.description import Hardware
+from inerter.hardware.files import parse_hardware, to_toml
+from inerter.io.tables import read_table, write_table
 
 __all__ = ["Channel", "Engine", "Response", "read_response"]
 
@@ -169,7 +169,7 @@ class Response:
         return {channel.name: channel.values for channel in self.channels}
 
     def to_csv(self, path: str | os.PathLike[str]) -> None:
-        """Writes every channel as a CSV table (`inerter.io`), with the run's description
+        """Writes every channel as a CSV table (`inerter.io.tables`), with the run's description
         and the hardware file in the comment lines: `read_response` reads it back."""
         channels = self.channels
         meta = dict(engine=self.engine.value, model=self.model, motion=self.motion, switches=self.switches,

@@ -3,11 +3,11 @@
 import pytest
 
 from inerter.constants import G
-from inerter.design import design
-from inerter.motions import RickerPulse, SinePulse
-from inerter.multibody import IdleRule
+from inerter.hardware.design import design
+from inerter.motions.records import RickerPulse, SinePulse
+from inerter.multibody.engine import IdleRule
 from inerter.paper.experiments import braking_approach, departure, fig8_pulse
-from inerter.spectra import _pulse
+from inerter.analysis.spectra import _pulse
 
 
 def test_real_masses_on_a_flexible_frame_move_the_peaks():

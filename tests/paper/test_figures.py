@@ -5,11 +5,11 @@ import pytest
 
 from inerter.constants import G
 from inerter.errors import InputError
-from inerter.io import read_table
-from inerter.motions import AntisymmetricRickerPulse, Record, RickerPulse, SinePulse
+from inerter.io.tables import read_table
+from inerter.motions.records import AntisymmetricRickerPulse, Record, RickerPulse, SinePulse
 from inerter.paper import figures
-from inerter.pulsefit import PulseKind
-from inerter.reduced import ReducedModel
+from inerter.analysis.pulsefit import PulseKind
+from inerter.reduced.models import ReducedModel
 
 PNG = b"\x89PNG\r\n\x1a\n"
 

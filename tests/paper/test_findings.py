@@ -3,7 +3,7 @@
 import numpy as np
 
 from conftest import PAPER_RATIOS
-from inerter.io import read_table
+from inerter.io.tables import read_table
 from inerter.paper import figures
 from inerter.paper.findings import Finding, Verdict, _last_below, _share, findings, format_findings, write_findings
 

@@ -9,11 +9,11 @@ import pytest
 from rerun.chunk import RrdReader
 
 from conftest import DATA
-from inerter.io import read_table
-from inerter.motions import load_at2
+from inerter.io.tables import read_table
+from inerter.motions.records import load_at2
 from inerter.paper import figures
 from inerter.paper import reproduce as paper
-from inerter.pulsefit import SAN_FERNANDO_1971_FAULT_NORMAL_DEG, PulseKind, fit_pulse
+from inerter.analysis.pulsefit import SAN_FERNANDO_1971_FAULT_NORMAL_DEG, PulseKind, fit_pulse
 
 
 def test_fig5_fits_both_wavelets_to_pacoima_dam_rotated_to_the_fault_normal(tmp_path):

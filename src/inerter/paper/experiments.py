@@ -7,13 +7,13 @@ from __future__ import annotations
 import numpy as np
 
 from inerter.constants import G
-from inerter.crosscheck import CHANNELS
-from inerter.design import design
-from inerter.hardware import Hardware
-from inerter.mjcf import Idealisation, choose_settings
-from inerter.motions import GroundMotion, RickerPulse, SinePulse
-from inerter.multibody import IdleRule, simulate_mujoco
-from inerter.reduced import simulate_reduced
+from inerter.analysis.crosscheck import CHANNELS
+from inerter.hardware.design import design
+from inerter.hardware.description import Hardware
+from inerter.multibody.mjcf import Idealisation, choose_settings
+from inerter.motions.records import GroundMotion, RickerPulse, SinePulse
+from inerter.multibody.engine import IdleRule, simulate_mujoco
+from inerter.reduced.models import simulate_reduced
 
 __all__ = ["BRAKING_RATIOS", "DEPARTURE_RATIOS", "REPRODUCE_JOBS", "REPRODUCE_POINTS", "braking_approach",
            "braking_motions", "departure", "departure_table", "fig8_pulse"]

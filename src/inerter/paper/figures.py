@@ -14,16 +14,16 @@ from collections.abc import Mapping
 import numpy as np
 
 from inerter.constants import G
-from inerter.design import DEFAULT_BRAKING_RATIO, design
+from inerter.hardware.design import DEFAULT_BRAKING_RATIO, design
 from inerter.errors import InputError
-from inerter.hardware import GeneratorMode
-from inerter.io import write_table
-from inerter.motions import Record, SinePulse
-from inerter.plots import new_figure, save_png
-from inerter.pulsefit import PulseFit, PulseKind, draw_fit, fit_pulse
-from inerter.reduced import ReducedModel, simulate_reduced
+from inerter.hardware.description import GeneratorMode
+from inerter.io.tables import write_table
+from inerter.motions.records import Record, SinePulse
+from inerter.analysis.plots import new_figure, save_png
+from inerter.analysis.pulsefit import PulseFit, PulseKind, draw_fit, fit_pulse
+from inerter.reduced.models import ReducedModel, simulate_reduced
 from inerter.response import Engine, Response
-from inerter.spectra import DesignFamily, PulseSpectrum, pulse_spectra
+from inerter.analysis.spectra import DesignFamily, PulseSpectrum, pulse_spectra
 
 __all__ = ["fig4", "fig5", "fig6", "fig6_hardware", "fig8"]
 
@@ -271,7 +271,7 @@ def fig6_hardware(
         jobs: worker processes (the multibody points are computed one by one).
         progress: show progress bars.
         sigma: sigma = M_R / m of each chain [-].
-        braking_ratio: the generators' braking time of a free chain per T0 [-] (`inerter.design`).
+        braking_ratio: the generators' braking time of a free chain per T0 [-] (`inerter.hardware.design`).
         ap: peak ground acceleration of the pulse [m/s^2].
         Tp: period of the pulse [s].
     """

@@ -9,9 +9,9 @@ import pathlib
 
 import numpy as np
 
-from inerter.io import write_table
+from inerter.io.tables import write_table
 from inerter.paper.figures import AXES
-from inerter.spectra import PulseSpectrum
+from inerter.analysis.spectra import PulseSpectrum
 
 __all__ = ["Finding", "Verdict", "findings", "format_findings", "write_findings"]
 
@@ -154,7 +154,7 @@ def format_findings(rows: list[Finding]) -> str:
 
 
 def write_findings(path: pathlib.Path, rows: list[Finding]) -> None:
-    """Writes the findings as a CSV table (claim, holds, measured; `inerter.io`)."""
+    """Writes the findings as a CSV table (claim, holds, measured; `inerter.io.tables`)."""
     columns = {"claim": [r.claim for r in rows], "holds": [r.verdict.value for r in rows],
                "measured": [r.measured for r in rows]}
     write_table(path, columns, dict.fromkeys(columns, "-"), comments=["the paper's findings, checked"])

@@ -13,16 +13,16 @@ from importlib import resources
 import numpy as np
 
 from inerter.constants import G
-from inerter.design import design
+from inerter.hardware.design import design
 from inerter.errors import InputError
-from inerter.io import write_atomically
-from inerter.motions import SinePulse, load_at2
-from inerter.multibody import simulate_mujoco
+from inerter.io.tables import write_atomically
+from inerter.motions.records import SinePulse, load_at2
+from inerter.multibody.engine import simulate_mujoco
 from inerter.paper import figures
 from inerter.paper.experiments import REPRODUCE_JOBS, REPRODUCE_POINTS
 from inerter.paper.findings import Finding, findings, format_findings, write_findings
-from inerter.pulsefit import SAN_FERNANDO_1971_FAULT_NORMAL_DEG, PulseFit, PulseKind, rotate
-from inerter.recording import record
+from inerter.analysis.pulsefit import SAN_FERNANDO_1971_FAULT_NORMAL_DEG, PulseFit, PulseKind, rotate
+from inerter.multibody.recording import record
 
 __all__ = ["MANIFEST", "fig4_recordings", "fig5_pacoima", "reproduce"]
 

@@ -1,0 +1,3 @@
+"""The command line, `inerter` (`inerter.cli.main`): it parses, calls the library and prints."""
+
+__all__: list[str] = []  # the modules are the interface
