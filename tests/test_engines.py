@@ -11,7 +11,9 @@ from inerter.errors import InputError
 from inerter.hardware.files import to_toml
 from inerter.motions.records import parse_motion
 from inerter.multibody.engine import simulate_mujoco
-from inerter.reduced.models import Method, ReducedModel, simulate_frequency_domain, simulate_reduced
+from inerter.reduced.simulate import Method, simulate_reduced
+from inerter.reduced.frequency import simulate_frequency_domain
+from inerter.reduced.equations import ReducedModel
 from inerter.response import Engine
 
 RICKER = "ricker:ap=0.5g,Tp=0.5,t0=1.5"

@@ -6,7 +6,8 @@ import math
 import numpy as np
 import pytest
 
-from inerter.reduced.kernels import (StateSpace, _state_at, first_order_hold, first_order_hold_many, modal, propagate_linear)
+from inerter.reduced.kernels import _state_at, propagate_linear
+from inerter.reduced.maps import StateSpace, first_order_hold, first_order_hold_many, modal
 
 
 def _oscillator(w0: float, zeta: float) -> StateSpace:
@@ -71,8 +72,8 @@ def test_an_overdamped_stiff_frame_does_not_set_the_substeps_of_a_switched_run()
     # decay). Real modes cannot hide a double zero crossing nor a crest between samples, so
     # the substeps follow the oscillations, as for the rigid pair (5775 a sample before).
     from inerter.hardware.design import design
-    from inerter.reduced.kernels import substeps
-    from inerter.reduced.models import ReducedModel, switched_system
+    from inerter.reduced.maps import substeps
+    from inerter.reduced.equations import ReducedModel, switched_system
 
     stiff = switched_system(design(1.0, 1.0, lambda_ratio=1e-5, tau_ratio=0.01, pair=True), ReducedModel.FLEXIBLE_PAIR)
     rigid = switched_system(design(1.0, 1.0, pair=True), ReducedModel.PAIR)

@@ -20,7 +20,7 @@ from inerter.analysis.loads import compute_loads, simulate_loads
 from inerter.multibody.mjcf import ClutchModel, GearMesh, Idealisation, choose_settings, mesh_modes
 from inerter.motions.records import RickerPulse, SinePulse
 from inerter.multibody.engine import Multibody
-from inerter.reduced.models import simulate_reduced
+from inerter.reduced.simulate import simulate_reduced
 
 G = 9.80665
 RICKER = RickerPulse(3.0, 0.5, 0.8)

@@ -109,7 +109,7 @@ def test_one_way_clutches_on_a_flexible_frame_need_lambda_over_80_only_when_visc
     from inerter.constants import G
     from inerter.motions.records import RickerPulse
     from inerter.multibody.engine import simulate_mujoco
-    from inerter.reduced.models import simulate_reduced
+    from inerter.reduced.simulate import simulate_reduced
 
     motion = RickerPulse(0.5 * G, 0.5, 1.0)
     hardware = design(1.0, 1.0, zeta=0.02, pair=True, generator="idle", lambda_ratio=0.02, tau_ratio=0.01)

@@ -107,7 +107,7 @@ def test_mujoco_warning_during_a_run_is_an_error_with_advice(tmp_path, monkeypat
 
 from inerter.hardware.description import Sense  # noqa: E402
 from inerter.multibody.engine import IdleRule  # noqa: E402
-from inerter.reduced.models import simulate_reduced  # noqa: E402
+from inerter.reduced.simulate import simulate_reduced  # noqa: E402
 
 FIG4 = SinePulse(0.5 * G, 0.5)
 

@@ -19,7 +19,7 @@ from inerter.errors import InputError
 from inerter.hardware.files import parse_hardware, to_toml
 from inerter.motions.records import RickerPulse, load_at2, load_csv
 from inerter.multibody.engine import measured_sigma, simulate_mujoco
-from inerter.reduced.models import simulate_reduced
+from inerter.reduced.simulate import simulate_reduced
 
 # derandomize: the same examples on every run, so CI is reproducible (hypothesis still shrinks a failure)
 FAST = settings(max_examples=12, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])

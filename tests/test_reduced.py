@@ -15,15 +15,9 @@ from inerter.hardware.design import design
 from inerter.errors import InputError
 from inerter.hardware.description import Hardware
 from inerter.motions.records import AntisymmetricRickerPulse, RickerPulse, SinePulse, load_at2
-from inerter.reduced.models import (
-    ReducedModel,
-    frame_transfer,
-    maxwell_time_constant,
-    maxwell_transfer,
-    frequency_response,
-    simulate_frequency_domain,
-    simulate_reduced,
-)
+from inerter.reduced.simulate import simulate_reduced
+from inerter.reduced.frequency import frequency_response, simulate_frequency_domain
+from inerter.reduced.equations import ReducedModel, frame_transfer, maxwell_time_constant, maxwell_transfer
 
 
 
@@ -354,13 +348,13 @@ def test_ratcheted_pair_obeys_eq27_at_every_sample():
 def test_ratcheted_pair_switching_converges_without_chattering(monkeypatch):
     # Located events: the switch count does not grow as the integrator's tolerance tightens,
     # and the exact engine (switches located to 1e-15 of a step) finds the same ones.
-    import inerter.reduced.models
+    import inerter.reduced.dop853
 
     hw = design(1.0, 1.0, pair=True)
     motion = SinePulse(0.5 * G, 0.5)
     runs = []
     for rtol in (1e-7, 1e-12):
-        monkeypatch.setattr(inerter.reduced.models, "RTOL", rtol)
+        monkeypatch.setattr(inerter.reduced.dop853, "RTOL", rtol)
         runs.append(simulate_reduced(hw, motion, duration=4.0, dt=1e-3, method=Method.DOP853))
     exact = simulate_reduced(hw, motion, duration=4.0, dt=1e-3)
     assert runs[0].switches == runs[1].switches == exact.switches
@@ -414,7 +408,10 @@ def test_pair_has_no_frequency_response():
 # --------------------------------------------- the exact engine against DOP853
 
 from inerter.motions.records import Record  # noqa: E402
-from inerter.reduced.models import Method, _integrate, _simulate_exact, _System, _time_grid, _first_motion_time  # noqa: E402
+from inerter.reduced.dop853 import Dop853System, integrate  # noqa: E402
+from inerter.reduced.exact import exact_outputs  # noqa: E402
+from inerter.sampling import first_motion_time, time_grid  # noqa: E402
+from inerter.reduced.simulate import Method
 
 ELCENTRO = load_at2(DATA / "RSN6_IMPVALL.I_I-ELC180-hor1.AT2")
 # its first 8 s: the strong part, starting and ending away from zero (0.001 g, -0.036 g)
@@ -477,9 +474,9 @@ def test_exact_engine_matches_dop853_on_a_record_that_starts_and_ends_away_from_
 def test_switch_instants_of_the_exact_pair_match_the_located_events_of_dop853():
     hw = design(1.0, 1.0, zeta=0.02, pair=True)
     motion = AntisymmetricRickerPulse(0.4 * G, 0.8, 2.5)
-    t_out = _time_grid(hw, motion, None, None)
-    _, _, _, switches, events = _simulate_exact(hw, motion, ReducedModel.PAIR, None, t_out, max_events=1000)
-    *_, located = _integrate(_System(hw, motion, ReducedModel.PAIR, None), t_out, _first_motion_time(motion))
+    t_out = time_grid(hw, motion, None, None)
+    _, _, _, switches, events = exact_outputs(hw, motion, ReducedModel.PAIR, None, t_out, max_events=1000)
+    *_, located = integrate(Dop853System(hw, motion, ReducedModel.PAIR, None), t_out, first_motion_time(motion))
     times = np.array([e[0] for e in events])
     assert len(times) == len(located) > 10
     assert np.max(np.abs(times - np.array(located))) < 1e-9

@@ -469,14 +469,14 @@ def test_a_log_that_was_there_before_is_left_alone(folder, capsys):
 def test_the_integrator_failing_before_its_first_output_gives_its_message(folder, capsys, monkeypatch):
     """reduced.py read sol.t[-1] of an empty array when DOP853 failed before its first
     output time, so the intended message never printed."""
-    import inerter.reduced.models
+    import inerter.reduced.dop853
     from scipy.integrate._ivp.ivp import OdeResult
 
     def failing(fun, span, y0, **options):
         return OdeResult(t=np.empty(0), y=np.empty((len(y0), 0)), status=-1, t_events=None, y_events=None,
                          message="Required step size is less than spacing between numbers.")
 
-    monkeypatch.setattr(inerter.reduced.models, "solve_ivp", failing)
+    monkeypatch.setattr(inerter.reduced.dop853, "solve_ivp", failing)
     status, out, err = run(capsys, "simulate", "sys.toml", "--motion", SINE, "--method", "dop853")
     assert status == 1
     assert_one_line(err, r"^inerter: numerical trouble: .*the integrator failed after t = 0 s \(Required step size")
@@ -691,10 +691,10 @@ def test_a_long_mujoco_run_shows_a_progress_bar_with_its_step_count(folder, caps
 def test_a_long_dop853_run_shows_a_progress_bar_of_the_simulated_time(folder, capsys, monkeypatch):
     """--method dop853 --duration 1e4 ran for a minute with nothing on the screen; its bar
     (on a terminal) counts simulated seconds, each integrator call at most 100 T0 long."""
-    import inerter.reduced.models
+    import inerter.reduced.dop853
 
     _Bar.made = []
-    monkeypatch.setattr(inerter.reduced.models, "tqdm", _Bar)
+    monkeypatch.setattr(inerter.reduced.dop853, "tqdm", _Bar)
     status, out, err = run(capsys, "simulate", "sys.toml", "--motion", SINE, "--method", "dop853", "--duration", "1e4")
     assert status == 130 and err == "inerter: interrupted\n"
     (bar,) = _Bar.made

@@ -8,7 +8,7 @@ import pytest
 from conftest import DATA
 from inerter.constants import G
 from inerter.hardware.description import GeneratorMode
-from inerter.reduced.models import ReducedModel
+from inerter.reduced.equations import ReducedModel
 from inerter.analysis.spectra import DesignFamily, pulse_spectrum
 
 
@@ -62,7 +62,8 @@ import json  # noqa: E402
 
 from inerter.hardware.design import at_period, design  # noqa: E402
 from inerter.motions.records import Record, load_at2  # noqa: E402
-from inerter.reduced.models import Case, peak_responses, simulate_reduced  # noqa: E402
+from inerter.reduced.simulate import simulate_reduced  # noqa: E402
+from inerter.reduced.batch import BatchCase, peak_responses
 from inerter.analysis.spectra import parse_design, parse_periods, response_spectrum, rotd_spectrum  # noqa: E402
 from inerter.errors import InputError  # noqa: E402
 
@@ -195,7 +196,7 @@ def test_periods_a_b_n_are_log_spaced():
 
 def test_peak_responses_reject_a_model_that_does_not_describe_the_hardware():
     with pytest.raises(InputError, match="does not describe"):
-        peak_responses([Case(design(1.0, 1.0), ReducedModel.PAIR)], ELCENTRO)
+        peak_responses([BatchCase(design(1.0, 1.0), ReducedModel.PAIR)], ELCENTRO)
 
 
 @pytest.mark.slow

@@ -142,7 +142,7 @@ def _lfilter_psa(record, periods, zeta: float):
     import numpy as np
     from scipy.signal import lfilter, ss2tf
 
-    from inerter.reduced.kernels import StateSpace, first_order_hold
+    from inerter.reduced.maps import StateSpace, first_order_hold
 
     out = np.empty(len(periods))
     for i, T in enumerate(periods):
@@ -168,7 +168,7 @@ def spectra_benchmark(*, repeats: int = 5, dop853_periods: int = 3):
 
     from tools.bench_tools import TOOLS, synthetic_record, time_tool
     from inerter.motions.records import load_at2
-    from inerter.reduced.models import Method, simulate_reduced
+    from inerter.reduced.simulate import Method, simulate_reduced
     from inerter.analysis.spectra import parse_design, response_spectrum
 
     elcentro = load_at2(importlib.resources.files("inerter") / "data" / "RSN6_IMPVALL.I_I-ELC180-hor1.AT2")

@@ -54,7 +54,9 @@ from inerter.paper import figures
 from inerter.paper.experiments import BRAKING_RATIOS, DEPARTURE_RATIOS, braking_approach, braking_motions, fig8_pulse
 from inerter.paper.experiments import departure_table as experiment_departures
 from inerter.paper.findings import findings
-from inerter.reduced.models import Method, ReducedModel, simulate_frequency_domain, simulate_reduced
+from inerter.reduced.simulate import Method, simulate_reduced
+from inerter.reduced.frequency import simulate_frequency_domain
+from inerter.reduced.equations import ReducedModel
 from inerter.analysis.spectra import parse_design, response_spectrum, rotd_spectrum
 
 __all__ = [

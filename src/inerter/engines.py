@@ -22,7 +22,9 @@ from inerter.errors import InputError
 from inerter.hardware.description import Hardware
 from inerter.hardware.files import load_hardware
 from inerter.motions.records import GroundMotion, parse_motion
-from inerter.reduced.models import Method, ReducedModel, simulate_frequency_domain, simulate_reduced
+from inerter.reduced.simulate import Method, simulate_reduced
+from inerter.reduced.frequency import simulate_frequency_domain
+from inerter.reduced.equations import ReducedModel
 from inerter.response import Engine, Response
 
 __all__ = ["Domain", "ENGINE_OPTIONS", "simulate"]

@@ -9,7 +9,7 @@ from inerter.io.tables import read_table
 from inerter.motions.records import AntisymmetricRickerPulse, Record, RickerPulse, SinePulse
 from inerter.paper import figures
 from inerter.analysis.pulsefit import PulseKind
-from inerter.reduced.models import ReducedModel
+from inerter.reduced.equations import ReducedModel
 
 PNG = b"\x89PNG\r\n\x1a\n"
 

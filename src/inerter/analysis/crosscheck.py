@@ -10,7 +10,7 @@ from inerter.hardware.description import Hardware
 from inerter.multibody.mjcf import Idealisation, SolverSettings, choose_settings
 from inerter.motions.records import GroundMotion
 from inerter.multibody.engine import simulate_mujoco
-from inerter.reduced.models import simulate_reduced
+from inerter.reduced.simulate import simulate_reduced
 
 __all__ = ["CHANNELS", "Comparison", "compare", "convergence"]
 

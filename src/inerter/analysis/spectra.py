@@ -36,8 +36,10 @@ from inerter.hardware.description import MAX_PERIOD, MIN_PERIOD, GeneratorMode, 
 from inerter.multibody.mjcf import choose_settings
 from inerter.motions.records import AntisymmetricRickerPulse, GroundMotion, Record, RickerPulse, SinePulse
 from inerter.multibody.engine import quiet_worker, simulate_mujoco
-from inerter.reduced.kernels import first_order_hold_many, propagate_linear
-from inerter.reduced.models import OUTPUTS, Case, ReducedModel, default_model, peak_responses, state_space
+from inerter.reduced.kernels import propagate_linear
+from inerter.reduced.maps import first_order_hold_many
+from inerter.reduced.batch import BatchCase, peak_responses
+from inerter.reduced.equations import OUTPUTS, ReducedModel, default_model, state_space
 from inerter.io.tables import read_table, write_table
 from inerter.response import Engine
 
@@ -295,7 +297,7 @@ def pulse_spectra(
     out = {}
     reduced = {k: f for k, f in families.items() if f.engine is Engine.REDUCED}
     if reduced:
-        cases = [Case(f.hardware(r * Tp, mass=mass), f.model, f.zeta_d, dt=_pulse_step(r * Tp, Tp))
+        cases = [BatchCase(f.hardware(r * Tp, mass=mass), f.model, f.zeta_d, dt=_pulse_step(r * Tp, Tp))
                  for f in reduced.values() for r in ratios]
         peaks = peak_responses(cases, motion).reshape(len(reduced), len(ratios), 3)
         for (key, family), p in zip(reduced.items(), peaks):
@@ -617,7 +619,7 @@ def response_spectrum(
     for i, record in enumerate(records):
         step = record.time_step if isinstance(record, Record) else None
         length = duration if duration is not None else record.end_time
-        cases = [Case(hw, f.model, f.zeta_d, dt=step, duration=length) for f, hw in machines]
+        cases = [BatchCase(hw, f.model, f.zeta_d, dt=step, duration=length) for f, hw in machines]
         values = peak_responses(cases, record, continuous=peaks is Peaks.CONTINUOUS)
         values = values.reshape(len(families), len(periods), 3)
         sd[i], sa[i], force[i] = values[..., 0], values[..., 1], values[..., 2]

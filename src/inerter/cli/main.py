@@ -612,7 +612,8 @@ def _parser() -> argparse.ArgumentParser:
     from inerter.multibody.mjcf import ClutchModel, GearMesh, Idealisation, Integrator
     from inerter.paper.experiments import BRAKING_RATIOS, DEPARTURE_RATIOS, REPRODUCE_JOBS, REPRODUCE_POINTS
     from inerter.analysis.pulsefit import PulseKind
-    from inerter.reduced.models import Method, ReducedModel
+    from inerter.reduced.simulate import Method
+    from inerter.reduced.equations import ReducedModel
     from inerter.response import Engine
     from inerter.analysis.spectra import DEFAULT_ZETA as SPECTRUM_ZETA
     from inerter.analysis.spectra import Peaks

@@ -13,7 +13,7 @@ from inerter.hardware.description import Hardware
 from inerter.multibody.mjcf import Idealisation, choose_settings
 from inerter.motions.records import GroundMotion, RickerPulse, SinePulse
 from inerter.multibody.engine import IdleRule, simulate_mujoco
-from inerter.reduced.models import simulate_reduced
+from inerter.reduced.simulate import simulate_reduced
 
 __all__ = ["BRAKING_RATIOS", "DEPARTURE_RATIOS", "REPRODUCE_JOBS", "REPRODUCE_POINTS", "braking_approach",
            "braking_motions", "departure", "departure_table", "fig8_pulse"]

@@ -21,7 +21,8 @@ from inerter.io.tables import write_table
 from inerter.motions.records import Record, SinePulse
 from inerter.analysis.plots import new_figure, save_png
 from inerter.analysis.pulsefit import PulseFit, PulseKind, draw_fit, fit_pulse
-from inerter.reduced.models import ReducedModel, simulate_reduced
+from inerter.reduced.simulate import simulate_reduced
+from inerter.reduced.equations import ReducedModel
 from inerter.response import Engine, Response
 from inerter.analysis.spectra import DesignFamily, PulseSpectrum, pulse_spectra
 

@@ -1,165 +1,110 @@
-"""Exact discrete-time propagation of linear and switched linear systems.
+"""The compiled discrete-time kernels (numba): the per-sample loops that advance linear and
+switched systems through a sampled ground motion with the exact maps of
+`inerter.reduced.maps`, one run at a time (`propagate_linear`, `propagate_switched`) or many
+cases at once (`linear_case_peaks`, `switched_case_peaks`).
 
-A system x' = A x + b ag(t), with outputs y = C x + d ag, is advanced between samples on
-which ag is linear (a record is exactly that: PEER's samples joined by straight lines).
-Over one step h the state transition is then exact (first-order hold):
-
-    x(t + h) = Phi x(t) + G0 ag(t) + G1 ag(t + h),
-
-with Phi, G0, G1 read off the matrix exponential of the system augmented with the input and
-its slope (`first_order_hold`). It is computed once per system and step, and the per-sample
-loop is a compiled kernel (numba) that advances many systems through one input at once.
-
-A switched system (the ratcheted pairs) has one (A, b, C, d) per mode. Within a step the
-state of a mode is an explicit function of time, from the modal decomposition A = V diag(l) W:
-
-    z = W x,  z_i(tau) = e^{l_i tau} z_i(0) + (W b)_i (g0 phi1(l_i, tau) + s phi2(l_i, tau)),
-    phi1 = (e^{l tau} - 1) / l,  phi2 = (e^{l tau} - 1 - l tau) / l^2,
-
-with ag = g0 + s tau. Switching functions (linear in x and ag) are watched at every step; a
-sign change is located inside the step by a bracketing root-finder on that function, the
-mode is switched, and the step goes on from there in the new mode.
-
-Everything here is per unit mass and SI; the models themselves are in `inerter.reduced.models`.
+A switched system's state within a step is an explicit function of time (see
+`inerter.reduced.maps`); its switching functions are watched at every substep and a sign
+change is located inside it by a bracketing root-finder, the mode switched, and the step
+goes on from there in the new mode.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import math
+from typing import NamedTuple
 
 import numba
 import numpy as np
-from scipy.linalg import expm
 
 from inerter.errors import NumericalError
+from inerter.reduced.maps import FACTORIALS, StateSpace, Switched, first_order_hold, modal, substeps
 
-__all__ = ["Discrete", "Modal", "StateSpace", "fastest_rate", "first_order_hold", "first_order_hold_many", "modal", "peak_bound", "peak_substeps", "propagate_linear", "propagate_switched"]
-
-_FACTORIAL = np.array([float(math.factorial(k)) for k in range(16)])
-
-
-@dataclasses.dataclass(frozen=True, eq=False)
-class StateSpace:
-    """x' = A x + b ag, y = C x + d ag.
-
-    Attributes:
-        A: (n, n) system matrix [SI, per unit storey mass].
-        b: (n,) input vector (ag in m/s^2).
-        C: (p, n) output matrix.
-        d: (p,) direct feed-through of ag.
-    """
-
-    A: np.ndarray
-    b: np.ndarray
-    C: np.ndarray
-    d: np.ndarray
-
-    def padded(self, n: int) -> StateSpace:
-        """The same system with zero states appended up to `n` (they stay zero)."""
-        k = self.A.shape[0]
-        A = np.zeros((n, n))
-        A[:k, :k] = self.A
-        b = np.zeros(n)
-        b[:k] = self.b
-        C = np.zeros((self.C.shape[0], n))
-        C[:, :k] = self.C
-        return StateSpace(A, b, C, np.array(self.d, dtype=float))
+__all__ = ["SampledInput", "SegmentPlan", "SwitchedCarry", "SwitchedHistory", "SwitchedModes", "linear_case_peaks",
+           "propagate_linear", "propagate_switched", "start_switched", "switched_case_peaks"]
 
 
-@dataclasses.dataclass(frozen=True, eq=False)
-class Discrete:
-    """The exact one-step map of a system for ag linear over the step h [s].
+class SwitchedModes(NamedTuple):
+    """The arrays of a two-mode switched system the kernels read (mode 0: chains free,
+    1: engaged), each stacked over the two modes.
 
     Attributes:
-        phi: (n, n) state transition.
-        g0, g1: (n,) input gains of ag at the start and at the end of the step.
+        phi, g0, g1: (2, n, n), (2, n), (2, n) the exact maps over one substep
+            (`inerter.reduced.maps.first_order_hold`) [-, state units per m/s^2].
+        lam: (2, n) complex eigenvalues [1/s]; V, W: (2, n, n) complex eigenvectors and
+            their inverse; wb: (2, n) complex, W b (`inerter.reduced.maps.modal`).
+        A, b: (2, n, n), (2, n) the modes' matrices; C, D: (2, p, n), (2, p) their outputs.
+        Q: (n, n) the energy form of a chain, x'Qx/2 [J/kg]; R: (n, n) the state with
+            which a chain takes hold.
     """
 
     phi: np.ndarray
     g0: np.ndarray
     g1: np.ndarray
-
-
-def first_order_hold(system: StateSpace, h: float) -> Discrete:
-    """Phi, G0, G1 of x(t+h) = Phi x(t) + G0 ag(t) + G1 ag(t+h), exact for linear ag; `h` [s]."""
-    n = system.A.shape[0]
-    m = np.zeros((n + 2, n + 2))
-    m[:n, :n] = system.A * h
-    m[:n, n] = system.b * h
-    m[n, n + 1] = 1.0  # d ag / d(t/h) = ag(t+h) - ag(t)
-    e = expm(m)
-    gamma_a, gamma_b = e[:n, n], e[:n, n + 1]
-    return Discrete(e[:n, :n].copy(), gamma_a - gamma_b, gamma_b.copy())
-
-
-def first_order_hold_many(systems: list[StateSpace], h: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """`first_order_hold` of many systems of one size at once, over step h [s]: phi (N, n, n) [-],
-    g0, g1 (N, n) [state units per m/s^2].
-
-    From stacked eigendecompositions, Phi = V e^{lam h} W, G1 = V phi2(lam, h)/h W b,
-    G0 = V (phi1 - phi2/h) W b (see the module docstring); a system whose modes are nearly
-    defective (eigenvector condition above 1e6) takes the matrix exponential instead.
-    """
-    A = np.array([s.A for s in systems], dtype=complex)
-    b = np.array([s.b for s in systems], dtype=complex)
-    lam, V = np.linalg.eig(A)
-    with np.errstate(all="ignore"):
-        cond = np.linalg.cond(V)
-        W = np.linalg.inv(V)
-    z = lam * h
-    small = np.abs(z) < 0.25
-    series1 = np.zeros_like(z)
-    series2 = np.zeros_like(z)
-    for k in range(12, -1, -1):  # z^k / (k+1)! and z^k / (k+2)!, to 1e-17 (no cancellation)
-        series1 = series1 * z + 1.0 / _FACTORIAL[k + 1]
-        series2 = series2 * z + 1.0 / _FACTORIAL[k + 2]
-    with np.errstate(all="ignore"):
-        e = np.exp(z)
-        p1 = np.where(small, h * series1, (e - 1) / lam)
-        p2 = np.where(small, h * h * series2, (e - 1 - z) / lam**2)
-    wb = np.einsum("nij,nj->ni", W, b)
-    phi = np.einsum("nij,nj,njk->nik", V, e, W).real
-    g1 = np.einsum("nij,nj->ni", V, p2 / h * wb).real
-    g0 = np.einsum("nij,nj->ni", V, (p1 - p2 / h) * wb).real
-    for i in np.flatnonzero(~np.isfinite(cond) | (cond > 1e6)):
-        exact = first_order_hold(systems[i], h)
-        phi[i], g0[i], g1[i] = exact.phi, exact.g0, exact.g1
-    return np.ascontiguousarray(phi), np.ascontiguousarray(g0), np.ascontiguousarray(g1)
-
-
-@dataclasses.dataclass(frozen=True, eq=False)
-class Modal:
-    """A = V diag(lam) W, W = V^-1, and W b: the explicit solution within a step.
-
-    Attributes:
-        lam: (n,) complex eigenvalues [1/s].
-        V, W: (n, n) complex right eigenvectors and their inverse.
-        wb: (n,) complex, W b.
-    """
-
     lam: np.ndarray
     V: np.ndarray
     W: np.ndarray
     wb: np.ndarray
+    A: np.ndarray
+    b: np.ndarray
+    C: np.ndarray
+    D: np.ndarray
+    Q: np.ndarray
+    R: np.ndarray
 
 
-def modal(system: StateSpace, *, what: str = "system") -> Modal:
-    """The modal decomposition of `system`, refused if it is not trustworthy (a
-    defective or nearly defective A, e.g. critical damping)."""
-    lam, V = np.linalg.eig(system.A.astype(complex))
-    cond = np.linalg.cond(V)
-    if not np.isfinite(cond) or cond > 1e8:
-        raise NumericalError(f"{what}: its modes are nearly defective (eigenvector condition {cond:.1e}), "
-                             "e.g. critically damped; change the damping ratio slightly")
-    W = np.linalg.inv(V)
-    error = np.max(np.abs(V @ np.diag(lam) @ W - system.A))
-    if error > 1e-9 * max(np.max(np.abs(system.A)), 1e-300):
-        raise NumericalError(f"{what}: its modal decomposition reproduces A only to {error:.1e}")
-    return Modal(lam, V, W, W @ system.b.astype(complex))
+class SampledInput(NamedTuple):
+    """The ground motion of one piece of a run, as the kernels take it.
+
+    Attributes:
+        ag: (m,) ground acceleration at t_start + k h [m/s^2].
+        h: the sample step [s]; t_start: the time of sample 0 [s].
+        first: samples up to this one stay at rest.
+        step_at, step_to: just after sample `step_at` ag is `step_to` [m/s^2] (a record's
+            end); -1 for none.
+        stride: outputs at every stride-th sample; skip_first: not at sample 0.
+    """
+
+    ag: np.ndarray
+    h: float
+    t_start: float
+    first: int
+    step_at: int
+    step_to: float
+    stride: int
+    skip_first: bool
 
 
-# --------------------------------------------------------------------------- kernels
+class SwitchedCarry(NamedTuple):
+    """What a switched run carries from one piece to the next, updated in place.
+
+    Attributes:
+        X: (n,) the state [SI, per unit mass].
+        state: (4,) [mode, sign of u', sign of u'', harvested energy [J/kg]].
+        peaks: (p,) the running peaks of |outputs|.
+    """
+
+    X: np.ndarray
+    state: np.ndarray
+    peaks: np.ndarray
+
+
+class SwitchedHistory(NamedTuple):
+    """What a switched run writes, in place.
+
+    Attributes:
+        outputs: (n_out, p) the outputs at the output samples, or (0, p) for none.
+        engaged: (n_out,) 1 where the chains are engaged; harvested: (n_out,) [J/kg].
+        events: (k, 3) time [s], kind and new mode of the first k events.
+        counters: (4,) int: switches, events, trouble (1: Zeno, 2: no direction, 3: more
+            than the event limit) and the sample where it arose.
+    """
+
+    outputs: np.ndarray
+    engaged: np.ndarray
+    harvested: np.ndarray
+    events: np.ndarray
+    counters: np.ndarray
 
 
 @numba.njit(cache=True, parallel=True)
@@ -244,6 +189,7 @@ def propagate_linear(maps: tuple[np.ndarray, np.ndarray, np.ndarray], systems: l
 
 # ------------------------------------------------------------------ switched systems
 
+
 @numba.njit(cache=True)
 def _phis(lam, tau):  # pragma: no cover (compiled)
     """phi1 = (e^{l tau} - 1)/l and phi2 = (e^{l tau} - 1 - l tau)/l^2, with their series
@@ -253,8 +199,8 @@ def _phis(lam, tau):  # pragma: no cover (compiled)
         p1 = 0j
         p2 = 0j
         for k in range(12, -1, -1):
-            p1 = p1 * z + 1.0 / _FACTORIAL[k + 1]
-            p2 = p2 * z + 1.0 / _FACTORIAL[k + 2]
+            p1 = p1 * z + 1.0 / FACTORIALS[k + 1]
+            p2 = p2 * z + 1.0 / FACTORIALS[k + 2]
         return np.exp(z), tau * p1, tau * tau * p2
     e = np.exp(z)
     return e, (e - 1.0) / lam, (e - 1.0 - z) / (lam * lam)
@@ -418,21 +364,26 @@ def _record_event(t_event, which, mode, events, counters):  # pragma: no cover (
 
 
 @numba.njit(cache=True)
-def _switched_kernel(phi, g0m, g1m, lam, V, W, wb, A, bvec, C, D, Q, R, iv, ia, restart_on_release,
-                     n_sub, ag, h, t_start, t_close, event_limit, k_first, k_step, ag_step, stride, skip_first, X, state,
-                     peaks, hist, engaged_hist, harvest_hist, events, counters,
+def _switched_kernel(modes, samples, carry, history, iv, ia, restart_on_release, n_sub, t_close, event_limit,
                      peak_substeps=False):  # pragma: no cover (compiled)
-    """One switched system with two modes (0: chains free, 1: engaged) through `ag`.
+    """One switched system with two modes (0: chains free, 1: engaged) through the samples.
 
-    phi/g0m/g1m (2, n, n)/(2, n): the exact maps over the substep h / n_sub; lam, V, W, wb
-    the modal data; A, bvec the modes' matrices (for u''' at an event); C, D the outputs
-    (row iv is u', row ia is u''); Q (n, n) the chain's energy form x'Qx/2; R (n, n) the
-    state with which a chain takes hold. Samples up to k_first stay at rest. ag (m,) at
-    t_start + k h; just after sample k_step ag is ag_step (a record's end: a step).
-    state = [mode, sign of u', sign of u'', harvested], carried between calls.
-    counters: [0] switches, [1] events (stored in `events` as time, kind, new mode while
-    there is room), [2] trouble (1: Zeno switching, 2: no direction), [3] its sample.
+    modes (`SwitchedModes`): phi/g0/g1 (2, n, n)/(2, n) the exact maps over the substep
+    h / n_sub; lam, V, W, wb the modal data; A, b the modes' matrices (for u''' at an event);
+    C, D the outputs (row iv is u', row ia is u''); Q (n, n) the chain's energy form
+    x'Qx/2; R (n, n) the state with which a chain takes hold. samples (`SampledInput`):
+    ag (m,) at t_start + k h; samples up to `first` stay at rest; just after sample
+    `step_at` ag is `step_to` (a record's end: a step). carry (`SwitchedCarry`): X, and
+    state = [mode, sign of u', sign of u'', harvested], carried between calls, and the
+    running peaks. history (`SwitchedHistory`): the outputs, engaged and harvested per
+    output sample (empty for none), the events and the counters: [0] switches, [1] events
+    (stored in `events` as time, kind, new mode while there is room), [2] trouble (1: Zeno
+    switching, 2: no direction), [3] its sample.
     """
+    phi, g0m, g1m, lam, V, W, wb, A, bvec, C, D, Q, R = modes
+    ag, h, t_start, k_first, k_step, ag_step, stride, skip_first = samples
+    X, state, peaks = carry
+    hist, engaged_hist, harvest_hist, events, counters = history
     n = X.shape[0]
     p = C.shape[1]
     x = X.copy()
@@ -570,27 +521,6 @@ def _switched_kernel(phi, g0m, g1m, lam, V, W, wb, A, bvec, C, D, Q, R, iv, ia, 
     state[3] = harvested
 
 
-@dataclasses.dataclass(frozen=True, eq=False)
-class Switched:
-    """A two-mode switched system: the chains free (mode 0) or engaged (mode 1).
-
-    Attributes:
-        modes: (free, engaged) systems of one state size; outputs row 1 is u' and
-            row 2 is u'' (the switching functions of eq 27).
-        energy: (n, n) Q of the energy a chain holds, x'Qx/2 [J/kg].
-        restart: (n, n) R, the state R x with which a chain takes hold (identity on a rigid
-            frame; on a flexible frame the frame relaxed, flywheels turning with the rack).
-        restart_on_release: eq 52 read literally: a chain that releases restarts from R x.
-        what: the equations, for messages.
-    """
-
-    modes: tuple[StateSpace, StateSpace]
-    energy: np.ndarray
-    restart: np.ndarray
-    restart_on_release: bool
-    what: str
-
-
 @dataclasses.dataclass
 class SwitchedRun:
     """What a switched run returns; the mutable carry-over state of a run in pieces."""
@@ -602,48 +532,9 @@ class SwitchedRun:
     events: list = dataclasses.field(default_factory=list)
 
 
-def fastest_rate(system: StateSpace) -> float:
-    """The largest |eigenvalue| of A among its oscillatory modes [1/s] (0 if it has none).
-
-    A real mode, such as the overdamped decay of a stiff frame (rate ~ tau_f / lambda^2,
-    2e8 1/s at lambda/T0 = 1e-5), is left out: the maps are exact over any step, and a
-    real exponential cannot make a response cross zero twice nor crest between samples
-    (beside a slow part s, a decay at rate r moves an extremum by |s'| / r at most). Only
-    oscillations set how finely switching functions and peaks must be sampled.
-    """
-    lam = np.linalg.eigvals(system.A)
-    oscillatory = np.abs(lam.imag) > 1e-9 * np.abs(lam)
-    return float(np.max(np.abs(lam[oscillatory]))) if oscillatory.any() else 0.0
-
-
-def substeps(system: Switched, h: float, *, continuous: bool = False, tolerance: float = 1e-6) -> int:
-    """Substeps per sample: 16 per period of the fastest oscillatory mode (`fastest_rate`),
-    so that a switching function cannot cross zero twice unseen within one; with
-    `continuous`, also `peak_substeps`."""
-    fastest = max(fastest_rate(m) for m in system.modes)
-    n = max(1, int(math.ceil(h * fastest / (2.0 * math.pi) * 16.0)))
-    return max(n, peak_substeps(fastest, h, tolerance=tolerance)) if continuous else n
-
-
-MAX_PEAK_SUBSTEPS = 128
-
-
-def peak_substeps(rate: float, h: float, *, tolerance: float = 1e-6) -> int:
-    """Sub-steps of a sample step h [s] at which the peak of a response whose fastest mode
-    has rate [1/s] is found to `tolerance` of itself: a peak sampled at step s falls short
-    by at most (rate s)^2 / 8 of it (the cosine's curvature at its crest). At most
-    `MAX_PEAK_SUBSTEPS`; `peak_bound` gives what is then achieved."""
-    return min(MAX_PEAK_SUBSTEPS, max(1, int(math.ceil(rate * h / math.sqrt(8.0 * tolerance)))))
-
-
-def peak_bound(rate: float, h: float, sub: int) -> float:
-    """(rate h / sub)^2 / 8: how far below the continuous peak a peak taken every h / sub
-    may fall, relative to it [-]."""
-    return min(1.0, (rate * h / sub) ** 2 / 8.0)
-
-
 def start_switched(system: Switched, ag_first: float, slope: float, n_outputs: int) -> SwitchedRun:
-    """A run at rest, its chains engaged: at rest u' = 0, and u' then takes the sign of u''
+    """A run at rest, its chains engaged, with `n_outputs` outputs, for a motion that starts
+    with ag = ag_first [m/s^2] rising at `slope` [m/s^3]: at rest u' = 0, and u' takes the sign of u''
     (of u''' where u'' vanishes), so u' u'' >= 0 (eq 27)."""
     engaged = system.modes[1]
     a = engaged.d[2] * ag_first
@@ -678,15 +569,17 @@ def propagate_switched(system: Switched, run: SwitchedRun, ag: np.ndarray, h: fl
     harvest = np.zeros(n_out if history else 0)
     events = np.zeros((max_events, 3))
     counters = np.zeros(4, dtype=np.int64)
-    _switched_kernel(
+    modes_arrays = SwitchedModes(
         stack(lambda i: maps[i].phi), stack(lambda i: maps[i].g0), stack(lambda i: maps[i].g1),
         stack(lambda i: modes[i].lam), stack(lambda i: modes[i].V), stack(lambda i: modes[i].W),
         stack(lambda i: modes[i].wb), stack(lambda i: system.modes[i].A), stack(lambda i: system.modes[i].b),
         stack(lambda i: system.modes[i].C), stack(lambda i: system.modes[i].d),
-        np.ascontiguousarray(system.energy, dtype=float), np.ascontiguousarray(system.restart, dtype=float),
-        1, 2, bool(system.restart_on_release), int(n_sub), np.ascontiguousarray(ag, dtype=float), float(h),
-        float(t_start), float(t_close), int(event_limit), int(first), int(step_at), float(step_to), int(stride), bool(skip_first),
-        run.X, run.state, run.peaks, hist, engaged, harvest, events, counters)
+        np.ascontiguousarray(system.energy, dtype=float), np.ascontiguousarray(system.restart, dtype=float))
+    samples = SampledInput(np.ascontiguousarray(ag, dtype=float), float(h), float(t_start), int(first), int(step_at),
+                           float(step_to), int(stride), bool(skip_first))
+    _switched_kernel(modes_arrays, samples, SwitchedCarry(run.X, run.state, run.peaks),
+                     SwitchedHistory(hist, engaged, harvest, events, counters), 1, 2, bool(system.restart_on_release),
+                     int(n_sub), float(t_close), int(event_limit))
     run.events.extend(map(tuple, events[: min(int(counters[1]), max_events)]))
     if counters[2] == 1:
         raise NumericalError(f"{system.what}: switching accumulates at t = {t_start + counters[3] * h:.9g} s "
@@ -704,6 +597,7 @@ def propagate_switched(system: Switched, run: SwitchedRun, ag: np.ndarray, h: fl
 
 
 # ------------------------------------------------------------- many cases at once
+
 
 @numba.njit(cache=True, inline="always")
 def _map(n, P, u, v):
@@ -923,13 +817,88 @@ def _switched_cases(phi, g0m, g1m, lam, V, W, wb, A, bvec, C, D, Q, R, restart, 
         cnt = np.zeros(4, dtype=np.int64)
         for s in range(case_seg[i], case_seg[i + 1]):
             off = seg_off[s]
-            _switched_kernel(phi[s], g0m[s], g1m[s], lam[i], V[i], W[i], wb[i], A[i], bvec[i], C[i], D[i], Q[i],
-                             R[i], 1, 2, restart[i], n_sub[s], ag_all[off:off + seg_len[s]], seg_h[s], seg_t0[s],
-                             t_close, 100_000_000, seg_first[s], seg_step[s], 0.0, seg_stride[s], seg_skip[s], X,
-                             state, pk, hist, eh, hh, events, cnt, peak_substeps)
+            _switched_kernel(SwitchedModes(phi[s], g0m[s], g1m[s], lam[i], V[i], W[i], wb[i], A[i], bvec[i], C[i],
+                                           D[i], Q[i], R[i]),
+                             SampledInput(ag_all[off:off + seg_len[s]], seg_h[s], seg_t0[s], seg_first[s], seg_step[s],
+                                          0.0, seg_stride[s], seg_skip[s]),
+                             SwitchedCarry(X, state, pk), SwitchedHistory(hist, eh, hh, events, cnt), 1, 2, restart[i],
+                             n_sub[s], t_close, 100_000_000, peak_substeps)
             if cnt[2] != 0:
                 break
         for q in range(pk.shape[0]):
             peaks[i, q] = pk[q]
         for q in range(4):
             counters[i, q] = cnt[q]
+
+
+class SegmentPlan(NamedTuple):
+    """How N cases run through their segments of one concatenated motion, for the batch
+    kernels: case i runs segments case_segments[i] .. case_segments[i + 1] - 1 in turn (its
+    state carried over), segment s on ag_all[offsets[s]: offsets[s] + lengths[s]].
+
+    Attributes:
+        offsets, lengths: (S,) int, where each segment's samples lie in ag_all.
+        strides: (S,) int, outputs at every stride-th sample; skip_first: (S,) bool, not
+            at sample 0 (it continues the segment before).
+        step_at: (S,) int, just after this sample ag steps to zero (a record's end), -1 for none.
+        first: (S,) int, the state stays at rest up to this sample.
+        substeps: (S,) int, the maps are over h / substeps, peaks taken at every substep.
+        h, t_start: (S,) the sample step and the time of sample 0 [s].
+        case_segments: (N + 1,) int, the cases' first segments, cumulative.
+    """
+
+    offsets: np.ndarray
+    lengths: np.ndarray
+    strides: np.ndarray
+    skip_first: np.ndarray
+    step_at: np.ndarray
+    first: np.ndarray
+    substeps: np.ndarray
+    h: np.ndarray
+    t_start: np.ndarray
+    case_segments: np.ndarray
+
+
+def linear_case_peaks(maps: tuple[np.ndarray, np.ndarray, np.ndarray], C: np.ndarray, D: np.ndarray,
+                      plan: SegmentPlan, ag_all: np.ndarray, peaks: np.ndarray) -> None:
+    """Peaks of N linear cases of 2 or 4 states (pad others, `StateSpace.padded`), in
+    parallel over the cores, into `peaks` (N, p) (max |y| over the output samples).
+
+    Args:
+        maps: (phi (S, n, n), g0 (S, n), g1 (S, n)), each segment's exact maps over its
+            step h / plan.substeps.
+        C, D: (N, p, n), (N, p) the outputs of each case (p <= 3 lets two cases that share
+            their samples run together).
+        plan: the segments of every case.
+        ag_all: (M,) the concatenated samples [m/s^2].
+        peaks: (N, p), written.
+    """
+    phi, g0, g1 = maps
+    _linear_cases(phi, g0, g1, C, D, plan.offsets, plan.lengths, plan.strides, plan.skip_first, plan.step_at,
+                  plan.first, plan.substeps, plan.case_segments, ag_all, peaks)
+
+
+def switched_case_peaks(maps: tuple[np.ndarray, np.ndarray, np.ndarray], modes: SwitchedModes,
+                        restart_on_release: np.ndarray, plan: SegmentPlan, ag_all: np.ndarray, state0: np.ndarray,
+                        peaks: np.ndarray, counters: np.ndarray, *, t_close: float, continuous: bool) -> None:
+    """Peaks of N switched cases (the ratcheted pairs), in parallel over the cores, each
+    through its segments with its switches located, into `peaks` (N, p).
+
+    Args:
+        maps: (phi (S, 2, n, n), g0 (S, 2, n), g1 (S, 2, n)), each segment's maps of both
+            modes over its substep h / plan.substeps.
+        modes: the cases' modal data and matrices, each field stacked over the N cases
+            (its phi, g0, g1 are not read: `maps` gives them per segment).
+        restart_on_release: (N,) bool, eq 52 read literally (a releasing chain restarts).
+        plan: the segments of every case.
+        ag_all: (M,) the concatenated samples [m/s^2].
+        state0: (N, 4) each case's start [mode, sign u', sign u'', harvested].
+        peaks: (N, p), written; counters: (N, 4) int, as `SwitchedHistory.counters`.
+        t_close: events closer than this to the one before accumulate [s].
+        continuous: peaks at every substep (between the samples) too.
+    """
+    phi, g0, g1 = maps
+    _switched_cases(phi, g0, g1, modes.lam, modes.V, modes.W, modes.wb, modes.A, modes.b, modes.C, modes.D, modes.Q,
+                    modes.R, restart_on_release, plan.substeps, plan.h, plan.t_start, plan.offsets, plan.lengths,
+                    plan.strides, plan.skip_first, plan.step_at, plan.first, plan.case_segments, float(t_close),
+                    ag_all, state0, peaks, counters, bool(continuous))
