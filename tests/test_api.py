@@ -86,7 +86,8 @@ DATA_FLOW = [
     "hardware", "hardware.description", "hardware.files", "hardware.gearing", "hardware.design", "hardware.layout",
     "motions", "motions.records",  # ground motions
     "sampling", "response",  # how long and how finely a run is sampled; the one result type
-    "reduced", "reduced.maps", "reduced.equations", "reduced.kernels", "reduced.exact", "reduced.dop853",
+    "reduced", "reduced.maps", "reduced.equations", "reduced.kernels", "reduced.batch_kernels", "reduced.exact",
+    "reduced.dop853",
     "reduced.simulate", "reduced.batch", "reduced.frequency",  # the reduced engine
     "multibody", "multibody.mjcf", "multibody.switching", "multibody.engine", "multibody.model_folders",
     "multibody.part_meshes", "multibody.recording",  # the multibody engine

@@ -10,7 +10,8 @@ import numpy as np
 from inerter.errors import NumericalError
 from inerter.hardware.description import Hardware
 from inerter.motions.records import GroundMotion
-from inerter.reduced.kernels import SegmentPlan, SwitchedModes, linear_case_peaks, start_switched, switched_case_peaks
+from inerter.reduced.batch_kernels import SegmentPlan, linear_case_peaks, switched_case_peaks
+from inerter.reduced.kernels import SwitchedModes, start_switched
 from inerter.reduced.maps import fastest_rate, first_order_hold_many, modal, peak_substeps, substeps
 from inerter.reduced.equations import OUTPUTS, ReducedModel, check_model, default_model, state_size, state_space, switched_system
 from inerter.reduced.exact import Segment, input_segments
