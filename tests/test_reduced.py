@@ -415,7 +415,9 @@ from inerter.reduced.simulate import Method
 
 ELCENTRO = load_at2(DATA / "RSN6_IMPVALL.I_I-ELC180-hor1.AT2")
 # its first 8 s: the strong part, starting and ending away from zero (0.001 g, -0.036 g)
-ELCENTRO_8S = Record("ELC180-8s", ELCENTRO.time_step, ELCENTRO.samples[:801])
+# El Centro's first 1.6 s: it starts at 2 % of its own peak and ends at 75 % of it, so a step
+# at either end is there for the engines to handle alike.
+ELCENTRO_START = Record("ELC180-1.6s", ELCENTRO.time_step, ELCENTRO.samples[:161])
 
 MODELS = {
     "bare": (lambda: design(1.0, 0.0, zeta=0.05), None, None),
@@ -466,8 +468,12 @@ def test_exact_engine_matches_dop853_to_1e9_of_peak_on_el_centro(name):
 def test_exact_engine_matches_dop853_on_a_record_that_starts_and_ends_away_from_zero(name):
     make, model, zeta_d = MODELS[name]
     hw = make()
-    exact = simulate_reduced(hw, ELCENTRO_8S, model=model, zeta_d=zeta_d, duration=12.0)
-    check = simulate_reduced(hw, ELCENTRO_8S, model=model, zeta_d=zeta_d, duration=12.0, method=Method.DOP853)
+    # DOP853 on the stiff frame steps on every sample, about 0.04 s of work each on a quiet
+    # machine: 1.6 s of record (8 s took a minute) and 2.4 s of free vibration
+    samples = ELCENTRO_START.samples
+    assert abs(samples[0]) > 0.01 * ELCENTRO_START.peak and abs(samples[-1]) > 0.5 * ELCENTRO_START.peak
+    exact = simulate_reduced(hw, ELCENTRO_START, model=model, zeta_d=zeta_d, duration=4.0)
+    check = simulate_reduced(hw, ELCENTRO_START, model=model, zeta_d=zeta_d, duration=4.0, method=Method.DOP853)
     assert max(_departure(exact, check).values()) < 1e-9
 
 
@@ -489,11 +495,11 @@ def test_a_record_starting_and_ending_away_from_zero_agrees_in_both_formulations
     # need none. The earlier engine left the jump out: 15 % of peak total acceleration off.
     hw = design(1.0, 1.0, zeta=0.02, lambda_ratio=0.02, tau_ratio=0.01)
     dt = 0.01
-    t = np.arange(0, 4.0 + dt / 2, dt)
+    t = np.arange(0, 1.6 + dt / 2, dt)  # two cycles (DOP853 steps on each sample of the stiff frame: 4 s took 27 s)
     samples = 0.07 * G + 0.2 * G * np.sin(2 * np.pi * t / 0.8) - 0.04 * G * t / t[-1]  # 0.07 g ... 0.03 g
     record = Record("steps", dt, samples)
-    exact = simulate_reduced(hw, record, duration=6.0, dt=dt)
-    check = simulate_reduced(hw, record, duration=6.0, dt=dt, method=Method.DOP853)
+    exact = simulate_reduced(hw, record, duration=3.0, dt=dt)
+    check = simulate_reduced(hw, record, duration=3.0, dt=dt, method=Method.DOP853)
     assert max(_departure(exact, check).values()) < 1e-9
     end = int(round(record.end_time / dt))
     rate = exact["F1_rate"]
