@@ -11,9 +11,9 @@ in a fresh working folder (`tmp_path`).
 #
 # Data loss
 #   simulate SYS.toml -o SYS.toml, build SYS.toml -o SYS.toml
-#       test_cli.py::test_an_output_that_is_the_hardware_input_is_refused_and_the_input_kept
+#       cli/test_main.py::test_an_output_that_is_the_hardware_input_is_refused_and_the_input_kept
 #   -o the motion's record (CSV; AT2)   test_an_output_that_is_the_motion_csv_is_refused_and_the_record_kept;
-#       test_cli.py::test_an_output_that_is_the_motion_record_is_refused_and_the_record_kept
+#       cli/test_main.py::test_an_output_that_is_the_motion_record_is_refused_and_the_record_kept
 #   -o a named pipe, a symlink, a device     test_an_output_that_is_a_pipe_a_link_or_a_device_is_left_as_it_was
 # Tracebacks and the wrong exit status
 #   -o a directory, a read-only folder, under a file: simulate, design, build, loads, --rerun
@@ -41,12 +41,12 @@ in a fresh working folder (`tmp_path`).
 #   --duration 1e4 on mujoco    test_a_long_mujoco_run_shows_a_progress_bar_with_its_step_count
 #   a 10-million-row CSV record     test_the_csv_reader_reads_a_long_record_fast_and_as_the_line_reader_does,
 #       test_a_record_file_larger_than_any_record_is_refused_by_size; the O(1) lookup:
-#       test_motions.py::test_record_lookup_is_np_interp_to_the_bit_and_costs_the_same_on_a_long_record
+#       motions/test_records.py::test_record_lookup_is_np_interp_to_the_bit_and_costs_the_same_on_a_long_record
 #   design --lambda-ratio 1e-6 (single and pair)    test_an_extreme_design_is_refused_naming_the_option
 #   a 1e-4 s storey on mujoco   test_bad_hardware_files_are_one_line_naming_the_field[period 1e-4]
 #   a 1e4 s storey with the default duration    the same test [stiffness giving T0 1e4 s]
 # Interruption
-#   mujoco.rollout ignores Ctrl-C   test_multibody.py::test_ctrl_c_stops_a_long_multibody_run_within_a_second
+#   mujoco.rollout ignores Ctrl-C   multibody/test_engine.py::test_ctrl_c_stops_a_long_multibody_run_within_a_second
 #   a traceback wall on Ctrl-C  test_ctrl_c_is_one_line_and_status_130 (the command);
 #       test_workers_start_with_ctrl_c_ignored_and_are_ended_with_their_pool (the workers' own tracebacks);
 #       test_ctrl_c_in_a_command_with_worker_processes_is_one_line (slow: a real SIGINT to the group)

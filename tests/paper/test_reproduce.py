@@ -23,7 +23,7 @@ def test_fig5_fits_both_wavelets_to_pacoima_dam_rotated_to_the_fault_normal(tmp_
     assert fits[records[0]].kind is PulseKind.RICKER_ANTI and fits[records[1]].kind is PulseKind.RICKER
     both = "RSN77_SFERN_PUL164-hor1.AT2+RSN77_SFERN_PUL254-hor2.AT2"
     assert {f.record for f in fits.values()} == {f"{both}@{SAN_FERNANDO_1971_FAULT_NORMAL_DEG:g}deg"}  # 203 deg
-    assert 0.8 < fits[records[0]].Tp < 2.0  # the near-fault pulse (tests/test_pulsefit.py)
+    assert 0.8 < fits[records[0]].Tp < 2.0  # the near-fault pulse (tests/analysis/test_pulsefit.py)
     assert (tmp_path / "fig5.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert read_table(tmp_path / "fig5.csv").columns["record"] == records
 

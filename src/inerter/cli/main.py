@@ -461,7 +461,7 @@ def _cmd_bench(args: argparse.Namespace) -> int:
 
 
 def _cmd_tables(args: argparse.Namespace) -> int:
-    tables = _harness("tables", "tables", args.root)
+    tables = _harness("doc_tables", "tables", args.root)
 
     if args.list:
         for table in tables.TABLES.values():

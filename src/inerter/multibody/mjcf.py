@@ -299,7 +299,7 @@ def choose_settings(hardware: Hardware, *, max_step: float | None = None,
     """Solver settings from the hardware's fastest dynamics.
 
     MuJoCo's RK4 integrator, which on this model is accurate to ~1e-5 of the peak where the
-    first-order `implicitfast` gives ~1e-3 at the same cost (measured: `tests/test_crosscheck.py`),
+    first-order `implicitfast` gives ~1e-3 at the same cost (measured: `tests/analysis/test_crosscheck.py`),
     at the smallest step of `timestep_rules` (`max_step` [s], the motion's own step). The
     mesh constraints get the stiffest softness MuJoCo allows, a time constant of two steps,
     critically damped.

@@ -68,7 +68,7 @@ class IdleRule(enum.Enum):
     DIRECTION: while the storey moves against the chain's sense (its pinion turns backwards),
         so a chain released while the storey decelerates coasts, and is braked to rest
         during the half cycle in which the other chain resists. This is the hardware that
-        reproduces eqs 26-27 (measured: `tests/test_multibody.py`).
+        reproduces eqs 26-27 (measured: `tests/multibody/test_engine.py`).
     CLUTCH_FREE: whenever the clutch is free. A chain released at u'' = 0 is then braked
         below the pinion's speed at once and the pinion catches it again: the chain slides
         on the edge of release. With clutch locks (`ClutchModel.LOCK`) the brake then takes

@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 from mujoco import rollout
 
+from conftest import ROOT
 from inerter.cli.main import main
 from inerter.constants import G
 from inerter.errors import InputError
@@ -23,7 +24,7 @@ from inerter.multibody.model_folders import load_model, model_folders
 from inerter.motions.records import RickerPulse
 from inerter.multibody.engine import Multibody, simulate_mujoco
 
-REPO = pathlib.Path(__file__).parent.parent
+REPO = ROOT
 MODELS = REPO / "models"
 FOLDERS = sorted(p for p in MODELS.iterdir() if p.is_dir())
 TOMLS = sorted(MODELS.glob("*/*.toml"))

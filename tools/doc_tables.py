@@ -200,7 +200,7 @@ def findings_table(root: pathlib.Path) -> str:
 
 def _crosscheck_cases() -> list[tuple[str, Hardware, object]]:
     """(label, hardware, motion) of the cross-check: the paper's set-ups of Figs. 4, 6 and
-    8, antisymmetric Rickers and the Pacoima Dam record (those of tests/test_crosscheck.py)."""
+    8, antisymmetric Rickers and the Pacoima Dam record (those of tests/analysis/test_crosscheck.py)."""
     pacoima = _record("RSN77_SFERN_PUL164-hor1.AT2")
     flexible = dict(zeta=0.02, tau_ratio=0.01)
     return [
@@ -220,7 +220,7 @@ def _crosscheck_cases() -> list[tuple[str, Hardware, object]]:
     ]
 
 
-CROSSCHECK_DURATION = 6.0  # s, as tests/test_crosscheck.py runs them
+CROSSCHECK_DURATION = 6.0  # s, as tests/analysis/test_crosscheck.py runs them
 
 
 @functools.cache
@@ -289,7 +289,7 @@ def ratchet_table(root: pathlib.Path) -> str:
 
 # ----------------------------------------------------------------------- loads
 
-LOADS_RICKER = RickerPulse(3.0, 0.5, 0.8)  # the pulse of tests/test_loads.py [m/s^2, s, s]
+LOADS_RICKER = RickerPulse(3.0, 0.5, 0.8)  # the pulse of tests/analysis/test_loads.py [m/s^2, s, s]
 LOADS_DURATION = 2.5  # s
 
 
@@ -334,7 +334,7 @@ def _model(root: pathlib.Path, name: str) -> Hardware:
 
 @functools.cache
 def _loads_checks(root: pathlib.Path) -> dict[str, object]:
-    """The figures of loads.md's checks, each measured as tests/test_loads.py measures it."""
+    """The figures of loads.md's checks, each measured as tests/analysis/test_loads.py measures it."""
     out: dict[str, object] = {}
     single, flexible = _model(root, "fig4-single"), _model(root, "fig8-single-lambda0p02")
     pair = _model(root, "fig4-pair-idle")
@@ -408,7 +408,7 @@ def _loads_checks(root: pathlib.Path) -> dict[str, object]:
 
 def loads_checks_table(root: pathlib.Path) -> str:
     """loads.md's checks: each fact of mechanics the loads obey, with the largest relative
-    difference measured on the set-ups of tests/test_loads.py (the tests' bounds are there)."""
+    difference measured on the set-ups of tests/analysis/test_loads.py (the tests' bounds are there)."""
     c = _loads_checks(root)
     balance, frame = c["stage_balance"], c["frame"]
     small, large = c["compliant"]
@@ -535,7 +535,7 @@ def peer_table(root: pathlib.Path) -> str:
 
 # ------------------------------------------------------------- validation figures
 
-_EXACT_MODELS = {  # the reduced models of tests/test_reduced.py: (hardware, model, zeta_d)
+_EXACT_MODELS = {  # the reduced models of tests/reduced/test_simulate.py: (hardware, model, zeta_d)
     "bare": (dict(period=1.0, sigma=0.0, zeta=0.05), None, None),
     "single": (dict(period=1.0, sigma=1.0, zeta=0.02), None, None),
     "damper": (dict(period=1.0, sigma=0.0, zeta=0.02), ReducedModel.DAMPER, 0.2),

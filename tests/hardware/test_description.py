@@ -6,7 +6,7 @@ theta_{j+1}' = theta_j' R_j / rho_{j+1} (eq 20, generalised to pinions and shaft
 uniform disk having I = m r^2 / 2; sigma = M_R / m, lambda = sqrt(M_R / kf) (eq 39),
 N = kf / k and T0 = 2 pi sqrt(m / k). That the reduced models' sigma, lambda and tau_f are
 those of the frame's kf, cf and the chain's M_R is checked against the mechanics of eqs
-31-35 in tests/test_reduced.py (the two-DOF formulation, in time and in frequency).
+31-35 in tests/reduced/test_simulate.py (the two-DOF formulation, in time and in frequency).
 """
 
 from __future__ import annotations

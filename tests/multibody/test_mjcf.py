@@ -122,7 +122,7 @@ def test_one_way_clutches_on_a_flexible_frame_need_lambda_over_80_only_when_visc
         slip[steps] = max(float(np.max(np.abs(r[f"{c.name}_pinion_omega"] - r[f"{c.name}_omega1"])[
             r[f"{c.name}_engaged"] > 0.5])) for c in hardware.chains) / float(np.max(np.abs(r["front_pinion_omega"])))
     if clutch is ClutchModel.VISCOUS:
-        assert error[20] > 2e-2 > error[80]  # 2e-2: what tests/test_multibody.py allows at the chosen step
+        assert error[20] > 2e-2 > error[80]  # 2e-2: what tests/multibody/test_engine.py allows at the chosen step
         assert slip[80] < 0.35 * slip[20]  # about proportional to the step
     else:
         assert error[20] < 2e-2 and abs(error[20] - error[80]) < 1e-3 * error[80]

@@ -21,13 +21,14 @@ import numpy as np
 import pyarrow.parquet as pq
 import pytest
 
+from conftest import DATA, ROOT
 from inerter.errors import InputError
 from inerter.motions.records import parse_motion
 from inerter.analysis.spectra import parse_design, response_spectrum
 from inerter.analysis.sweep import SCHEMA, load_study, local_cluster, read_sweep, run_from_cli, run_sweep
 
-STUDIES = Path(__file__).parent / "data" / "studies"
-SRC = Path(__file__).parents[1] / "src"
+STUDIES = DATA / "studies"
+SRC = ROOT / "src"
 
 
 @pytest.fixture(scope="module")

@@ -1,4 +1,4 @@
-"""Tests of tools.tables: every table of measured figures in the README and docs/ has a
+"""Tests of tools.doc_tables: every table of measured figures in the README and docs/ has a
 generator, and the deterministic ones regenerate to exactly the text on their page."""
 
 from __future__ import annotations
@@ -8,9 +8,9 @@ import re
 import pytest
 
 from conftest import ROOT
-from tools import tables as doctables
+from tools import doc_tables as doctables
 from inerter.cli.main import main
-from tools.tables import TABLES, blocks, regenerate, replace_block
+from tools.doc_tables import TABLES, blocks, regenerate, replace_block
 from inerter.errors import InputError
 
 PAGES = [ROOT / "README.md"] + sorted((ROOT / "docs").rglob("*.md"))

@@ -1,5 +1,5 @@
 """The clutch trial (issue 12, point 5): the engine's two one-way clutch formulations side
-by side. The lock's own facts are tested with the engine, in tests/test_multibody.py."""
+by side. The lock's own facts are tested with the engine, in tests/multibody/test_engine.py."""
 
 from __future__ import annotations
 
