@@ -89,7 +89,7 @@ DATA_FLOW = [
     "reduced", "reduced.maps", "reduced.equations", "reduced.kernels", "reduced.batch_kernels", "reduced.exact",
     "reduced.dop853",
     "reduced.simulate", "reduced.batch", "reduced.frequency",  # the reduced engine
-    "multibody", "multibody.mjcf", "multibody.switching", "multibody.engine", "multibody.model_folders",
+    "multibody", "multibody.mjcf", "multibody.switching", "multibody.locks", "multibody.engine", "multibody.model_folders",
     "multibody.part_meshes", "multibody.recording",  # the multibody engine
     "engines",  # one entry point to both
     "analysis", "analysis.crosscheck", "analysis.loads", "analysis.spectra", "analysis.plots", "analysis.pulsefit",

@@ -8,8 +8,8 @@
   first order in the step.
 - LOCK, the default since this trial: a joint equality `<chain>_clutch` (theta_pinion =
   theta_1 + offset) with the meshes' softness, switched at step boundaries by the engine
-  (`inerter.multibody.switching.Run._step_locked`): it engages when the free pinion catches up
-  with the gearwheel (slip rate above `inerter.multibody.switching.SLIP_FLOOR` and growing), seated
+  (`inerter.multibody.locks.LockStepper`): it engages when the free pinion catches up
+  with the gearwheel (slip rate above `inerter.multibody.locks.SLIP_FLOOR` and growing), seated
   at the shafts' relative angle with the velocities projected onto the locked motion (a
   plastic impact), and releases when the torque it transmits in the chain's sense turns
   negative.
@@ -45,13 +45,13 @@ from inerter.hardware.description import Hardware
 from inerter.analysis.loads import Loads, compute_loads
 from inerter.multibody.mjcf import ClutchModel, GearMesh, Idealisation, SolverSettings, choose_settings
 from inerter.motions.records import GroundMotion, SinePulse
-from inerter.multibody.engine import IdleRule, Multibody, _time_grid
-from inerter.sampling import default_duration
+from inerter.multibody.engine import IdleRule, Multibody
+from inerter.multibody.switching import STATE_SPEC
+from inerter.sampling import default_duration, multibody_steps
 from inerter.response import Response
 
 __all__ = ["ClutchRun", "ClutchStats", "QUIET", "clutch_trial", "free_start", "simulate_clutch", "trial_table"]
 
-_STATE = mujoco.mjtState.mjSTATE_FULLPHYSICS
 # A motion that never starts: free vibration from `free_start`.
 QUIET = SinePulse(1.0, 1.0, 1e9)
 
@@ -77,8 +77,8 @@ def free_start(body: Multibody, velocity: float) -> Multibody:
             for j, w in enumerate(ratios):
                 data.qvel[body.dof(f"{chain.name}_theta{j + 1}")] = w
     mujoco.mj_forward(model, data)
-    state = np.empty(mujoco.mj_stateSize(model, _STATE))
-    mujoco.mj_getState(model, data, state, _STATE)
+    state = np.empty(mujoco.mj_stateSize(model, STATE_SPEC))
+    mujoco.mj_getState(model, data, state, STATE_SPEC)
     started = _Started(body.hardware, body.settings, body.idealisation, model, body.idle_rule, body.gear_mesh)
     object.__setattr__(started, "_state", state)
     return started
@@ -196,7 +196,7 @@ def simulate_clutch(hardware: Hardware, motion: GroundMotion, *, clutch: ClutchM
     if duration is None:
         duration = default_duration(hardware, motion)
     h = body.model.opt.timestep
-    n_steps, stride = _time_grid(duration, body.output_step() if dt is None else dt, h)
+    n_steps, stride = multibody_steps(duration, body.output_step() if dt is None else dt, h)
     tic = time.perf_counter()
     states, switching = body.step_with_harvest(motion, n_steps)
     wall = time.perf_counter() - tic

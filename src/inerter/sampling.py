@@ -18,7 +18,7 @@ from inerter.hardware.description import Configuration, Hardware
 from inerter.motions.records import GroundMotion, Record
 
 __all__ = ["SAMPLES_PER_PERIOD", "default_duration", "default_step", "first_motion_time", "last_motion_time",
-           "multibody_output_step", "output_grid", "time_grid"]
+           "multibody_output_step", "multibody_steps", "output_grid", "time_grid"]
 
 # The default output step resolves the storey period T0 with this many samples.
 SAMPLES_PER_PERIOD = 200
@@ -104,3 +104,16 @@ def last_motion_time(motion: GroundMotion) -> float:
     last = float(grid[min(significant[-1] + 1, len(grid) - 1)]) if significant.size else grid[-1]
     kinks = [float(b) for b in np.asarray(motion.breakpoints, dtype=float) if b > last]
     return max([last, *kinks])
+
+
+def multibody_steps(duration: float, dt: float, h: float) -> tuple[int, int]:
+    """The multibody run's (number of MuJoCo steps of `h` [s] over `duration` [s], output
+    stride in steps for the output step `dt` [s], a whole multiple of h)."""
+    stride = max(1, int(round(dt / h)))
+    if abs(stride * h - dt) > 1e-9 * dt:
+        raise InputError(
+            f"dt = {dt:g} s: must be a whole multiple of the MuJoCo timestep {h:g} s "
+            f"(e.g. {stride * h:g} s)"
+        )
+    n_out = int(math.floor(duration / dt + 1e-9))
+    return n_out * stride, stride

@@ -1,54 +1,54 @@
-"""How a run switches the hardware's idle generators, pawls and clutch locks (`inerter.multibody.switching`)."""
+"""What a run switches and the runs without clutch locks (`inerter.multibody.switching`):
+the generators' gating, the ratchet pawls' track and the chunk rules, on numbers alone."""
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 import pytest
 
-from inerter.multibody import switching
-from inerter.constants import G
-from inerter.hardware.design import design
-from inerter.errors import NumericalError
-from inerter.multibody.mjcf import GearMesh, Idealisation, choose_settings
-from inerter.motions.records import RickerPulse, SinePulse
-from inerter.multibody.engine import Multibody
-from inerter.multibody.switching import Run
+from inerter.errors import InputError
+from inerter.multibody.switching import (IdleGenerator, IdleRule, Pawl, Ratchet, SwitchedParts, next_reversal_chunk,
+                                         pawl_track)
 
-FIG4 = SinePulse(0.5 * G, 0.5)
+# chain 0 drives in +x on pinion dof 0 / gearwheel dof 1, chain 1 in -x on dofs 2 / 3 (a lock each)
+GENERATORS = (IdleGenerator(0, 1, 1.0, np.array([1]), np.array([5.0]), 0),
+              IdleGenerator(2, 3, -1.0, np.array([3]), np.array([5.0]), 1))
 
 
-@pytest.mark.parametrize("gear_mesh", [GearMesh.RIGID, GearMesh.COMPLIANT])
-def test_lock_chunks_of_rollout_give_the_states_and_switches_of_deciding_every_step(monkeypatch, gear_mesh):
-    """The chunks between lock decisions (`Run._step_locked`) against the loop that decides
-    at every step (LOCK_CHUNK_STEPS = 1): the same switches at the same steps, the same
-    states to round-off (the compliant pair's mesh ringing switches a generator every 20 steps)."""
-    hardware = design(1.0, 1.0, stages=3, zeta=0.02, lambda_ratio=0.02, tau_ratio=0.01, pair=True, generator="idle")
-    motion = RickerPulse(0.5 * G, 1.0, 1.0)
-    body = Multibody.build(hardware, choose_settings(hardware, max_step=motion.max_step, gear_mesh=gear_mesh),
-                           Idealisation.HARDWARE, gear_mesh=gear_mesh)
-    n = int(round(1.6 / body.model.opt.timestep))
-    chunked = body.step_with_harvest(motion, n)
-    monkeypatch.setattr(switching, "LOCK_CHUNK_STEPS", 1)
-    stepped = body.step_with_harvest(motion, n)
-    for a, b in ((chunked[1].locks_on, stepped[1].locks_on), (chunked[1].generators_on, stepped[1].generators_on)):
-        np.testing.assert_array_equal(a, b)
-    assert np.sum(np.diff(stepped[1].locks_on.astype(int), axis=0) != 0) >= 4  # the locks did switch
-    scale = np.max(np.abs(stepped[0]), axis=0)
-    assert np.max(np.abs(chunked[0] - stepped[0]) / np.where(scale > 0.0, scale, 1.0)) < 1e-9
+def test_a_direction_generator_is_on_while_its_pinion_turns_backwards():
+    parts = SwitchedParts(GENERATORS, (), (), IdleRule.DIRECTION)
+    qvel = np.array([[1.0, 1.0, 1.0, 1.0], [-1.0, 0.0, -1.0, 0.0]])
+    np.testing.assert_array_equal(parts.gating(qvel), [[False, True], [True, False]])
+    assert SwitchedParts((), (), ()).gating(qvel).shape == (2, 0) and not SwitchedParts((), (), ()).any
 
 
-def test_a_lock_torque_map_that_misses_the_solved_torques_is_an_error(monkeypatch):
-    """The chunks' affine map of the lock torques (exact for this linear mechanism) is
-    checked at every decision: one that is off by 1e-4 of the torque scale stops the run."""
-    hardware = design(1.0, 1.0, pair=True, generator="idle")
-    body = Multibody.build(hardware, choose_settings(hardware, max_step=FIG4.max_step), Idealisation.HARDWARE)
-    exact = Run._lock_torques
-    offset = 1e-4 * body.lock_torque_scale(FIG4)
+def test_a_clutch_free_generator_on_a_lock_is_on_exactly_while_its_lock_is_off():
+    parts = SwitchedParts(GENERATORS, (), (), IdleRule.CLUTCH_FREE)
+    qvel = np.zeros((2, 4))
+    np.testing.assert_array_equal(parts.gating(qvel, np.array([[True, False], [False, True]])),
+                                  [[False, True], [True, False]])
+    with pytest.raises(InputError, match="^locked = None: "):
+        parts.gating(qvel)
 
-    def biased(self, *args):
-        f = exact(self, *args)
-        return lambda q, v, a: f(q, v, a) + offset
 
-    monkeypatch.setattr(Run, "_lock_torques", biased)
-    with pytest.raises(NumericalError, match=r"departed from their affine map by 1\.00e-04 of their scale"):
-        body.step_with_harvest(FIG4, int(round(2.5 / body.model.opt.timestep)))
+def test_a_seated_pawl_follows_the_tooth_and_a_lifted_one_drops_on_the_first_tooth_above_its_lowest_point():
+    pitch = 2 * math.pi / 24
+    ratchet = Ratchet(0, 0, 1, 1.0, pitch, 10.0, 0, 1)
+    c = np.array([0.0, 0.01, 0.02, 0.015])  # theta_pinion - theta_1: forward, then back (overrun)
+    seated, memory = pawl_track(np.column_stack([c, np.zeros(4)]), ratchet, Pawl(True, 0.0, 0.0))
+    np.testing.assert_array_equal(seated, [True, True, True, False])  # lifts where c falls below its tooth
+    assert memory(2) == (0.02, 0.02)
+    c = np.array([0.01, -0.5 * pitch, 0.2 * pitch, 0.6 * pitch])  # lifted at tooth 0.02: down half a pitch, up again
+    seated, memory = pawl_track(np.column_stack([c, np.zeros(4)]), ratchet, Pawl(False, 0.02, 0.02))
+    # teeth at 0.02 + j pitch; the first above the lowest point reached (-0.5 pitch) is 0.02 itself
+    np.testing.assert_array_equal(seated, [False, False, True, True])
+    assert memory(3) == (pytest.approx(0.02), -0.5 * pitch)
+
+
+def test_a_chunk_runs_to_just_past_the_next_pinion_reversal():
+    assert next_reversal_chunk(np.zeros((1, 2))) == 64  # too few states to tell
+    assert next_reversal_chunk(np.array([[2.0, 1.0], [3.0, 2.0]])) == 512  # no pinion slows towards zero
+    assert next_reversal_chunk(np.array([[100.0, 5.0], [99.0, 5.0]])) == int(99.0 * 1.1 + 4)  # 99 steps away
+    assert next_reversal_chunk(np.array([[1.0, 5.0], [0.9, 5.0]])) == 16  # 9 steps away: at least 16

@@ -3,7 +3,7 @@
 `simulate_mujoco(hardware, motion)` compiles the model of `inerter.multibody.mjcf`, steps it with
 `mujoco.rollout` (no Python in the loop) or, where one-way clutches are switched locks
 (`ClutchModel.LOCK`, the default), in chunks of `mujoco.rollout` between the steps where
-the locks' decisions fall (`inerter.multibody.switching.Run`), and measures every output from
+the locks' decisions fall (`inerter.multibody.locks.LockStepper`), and measures every output from
 the multibody state: u and uf from their joints, the total acceleration from the storey's
 absolute acceleration, F1 from the constraint force the rack-pinion mesh puts on the storey.
 """
@@ -24,9 +24,10 @@ from inerter.hardware.description import ClutchKind, FrameKind, GeneratorMode, H
 from inerter.multibody.mjcf import (SAMPLES_PER_MESH_PERIOD, GearMesh, Idealisation, SolverSettings, choose_settings,
                           compile_model, locked_clutches, mesh_modes)
 from inerter.motions.records import GroundMotion, Record
-from inerter.multibody.switching import (_STATE, SLIP_FLOOR, IdleGenerator, IdleRule, Lock, Ratchet, Run, Switching,
-                               _constraint_jacobian)
-from inerter.sampling import default_duration, multibody_output_step
+from inerter.multibody.locks import SLIP_FLOOR, LockStepper
+from inerter.multibody.switching import (STATE_SPEC, IdleGenerator, IdleRule, Lock, Ratchet, SwitchedModel, SwitchedParts,
+                                         SwitchLog, constraint_jacobian, step_plain, step_switched)
+from inerter.sampling import default_duration, multibody_output_step, multibody_steps
 from inerter.response import Channel, Engine, Response
 
 __all__ = ["EnergyBalance", "IdleRule", "Multibody", "measured_sigma", "quiet_worker", "simulate_mujoco"]
@@ -87,7 +88,7 @@ class Multibody:
             dt = self.output_step()
         if not (math.isfinite(dt) and dt > 0.0):
             raise InputError(f"dt = {dt!r}: must be a finite number > 0 s")
-        n_steps, stride = _time_grid(duration, dt, h)
+        n_steps, stride = multibody_steps(duration, dt, h)
         if n_steps == 0:
             raise InputError(f"dt = {dt:g} s: longer than the duration {duration:g} s")
         states, switching = self.step_with_harvest(motion, n_steps, progress=progress)
@@ -97,7 +98,7 @@ class Multibody:
         return response
 
     def measure(self, motion: GroundMotion, states: np.ndarray, *, stride: int = 1,
-                switching: "Switching | None" = None, balance: "EnergyBalance | None" = None) -> Response:
+                switching: "SwitchLog | None" = None, balance: "EnergyBalance | None" = None) -> Response:
         """The Response measured from a run's states, (n_steps, nstate) as `step_with_harvest`
         returns them with its `switching`, at t = 0 and every `stride`-th state: u and uf
         from their joints, accelerations and constraint forces from `mj_forward` on each
@@ -137,8 +138,8 @@ class Multibody:
     def initial_state(self) -> np.ndarray:
         data = mujoco.MjData(self.model)
         mujoco.mj_forward(self.model, data)
-        state = np.empty(mujoco.mj_stateSize(self.model, _STATE))
-        mujoco.mj_getState(self.model, data, state, _STATE)
+        state = np.empty(mujoco.mj_stateSize(self.model, STATE_SPEC))
+        mujoco.mj_getState(self.model, data, state, STATE_SPEC)
         return state
 
     def controls(self, motion: GroundMotion, n_steps: int) -> np.ndarray:
@@ -166,7 +167,7 @@ class Multibody:
     @functools.cached_property
     def locks(self) -> list[Lock]:
         """The chains' locking one-way clutches (`ClutchModel.LOCK`: every sprag, no
-        ratchet), in chain order; the engine switches them (`inerter.multibody.switching.Run`)."""
+        ratchet), in chain order; the engine switches them (`inerter.multibody.locks.LockStepper`)."""
         out = []
         for chain in locked_clutches(self.hardware, self.settings.clutch):
             c = chain.name
@@ -175,45 +176,42 @@ class Multibody:
                             chain.sense.sign))
         return out
 
+    @functools.cached_property
+    def parts(self) -> SwitchedParts:
+        """What a run switches, indexed in the model once: idle generators, ratchets, locks."""
+        return SwitchedParts(tuple(self.idle_generators), tuple(self.ratchets), tuple(self.locks), self.idle_rule)
+
     def gating(self, qvel: np.ndarray, locked: np.ndarray | None = None) -> np.ndarray:
-        """Whether each idle generator is on for velocities `qvel`, (..., nv) -> (..., n_idle),
-        with the clutch locks `locked` (..., n_lock) where there are locks (CLUTCH_FREE: a
-        locked clutch is not free whatever its slip, which is only the constraint's
-        softness)."""
-        on = []
-        for g in self.idle_generators:
-            if self.idle_rule is IdleRule.DIRECTION:
-                on.append(g.sense * qvel[..., g.pinion_dof] < 0.0)
-            elif g.lock >= 0:
-                if locked is None:
-                    raise InputError("gating: a CLUTCH_FREE generator on a clutch lock needs the locks' states")
-                on.append(~np.asarray(locked, dtype=bool)[..., g.lock])
-            else:
-                on.append(g.sense * (qvel[..., g.pinion_dof] - qvel[..., g.gear_dof]) <= 0.0)
-        if not on:
-            return np.zeros(np.shape(qvel)[:-1] + (0,), dtype=bool)
-        return np.stack(on, axis=-1)
+        """Whether each idle generator is on for velocities `qvel`, (..., nv) -> (..., n_idle)
+        (`SwitchedParts.gating`)."""
+        return self.parts.gating(qvel, locked)
 
     def step(self, motion: GroundMotion, n_steps: int, data: mujoco.MjData | None = None) -> np.ndarray:
         """The states after each of `n_steps` steps from rest, (n_steps, nstate).
 
-        The model steps in chunks of `mujoco.rollout`, switched between them by a
-        `inerter.multibody.switching.Run` on its own copy of the model. Idle generators are decided on
+        The model steps in chunks of `mujoco.rollout`, switched between them on the run's
+        own copy of the model (`inerter.multibody.switching`, `inerter.multibody.locks`). Idle generators are decided on
         the state at the start of each step (an error of order h).
         """
         return self.step_with_harvest(motion, n_steps, data)[0]
 
     def step_with_harvest(self, motion: GroundMotion, n_steps: int, data: mujoco.MjData | None = None, *,
                           progress: bool = False):
-        """`step`, and the record of what was switched (`Switching`, None without idle
+        """`step`, and the record of what was switched (`SwitchLog`, None without idle
         generators, ratchets or clutch locks). With `progress`, a bar on stderr for runs
         longer than 2 s (none when stderr is not a terminal)."""
         data = mujoco.MjData(self.model) if data is None else data
         switching = None
         with tqdm(total=n_steps, unit="step", unit_scale=True, desc="multibody", delay=2.0, leave=False,
                   disable=None if progress else True) as bar:
-            states, switching = Run(self).step(motion, n_steps, data, bar)
-        self._check(data, states)
+            run = SwitchedModel(self)
+            if self.locks:
+                states, switching = LockStepper(run, motion, n_steps, data).step(bar)
+            elif self.idle_generators or self.ratchets:
+                states, switching = step_switched(run, motion, n_steps, data, bar)
+            else:
+                states = step_plain(run, motion, n_steps, data, bar)
+        self.check_states(data, states)
         return states, switching
 
     @functools.cached_property
@@ -229,7 +227,7 @@ class Multibody:
                                    self.dof(f"{chain.name}_pinion"), self.dof(f"{chain.name}_theta1")))
         return out
 
-    def _check(self, data: mujoco.MjData, states: np.ndarray) -> None:
+    def check_states(self, data: mujoco.MjData, states: np.ndarray) -> None:
         """Raises NumericalError if MuJoCo warned or the states are not finite."""
         if any(w.number for w in data.warning):
             warnings = {mujoco.mjtWarning(i).name: int(w.number) for i, w in enumerate(data.warning) if w.number}
@@ -242,7 +240,7 @@ class Multibody:
                 f"the multibody state is not finite; lower the timestep (now {self.model.opt.timestep:g} s)"
             )
 
-    def energy_balance(self, motion: GroundMotion, states: np.ndarray, switching: "Switching | None" = None,
+    def energy_balance(self, motion: GroundMotion, states: np.ndarray, switching: "SwitchLog | None" = None,
                        ) -> "EnergyBalance":
         """The energy balance of a run from rest, after each step: the residual E(t) - E(0)
         + D(t) - W(t), which is zero for exact mechanics.
@@ -254,7 +252,7 @@ class Multibody:
         (a_b the base's acceleration over the step); D is what the dampers, idle
         generators, mesh dampers and viscous clutches took, by the trapezoidal rule on each
         step's end states, with what was switched during the step, and the impact losses of
-        the clutch locks' engagements (`Switching.impact_losses`, the kinetic energy each
+        the clutch locks' engagements (`SwitchLog.impact_losses`, the kinetic energy each
         velocity projection took; a locked clutch itself takes no power). What the soft mesh
         constraints and locks hold and lose is not in E nor D: it is part of the residual.
         `states` and `switching` as `step_with_harvest` returns them.
@@ -380,18 +378,6 @@ class EnergyBalance:
                 f"through it ({ENERGY_TOLERANCE:g} allowed): lower the timestep (now {timestep:g} s)")
 
 
-def _time_grid(duration: float, dt: float, h: float) -> tuple[int, int]:
-    """(number of steps, output stride in steps)."""
-    stride = max(1, int(round(dt / h)))
-    if abs(stride * h - dt) > 1e-9 * dt:
-        raise InputError(
-            f"dt = {dt:g} s: must be a whole multiple of the MuJoCo timestep {h:g} s "
-            f"(e.g. {stride * h:g} s)"
-        )
-    n_out = int(math.floor(duration / dt + 1e-9))
-    return n_out * stride, stride
-
-
 def quiet_worker() -> None:
     """For a worker process (a process pool's initializer): MuJoCo neither logs to the
     working folder nor prints. A warning there still fails the run (`NumericalError`,
@@ -442,9 +428,9 @@ def simulate_mujoco(
 
 
 def _outputs(body: Multibody, motion: GroundMotion, states: np.ndarray, stride: int,
-             switching: "Switching | None" = None, balance: "EnergyBalance | None" = None) -> Response:
+             switching: "SwitchLog | None" = None, balance: "EnergyBalance | None" = None) -> Response:
     """Measures the outputs at every `stride`-th state (and at t = 0)."""
-    run = Run(body)  # its model switched below, sample by sample, as during the steps
+    run = SwitchedModel(body)  # its model switched below, sample by sample, as during the steps
     model = run.model
     data = mujoco.MjData(model)
     samples = np.vstack([body.initial_state()[None], states[stride - 1::stride]])
@@ -483,12 +469,12 @@ def _outputs(body: Multibody, motion: GroundMotion, states: np.ndarray, stride: 
         change[1:] |= np.any(column[1:] != column[:-1], axis=tuple(range(1, column.ndim)))
     ids = np.zeros(0, dtype=int)
     for k in range(n):
-        mujoco.mj_setState(model, data, samples[k], _STATE)
+        mujoco.mj_setState(model, data, samples[k], STATE_SPEC)
         data.ctrl[0] = ctrl[k]
         if change[k]:  # the switched state of this sample's step, set only where it changes
-            run._apply(model, gates[k])
+            run.set_generators(gates[k])
             if body.ratchets:
-                run._seat(model, seated[k])
+                run.seat_pawls(seated[k])
             if body.locks:
                 data.eq_active[lock_ids] = locks_on[k]
                 model.eq_data[lock_ids, 0] = offsets[k]
@@ -640,7 +626,7 @@ def measured_sigma(hardware: Hardware, *, idealisation: Idealisation = Idealisat
     mujoco.mj_fullM(model, data, mass)
     cols = [body.dof("u")] + [body.dof(j) for j in body.shaft_joints]
     rows = data.efc_type[: data.nefc] == mujoco.mjtConstraint.mjCNSTR_EQUALITY
-    jac = _constraint_jacobian(model, data)[rows][:, cols]
+    jac = constraint_jacobian(model, data)[rows][:, cols]
     if not len(cols) > 1:
         return 0.0
     basis = scipy.linalg.null_space(jac)
