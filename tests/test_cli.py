@@ -279,11 +279,15 @@ MOTION_FILES = {
 SIM = ("simulate", "{hw}", "--motion", RICKER)
 ERRORS = [
     # (id, argv with {hw} = a valid designed file, {dir} = the test folder; pattern on stderr)
-    ("design negative sigma", ("design", "--period", "1", "--sigma", "-1"), "sigma = -1"),
-    ("design zero period", ("design", "--period", "0", "--sigma", "0.5"), "period = 0"),
-    ("design five stages", ("design", "--period", "1", "--sigma", "0.5", "--stages", "5"), "stages = 5"),
-    ("design tau without lambda", ("design", "--period", "1", "--sigma", "0.5", "--tau-ratio", "0.01"), "tau_ratio = 0.01"),
-    ("design pair without chain", ("design", "--period", "1", "--sigma", "0", "--pair"), "pair: needs sigma"),
+    ("design negative sigma", ("design", "--period", "1", "--sigma", "-1"), "--sigma -1: must be >= 0"),
+    ("design zero period", ("design", "--period", "0", "--sigma", "0.5"), "--period 0: must be > 0"),
+    ("design five stages", ("design", "--period", "1", "--sigma", "0.5", "--stages", "5"), "--stages 5: allowed 1, 2, 3 or 4"),
+    ("design tau without lambda", ("design", "--period", "1", "--sigma", "0.5", "--tau-ratio", "0.01"),
+     "--tau-ratio 0.01: needs --lambda-ratio (a flexible frame)"),
+    ("design pair without chain", ("design", "--period", "1", "--sigma", "0", "--pair"), "--pair: needs --sigma > 0"),
+    ("design too heavy", ("design", "--period", "1", "--sigma", "1", "--mass", "1e9", "--design-acceleration", "100"),
+     "inerter: error: design: the rack force 1e+11 N needs a module above the largest of 100 mm; split the storey "
+     "mass over several devices (smaller --mass) or lower --design-acceleration\n"),
     ("negative storey mass", ("simulate", str(HARDWARE / "negative_storey_mass.toml"), "--motion", RICKER), "storey.mass = -50000"),
     ("nan period", ("simulate", str(HARDWARE / "nan_period.toml"), "--motion", RICKER), "storey.period = nan"),
     ("unknown stage key", ("simulate", str(HARDWARE / "unknown_stage_key.toml"), "--motion", RICKER), "chain[0].stage[1]: unknown key 'colour'"),
@@ -533,11 +537,19 @@ def test_spectrum_rotd50_of_two_components_gives_one_psa_per_period(tmp_path, ca
 
 
 @pytest.mark.parametrize("argv, pattern", [
-    (["--design", "inerter:sigma=1,mass=3"], "unknown key 'mass'"),
-    (["--design", "bare", "--periods", "0,1"], "periods must be > 0"),
-    (["--design", "bare", "--periods=-1:2:5"], "0 < a <= b"),
-    (["--design", "cable"], "unknown kind 'cable'"),
-    (["--periods", "1"], "give at least one design"),
+    (["--design", "inerter:sigma=1,mass=3"], "--design 'inerter:sigma=1,mass=3': unknown key 'mass' for 'inerter'; "
+                                             "allowed: sigma"),
+    (["--design", "bare", "--periods", "0,1"], "--periods '0,1': period 0 s: periods must be > 0"),
+    (["--design", "bare", "--periods=-1:2:5"], "--periods '-1:2:5': expected 0 < a <= b"),
+    (["--design", "cable"], "--design 'cable': unknown kind 'cable'; allowed: bare, inerter, pair, damper"),
+    (["--periods", "1"], "--design: give at least one design (e.g. --design bare) or --hardware"),
+    (["--design", "bare", "--zeta", "-1"], "--zeta -1: must be >= 0"),
+    # the library's advice names keyword arguments (`engine='reduced'`): the command line names the flags
+    (["--design", "damper:zeta_d=0.1", "--engine", "mujoco"], "--design 'damper:zeta_d=0.1': the multibody model has "
+                                                              "no viscous damper; use --engine reduced for the "
+                                                              "comparison dampers"),
+    (["--design", "bare", "--engine", "mujoco", "--peaks", "continuous"],
+     "--peaks 'continuous': the multibody engine gives peaks at the record's samples"),
 ])
 def test_spectrum_bad_input_exits_2_with_one_line_and_writes_nothing(tmp_path, capsys, argv, pattern):
     out = tmp_path / "spec.csv"

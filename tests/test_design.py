@@ -337,7 +337,8 @@ def test_bad_design_parameter_raises_one_line_input_error_naming_it(kwargs, patt
 
 def test_a_lambda_ratio_too_small_for_any_frame_is_refused_naming_it():
     # lambda/T0 = 1e-6 asks kf = M_R / lambda^2 = 1e17 N/m: the message names what the user gave
-    with pytest.raises(InputError, match=r"lambda_ratio = 1e-06: gives a frame stiffness kf .* allowed lambda_ratio >= "
-                                         r"3.16e-06"):
+    with pytest.raises(InputError, match=r"^lambda_ratio = 1e-06: gives a frame stiffness kf .* allowed `lambda_ratio` >= "
+                                         r"3.16e-06 here \(or a rigid frame: no `lambda_ratio`\)$") as error:
         design(1.0, 1.0, lambda_ratio=1e-6, tau_ratio=0.01)
+    assert error.value.option == "lambda_ratio"
     assert design(1.0, 1.0, lambda_ratio=4e-6, tau_ratio=0.01).lambda_ == pytest.approx(4e-6)

@@ -365,8 +365,10 @@ def test_the_reported_error_of_a_refined_peak_bounds_its_distance_from_a_run_at_
 
 
 def test_loads_whose_peaks_do_not_settle_are_an_error_naming_the_peak():
-    with pytest.raises(NumericalError, match=r"the peak \S+ (tangential|torque|bearing).* still changes by .*halvings"):
+    with pytest.raises(NumericalError, match=r"the peak \S+ (tangential|torque|bearing).* still changes by .*halvings"
+                                             r" \(`max_halvings=3`, each doubling the cost\), or a larger `tolerance`$") as error:
         simulate_loads(load_hardware(PAIR), RICKER, duration=1.0, tolerance=1e-9, max_halvings=1)
+    assert "--" not in str(error.value)  # the library's advice names its keyword arguments, never a flag
 
 
 @pytest.mark.parametrize("bad", [0.0, 1.0, -0.1, math.nan, math.inf])

@@ -299,7 +299,7 @@ STEP_CASES = {
     "--fps 1e-300": (("simulate", "sys.toml", "--motion", SINE, "--engine", "mujoco", "--rerun", "out.rrd", "--fps",
                       "1e-300"), r"--fps 1e-300: allowed 0\.001 frames per simulated second and more"),
     "--periods n 1e8": (("spectrum", "--motion", SINE, "--design", "bare", "--periods", "0.1:10:100000000"),
-                        r"--periods 0\.1:10:100000000: n = 100000000: allowed 1 to 10000 periods"),
+                        r"--periods '0\.1:10:100000000': n = 100000000: allowed 1 to 10000 periods"),
     "--periods 1e-300": (("spectrum", "--motion", SINE, "--design", "bare", "--periods", "1e-300,1"),
                          r"period 1e-300 s: allowed 0\.001 to 1000 s"),
     "--points 1e9": (("paper", "--points", "1000000000", "-o", "res"), r"--points 1000000000: allowed 1 to 1000"),
@@ -893,22 +893,23 @@ def test_a_named_pipe_with_a_writer_is_read(tmp_path):
 
 
 DESIGN_CASES = {  # (options beside --period 1 --sigma 1, or replacing them; the line)
-    "--lambda-ratio 1e-6": (["--lambda-ratio", "1e-6"], r"lambda_ratio = 1e-06: gives a frame stiffness .* allowed "
-                                                       r"lambda_ratio >= 3\.16e-06"),
-    "--lambda-ratio 1e-6 --pair": (["--lambda-ratio", "1e-6", "--pair"], r"lambda_ratio = 1e-06: gives a frame "
+    "--lambda-ratio 1e-6": (["--lambda-ratio", "1e-6"], r"--lambda-ratio 1e-06: gives a frame stiffness .* allowed "
+                                                       r"--lambda-ratio >= 3\.16e-06 here \(or a rigid frame: no --lambda-ratio\)$"),
+    "--lambda-ratio 1e-6 --pair": (["--lambda-ratio", "1e-6", "--pair"], r"--lambda-ratio 1e-06: gives a frame "
                                                                          r"stiffness"),
-    "--lambda-ratio 1e300": (["--lambda-ratio", "1e300"], r"lambda_ratio = 1e\+300: allowed > 0 and up to 100"),
-    "--lambda-ratio 1e-300": (["--lambda-ratio", "1e-300"], r"lambda_ratio = 1e-300: gives a frame stiffness "
+    "--lambda-ratio 1e300": (["--lambda-ratio", "1e300"], r"--lambda-ratio 1e\+300: allowed > 0 and up to 100"),
+    "--lambda-ratio 1e-300": (["--lambda-ratio", "1e-300"], r"--lambda-ratio 1e-300: gives a frame stiffness "
                                                             r"kf = M_R / lambda\^2 = inf N/m"),
-    "--period 1e-300": (["--period", "1e-300"], r"period = 1e-300 s: allowed 0\.001 to 1000 s"),
-    "--period 1e300": (["--period", "1e300"], r"period = 1e\+300 s: allowed 0\.001 to 1000 s"),
-    "--zeta 1e300": (["--zeta", "1e300"], r"zeta = 1e\+300: allowed 0 to 100"),
-    "--mass 1e300": (["--mass", "1e300"], r"mass = 1e\+300 kg: allowed > 0 and up to 1e\+09 kg"),
+    "--period 1e-300": (["--period", "1e-300"], r"--period 1e-300 s: allowed 0\.001 to 1000 s"),
+    "--period 1e300": (["--period", "1e300"], r"--period 1e\+300 s: allowed 0\.001 to 1000 s"),
+    "--zeta 1e300": (["--zeta", "1e300"], r"--zeta 1e\+300: allowed 0 to 100"),
+    "--mass 1e300": (["--mass", "1e300"], r"--mass 1e\+300 kg: allowed > 0 and up to 1e\+09 kg"),
     "--braking-ratio 1e-300": (["--pair", "--generator", "idle", "--braking-ratio", "1e-300"],
-                               r"braking_ratio = 1e-300: gives a generator damping .* allowed braking_ratio >= "),
+                               r"--braking-ratio 1e-300: gives a generator damping .* allowed --braking-ratio >= "),
     "--design-acceleration 1e-3": (["--sigma", "10", "--stages", "1", "--design-acceleration", "1e-3"],
-                                   r"design_acceleration = 0\.001 m/s\^2: the smallest gears that carry it need a "
-                                   r"flywheel [0-9.]+ m thick for sigma = 10, above the 100 m allowed"),
+                                   r"--design-acceleration 0\.001 m/s\^2: the smallest gears that carry it need a "
+                                   r"flywheel [0-9.]+ m thick for sigma = 10, above the 100 m allowed; give a larger "
+                                   r"--design-acceleration \(default 0\.5 g\) or more --stages$"),
 }
 
 
@@ -945,7 +946,7 @@ def test_usage_errors_end_in_one_line_naming_the_option(folder, capsys, argv, pa
     (b'records = ["sine:ap=1,Tp=1"]\nperiods = [1e300]\ndesigns = ["bare"]\n',
      r"periods\[0\] = 1e\+300 s: allowed 0\.001 to 1000 s"),
     (b'records = ["sine:ap=1,Tp=1"]\nperiods = "0.1:10:1000000000"\ndesigns = ["bare"]\n',
-     r"periods: 0\.1:10:1000000000: n = 1000000000: allowed 1 to 10000 periods"),
+     r"periods '0\.1:10:1000000000': n = 1000000000: allowed 1 to 10000 periods"),
     (b'records = ["sine:ap=1,Tp=1"]\nperiods = [1]\ndesigns = ["bare"]\nzeta = 1e300\n', r"zeta = 1e\+300: allowed 0 to 100"),
 ], ids=["binary", "latin-1", "period 1e300", "1e9 periods", "zeta 1e300"])
 def test_a_bad_study_file_is_one_line_before_any_case_runs(folder, capsys, text, pattern):
@@ -962,7 +963,7 @@ def test_an_unreachable_scheduler_leaves_no_dataset_folder(folder, capsys):
     (folder / "s.toml").write_text('records = ["sine:ap=1,Tp=1"]\nperiods = [1.0]\ndesigns = ["bare"]\n')
     status, out, err = run(capsys, "sweep", "s.toml", "-o", "out", "--scheduler", "nowhere")
     assert status == 2, err
-    assert_one_line(err, r"--scheduler nowhere: cannot reach the scheduler")
+    assert_one_line(err, r"--scheduler 'nowhere': cannot reach the scheduler")
     assert not (folder / "out").exists()
 
 

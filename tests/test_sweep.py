@@ -267,12 +267,12 @@ def test_unreachable_scheduler_raises_input_error_within_seconds(tmp_path):
         port = s.getsockname()[1]
     study = load_study(STUDIES / "small.toml")
     start = time.perf_counter()
-    with pytest.raises(InputError, match=rf"--scheduler tcp://127.0.0.1:{port}: cannot reach"):
+    with pytest.raises(InputError, match=rf"^scheduler 'tcp://127.0.0.1:{port}': cannot reach"):
         run_sweep(study, tmp_path / "out", scheduler=f"tcp://127.0.0.1:{port}", progress=False)
     assert time.perf_counter() - start < 15
-    with pytest.raises(InputError, match="--scheduler foo://x: cannot reach"):
+    with pytest.raises(InputError, match="^scheduler 'foo://x': cannot reach"):
         run_sweep(study, tmp_path / "out", scheduler="foo://x", progress=False)
-    with pytest.raises(InputError, match="--workers 2: only for the local cluster"):
+    with pytest.raises(InputError, match="^workers 2: only for the local cluster; with `scheduler` the "):
         run_sweep(study, tmp_path / "out", scheduler="tcp://127.0.0.1:9", workers=2, progress=False)
     (tmp_path / "file").write_text("")
     with pytest.raises(InputError, match="is not a directory"):

@@ -510,7 +510,7 @@ def simulate_loads(
     raise NumericalError(
         f"the peak {worst} still changes by {100.0 * error:.2g} % when the step halves to {steps[-1]:.3g} s "
         f"(after {max_halvings} halvings from {steps[0]:.3g} s; {100.0 * tolerance:g} % wanted): allow more "
-        f"halvings (--max-halvings {max_halvings + 2}, each doubling the cost), or a larger tolerance (--tolerance)")
+        f"halvings (`max_halvings={max_halvings + 2}`, each doubling the cost), or a larger `tolerance`")
 
 
 def compare_meshes(rigid: Loads, compliant: Loads) -> str:

@@ -101,7 +101,7 @@ def _kind(kind: object) -> PulseKind:
             return PulseKind(kind.strip().lower())
         except ValueError:
             pass
-    raise InputError(f"kind = {kind!r}: expected a PulseKind or one of {allowed}")
+    raise InputError(f"kind = {kind!r}: expected a PulseKind or one of {allowed}", option="kind")
 
 
 @dataclass(frozen=True)
@@ -184,9 +184,9 @@ def _check_window(record: Record, window: object) -> tuple[float, float]:
     try:
         lo, hi = (float(v) for v in window)  # type: ignore[union-attr]
     except (TypeError, ValueError):
-        raise InputError(f"window = {window!r}: expected {allowed}") from None
+        raise InputError(f"window = {window!r}: expected {allowed}", option="window") from None
     if not (math.isfinite(lo) and math.isfinite(hi)) or lo < 0.0 or hi > end or not lo < hi:
-        raise InputError(f"window = ({lo:g}, {hi:g}): expected {allowed}")
+        raise InputError(f"window = ({lo:g}, {hi:g}): expected {allowed}", option="window")
     return lo, hi
 
 

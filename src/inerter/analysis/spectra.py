@@ -31,7 +31,7 @@ from tqdm import tqdm
 
 from inerter.constants import G
 from inerter.hardware.design import DEFAULT_BRAKING_RATIO, at_period, design
-from inerter.errors import InputError, check_nonnegative, check_positive
+from inerter.errors import InputError, check_finite, check_nonnegative, check_positive
 from inerter.hardware.description import MAX_PERIOD, MIN_PERIOD, GeneratorMode, Hardware
 from inerter.multibody.mjcf import choose_settings
 from inerter.motions.records import AntisymmetricRickerPulse, GroundMotion, Record, RickerPulse, SinePulse
@@ -351,24 +351,26 @@ def parse_design(spec: str, *, zeta: float = DEFAULT_ZETA) -> DesignFamily:
     """
     kind, _, rest = spec.strip().partition(":")
     if kind not in _DESIGN_KEYS:
-        raise InputError(f"--design {spec}: unknown kind {kind!r}; allowed: {', '.join(_DESIGN_KEYS)}")
+        raise InputError(f"design {spec!r}: unknown kind {kind!r}; allowed: {', '.join(_DESIGN_KEYS)}",
+                         option="design")
     values: dict[str, float] = {}
     for item in filter(None, (p.strip() for p in rest.split(","))):
         key, eq, text = item.partition("=")
         key = key.strip()
         if key not in _DESIGN_KEYS[kind]:
             allowed = ", ".join(_DESIGN_KEYS[kind]) or "none"
-            raise InputError(f"--design {spec}: unknown key {key!r} for '{kind}'; allowed: {allowed}")
+            raise InputError(f"design {spec!r}: unknown key {key!r} for '{kind}'; allowed: {allowed}",
+                             option="design")
         try:
             values[key] = float(text) if eq else float("nan")
         except ValueError:
-            raise InputError(f"--design {spec}: {key} = {text!r}: expected a number") from None
-        check_positive(f"--design {spec}: {key}", values[key])
+            raise InputError(f"design {spec!r}: {key} = {text!r}: expected a number", option="design") from None
+        check_positive(f"design {spec!r}: {key}", values[key], option="design")
     missing = [k for k in _DESIGN_KEYS[kind] if k not in values and not (k == "tau")]
     if missing:
-        raise InputError(f"--design {spec}: missing {', '.join(missing)} (e.g. {kind}:"
-                         + ",".join(f"{k}=1" for k in _DESIGN_KEYS[kind]) + ")")
-    zeta = check_nonnegative("--zeta", zeta)
+        raise InputError(f"design {spec!r}: missing {', '.join(missing)} (e.g. {kind}:"
+                         + ",".join(f"{k}=1" for k in _DESIGN_KEYS[kind]) + ")", option="design")
+    zeta = check_nonnegative("zeta", zeta, option="zeta")
     label = spec.strip()
     if kind == "bare":
         return DesignFamily(0.0, zeta, label=label)
@@ -384,7 +386,7 @@ def parse_design(spec: str, *, zeta: float = DEFAULT_ZETA) -> DesignFamily:
 
 
 # The most periods of a spectrum: PEER's spectra have about a hundred, and each period is
-# a run of every record and design (a multibody run each with --engine mujoco).
+# a run of every record and design (a multibody run each with engine='mujoco').
 MAX_PERIODS = 10_000
 
 
@@ -402,32 +404,34 @@ def parse_periods(text: str) -> np.ndarray:
                 raise ValueError
             a, b, n = float(parts[0]), float(parts[1]), parts[2]
             if not re.fullmatch(r"\d+", n.strip()) or int(n) < 1:
-                raise InputError(f"--periods {text}: n = {n!r}: expected a whole number >= 1")
+                raise InputError(f"periods {text!r}: n = {n!r}: expected a whole number >= 1", option="periods")
             if int(n) > MAX_PERIODS:
-                raise InputError(f"--periods {text}: n = {n.strip()}: allowed 1 to {MAX_PERIODS} periods")
+                raise InputError(f"periods {text!r}: n = {n.strip()}: allowed 1 to {MAX_PERIODS} periods",
+                                 option="periods")
             if not (a > 0 and b >= a and math.isfinite(b)):
-                raise InputError(f"--periods {text}: expected 0 < a <= b")
+                raise InputError(f"periods {text!r}: expected 0 < a <= b", option="periods")
             periods = np.geomspace(a, b, int(n))
         else:
             periods = np.array([float(x) for x in text.split(",")])
     except InputError:
         raise
     except ValueError:
-        raise InputError(f"--periods {text}: expected 'a:b:n' (n log-spaced periods) or 'T1,T2,...' in s") from None
+        raise InputError(f"periods {text!r}: expected 'a:b:n' (n log-spaced periods) or 'T1,T2,...' in s",
+                         option="periods") from None
     bad = periods[~(np.isfinite(periods) & (periods > 0))]
     if bad.size:
-        raise InputError(f"--periods {text}: period {bad[0]:g} s: periods must be > 0")
+        raise InputError(f"periods {text!r}: period {bad[0]:g} s: periods must be > 0", option="periods")
     if periods.size > MAX_PERIODS:
-        raise InputError(f"--periods: {periods.size} periods given: allowed 1 to {MAX_PERIODS}")
+        raise InputError(f"periods: {periods.size} periods given: allowed 1 to {MAX_PERIODS}", option="periods")
     bad = periods[(periods < MIN_PERIOD) | (periods > MAX_PERIOD)]
     if bad.size:
-        raise InputError(f"--periods {_short_text(text)}: period {bad[0]:g} s: allowed {MIN_PERIOD:g} to {MAX_PERIOD:g} s "
-                         "(the storey periods a hardware file may have)")
+        raise InputError(f"periods {_short_text(text)!r}: period {bad[0]:g} s: allowed {MIN_PERIOD:g} to "
+                         f"{MAX_PERIOD:g} s (the storey periods a hardware file may have)", option="periods")
     return periods
 
 
 class Peaks(enum.Enum):
-    """Where a record spectrum's peaks are taken (`response_spectrum`, `inerter spectrum --peaks`).
+    """Where a record spectrum's peaks are taken (`response_spectrum`'s `peaks`).
 
     SAMPLES: at the record's samples (PEER's convention, the default).
     CONTINUOUS: between the samples too, to 1e-6 of the peak.
@@ -542,7 +546,7 @@ def _check_periods(periods) -> np.ndarray:
     """The periods as a (P,) array [s], refused unless 1-D, non-empty, finite and > 0."""
     periods = np.asarray(periods, dtype=float)
     if periods.ndim != 1 or not periods.size or not np.all(np.isfinite(periods) & (periods > 0)):
-        raise InputError("periods: expected a 1-D array of periods > 0 s")
+        raise InputError("periods: expected a 1-D array of periods > 0 s", option="periods")
     return periods
 
 
@@ -551,8 +555,14 @@ def _families(designs, hardware) -> list:
     if hardware is not None:
         families.append(HardwareFamily(hardware, label=f"hardware {hardware.name}"))
     if not families:
-        raise InputError("--design: give at least one design (e.g. --design bare) or --hardware")
+        raise InputError("designs: none given; give at least one design family (e.g. parse_design('bare')) "
+                         "or `hardware`", option="designs")
     return families
+
+
+def _family_option(family) -> str:
+    """The keyword argument a family came from: `hardware` or `designs`."""
+    return "hardware" if isinstance(family, HardwareFamily) else "designs"
 
 
 def response_spectrum(
@@ -592,7 +602,8 @@ def response_spectrum(
     try:
         peaks = Peaks(peaks)
     except (ValueError, TypeError):
-        raise InputError(f"--peaks {peaks}: allowed 'samples' (PEER's convention) or 'continuous'") from None
+        raise InputError(f"peaks {peaks!r}: allowed 'samples' (PEER's convention) or 'continuous'",
+                         option="peaks") from None
     records = [records] if isinstance(records, GroundMotion) else list(records)
     if not records:
         raise InputError("records: none given")
@@ -605,10 +616,11 @@ def response_spectrum(
     if engine is Engine.MUJOCO:
         for f in families:
             if f.model in (ReducedModel.DAMPER, ReducedModel.MAXWELL):
-                raise InputError(f"--design {f.label}: the multibody model has no viscous damper; "
-                                 "use --engine reduced for the comparison dampers")
+                raise InputError(f"{_family_option(f)} {f.label!r}: the multibody model has no viscous damper; "
+                                 "use `engine='reduced'` for the comparison dampers", option=_family_option(f))
         if peaks is not Peaks.SAMPLES:
-            raise InputError("--peaks continuous: the multibody engine gives peaks at the record's samples")
+            raise InputError(f"peaks {peaks.value!r}: the multibody engine gives peaks at the record's samples",
+                             option="peaks")
         values = _mujoco_spectrum(families, records, periods, mass, duration, jobs, progress)
         return RecordSpectrum(tuple(r.name if isinstance(r, Record) else r.label for r in records),
                               tuple(f.label for f in families), periods, values[..., 0], values[..., 1],
@@ -684,19 +696,22 @@ def rotd_spectrum(
     `percentile` over the angles is reported (50: RotD50, 100: RotD100). Each quantity
     (Sd, Sa, frame force) is rotated on its own, as PEER does for PSA.
     """
+    percentile = check_finite("percentile", percentile, option="percentile")
     if not (0.0 <= percentile <= 100.0):
-        raise InputError(f"--rotd {percentile:g}: allowed 0 to 100 (50: RotD50, 100: RotD100)")
+        raise InputError(f"percentile {percentile:g}: allowed 0 to 100 (50: RotD50, 100: RotD100)",
+                         option="percentile")
     if h1.time_step != h2.time_step or h1.npts != h2.npts:
-        raise InputError(f"--motion-pair {h2.name}: needs the step and length of {h1.name} "
-                         f"({h1.time_step:g} s, {h1.npts} samples), has {h2.time_step:g} s, {h2.npts}")
+        raise InputError(f"h2 {h2.name!r}: needs the step and length of `h1` {h1.name!r} "
+                         f"({h1.time_step:g} s, {h1.npts} samples), has {h2.time_step:g} s, {h2.npts}", option="h2")
     periods = _check_periods(periods)
     designs = [designs] if isinstance(designs, (DesignFamily, HardwareFamily)) else list(designs)
     families = _families(designs, hardware)
     models = [default_model(f.hardware(periods[0], mass=mass)) if f.model is None else f.model for f in families]
     for f, model in zip(families, models):
         if model in (ReducedModel.PAIR, ReducedModel.FLEXIBLE_PAIR):
-            raise InputError(f"--rotd: design '{f.label}' switches (a ratcheted pair), so its response to a "
-                             "rotated motion is not the rotation of its responses; RotD is for linear designs")
+            raise InputError(f"{_family_option(f)} {f.label!r}: switches (a ratcheted pair), so its response to a "
+                             "rotated motion is not the rotation of its responses; RotD is for linear designs",
+                             option=_family_option(f))
     theta = np.radians(np.arange(angles) * 180.0 / angles)
     rows = [OUTPUTS.index(k) for k in ("u", "total_acc", "frame_force")]
     out = np.zeros((len(families), len(periods), 3))

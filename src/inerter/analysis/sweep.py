@@ -224,12 +224,21 @@ def _short(value: object, limit: int = 60) -> str:
     return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
+def _as_field(where: str, field: str, error: InputError) -> InputError:
+    """`error` of a library function, its leading option (`error.option`) named as the study's
+    `field` instead: "periods '0:1': ..." becomes "study S: periods '0:1': ..."."""
+    text = str(error)
+    if error.option is not None and text.startswith(error.option):
+        return InputError(f"{where}: {field}{text[len(error.option):]}")
+    return InputError(f"{where}: {field}: {text}")
+
+
 def _periods(where: str, value: object) -> np.ndarray:
     if isinstance(value, str):
         try:
             periods = parse_periods(value)
         except InputError as exc:
-            raise InputError(f"{where}: periods: {str(exc).removeprefix('--periods ')}") from None
+            raise _as_field(where, "periods", exc) from None
     elif isinstance(value, list):
         if not value:
             raise InputError(f"{where}: periods = []: give at least one period [s]")
@@ -309,7 +318,7 @@ def load_study(path: str | os.PathLike[str]) -> Study:
         try:
             parse_design(spec, zeta=zeta)
         except InputError as exc:
-            raise InputError(f"{where}: designs[{i}]: {str(exc).removeprefix('--design ')}") from None
+            raise _as_field(where, f"designs[{i}]", exc) from None
     engines = _strings(where, "engines", data.get("engines", ["reduced"]), '["reduced"]')
     for i, engine in enumerate(engines):
         if engine not in ENGINES:
@@ -402,10 +411,11 @@ def _scan(output: Path) -> tuple[set[str], set[str]]:
 
 def _check_output(output: Path) -> None:
     if output.exists() and not output.is_dir():
-        raise InputError(f"output {output}: is not a directory (a sweep writes a directory of Parquet parts)")
+        raise InputError(f"output {output}: is not a directory (a sweep writes a directory of Parquet parts)",
+                         option="output")
     for parent in output.parents:
         if parent.exists() and not parent.is_dir():
-            raise InputError(f"output {output}: {parent} is not a directory")
+            raise InputError(f"output {output}: {parent} is not a directory", option="output")
         if parent.exists():
             break
 
@@ -418,7 +428,7 @@ def read_sweep(output: str | os.PathLike[str], *, study: Study | None = None) ->
     """
     output = Path(output)
     if not output.is_dir():
-        raise InputError(f"output {output}: no such sweep directory")
+        raise InputError(f"output {output}: no such sweep directory", option="output")
     files = sorted(str(output / name) for name in os.listdir(output) if _PART.match(name))
     if not files:
         return SCHEMA.empty_table()
@@ -514,7 +524,8 @@ def _connect(scheduler: str | None, workers: int | None):
             asyncio.run(_probe(scheduler))
         return Client(scheduler, timeout=CONNECT_TIMEOUT, set_as_default=False), None
     except (OSError, TimeoutError, ValueError, TypeError) as exc:
-        raise InputError(f"--scheduler {scheduler}: cannot reach the scheduler: {_one_line(exc)}") from None
+        raise InputError(f"scheduler {scheduler!r}: cannot reach the scheduler: {_one_line(exc)}",
+                         option="scheduler") from None
 
 
 def _plain_tcp(address: str) -> bool:
@@ -566,10 +577,10 @@ def run_sweep(
     output = Path(output)
     if workers is not None:
         if scheduler is not None:
-            raise InputError(f"--workers {workers}: only for the local cluster; with --scheduler the "
-                             "cluster's own workers are used")
+            raise InputError(f"workers {workers!r}: only for the local cluster; with `scheduler` the "
+                             "cluster's own workers are used", option="workers")
         if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
-            raise InputError(f"--workers {workers!r}: expected a whole number >= 1")
+            raise InputError(f"workers {workers!r}: expected a whole number >= 1", option="workers")
     _check_output(output)
     created = not output.exists()
     output.mkdir(parents=True, exist_ok=True)

@@ -21,6 +21,7 @@ import json
 import math
 import os
 import pathlib
+import re
 import shlex
 import sys
 import warnings
@@ -245,16 +246,10 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
 
         _check_output_step(args, default_step(hardware, motion), "T0/200 or the motion's step",
                            default_duration(hardware, motion))
-    try:
-        response = simulate(hardware, motion, engine=args.engine, duration=args.duration, dt=args.dt,
-                            model=args.model, zeta_d=args.zeta_d, method=args.method, domain=args.domain,
-                            timestep=args.timestep, integrator=args.integrator, idealisation=args.idealisation,
-                            gear_mesh=args.meshes, progress=True)
-    except InputError as error:
-        if error.option is None:
-            raise
-        flag = "--" + error.option.replace("_", "-")  # the library's keyword is the flag's name
-        raise InputError(flag + str(error)[len(error.option):]) from None
+    response = simulate(hardware, motion, engine=args.engine, duration=args.duration, dt=args.dt,
+                        model=args.model, zeta_d=args.zeta_d, method=args.method, domain=args.domain,
+                        timestep=args.timestep, integrator=args.integrator, idealisation=args.idealisation,
+                        gear_mesh=args.meshes, progress=True)
     if args.rerun is not None:
         from inerter.multibody.recording import record
 
@@ -506,6 +501,8 @@ def _cmd_spectrum(args: argparse.Namespace) -> int:
     from inerter.motions.records import parse_motion
     from inerter.analysis.spectra import Peaks, parse_design, parse_periods, response_spectrum, rotd_spectrum
 
+    if not args.design and args.hardware is None:
+        raise InputError("--design: give at least one design (e.g. --design bare) or --hardware")
     periods = parse_periods(args.periods)
     designs = [parse_design(d, zeta=args.zeta) for d in args.design]
     hardware = load_hardware(args.hardware) if args.hardware is not None else None
@@ -929,16 +926,56 @@ def _mujoco_note(messages: list[str]) -> str:
     return f"; MuJoCo warned: {messages[0]}{more}"
 
 
+# The library's keyword arguments that the command line names by another flag; any other
+# keyword is the flag of its name, `--` and `_` -> `-` (`zeta_d` -> `--zeta-d`).
+_FLAGS = {
+    "designs": "--design",  # response_spectrum(designs=...), one --design each
+    "percentile": "--rotd",  # rotd_spectrum(percentile=...)
+    "h1": "--motion",  # rotd_spectrum(h1, h2, ...)
+    "h2": "--motion-pair",
+    "gear_mesh": "--meshes",  # simulate's --gear-mesh is the same flag
+    "output": "-o",
+    "file_type": "--format",  # export_meshes(file_type=...)
+}
+
+
+def _flag(keyword: str) -> str:
+    """The command line's flag for the library's keyword argument `keyword`."""
+    return _FLAGS.get(keyword, "--" + keyword.replace("_", "-"))
+
+
+_ADVICE = re.compile(r"`(?P<name>[a-z_][a-z0-9_]*)(?:=(?P<value>[^`]*))?`")
+
+
+def _in_flags(error: Exception) -> str:
+    """The library's message of `error` in the command line's terms: its leading keyword
+    (`InputError.option`) as the flag ("mass = 2 kg: ..." as "--mass 2 kg: ..."), and each keyword argument its advice names in
+    backticks (`engine='mujoco'`, `mass`) as the flag with the value (--engine mujoco, --mass)."""
+    text = str(error)
+    option = getattr(error, "option", None)
+    if option is not None and text.startswith(option):
+        rest = text[len(option):]
+        text = _flag(option) + (" " + rest[3:] if rest.startswith(" = ") else rest)  # --mass 2 kg, not --mass = 2 kg
+
+    def flag(match: re.Match) -> str:
+        value = match["value"]
+        if value is None or value == "True":
+            return _flag(match["name"])
+        return f"{_flag(match['name'])} {value.strip(chr(39) + chr(34))}"
+
+    return _ADVICE.sub(flag, text)
+
+
 def _failure(error: Exception, messages: list[str]) -> tuple[int, str]:
     """The exit status and the one line for a failure."""
     mujoco = sys.modules.get("mujoco")
     if isinstance(error, InputError):
-        return 2, f"inerter: error: {_one_line(error)}"
+        return 2, f"inerter: error: {_one_line(_in_flags(error))}"
     if isinstance(error, OSError):  # a path the command could not read or write
         where = f"{error.filename}: " if error.filename is not None else ""
         return 2, f"inerter: error: {where}{error.strerror or _one_line(error)}; choose another path"
     if isinstance(error, NumericalError):
-        return 1, f"inerter: numerical trouble: {_one_line(error)}{_mujoco_note(messages)}"
+        return 1, f"inerter: numerical trouble: {_one_line(_in_flags(error))}{_mujoco_note(messages)}"
     if isinstance(error, (ArithmeticError, np.linalg.LinAlgError)):  # overflow, zero division, singular matrix
         return 1, (f"inerter: numerical trouble: {type(error).__name__}: {_one_line(error)}{_mujoco_note(messages)}; "
                    "the computation overflowed or met a singular matrix: check the hardware and motion for extreme "

@@ -100,8 +100,8 @@ def _module_for(force_at, gear_teeth: float, where: str) -> float:
             return module
     raise InputError(
         f"design: the {where} force {force_at(ISO_MODULES[-1]):.3g} N needs a module above the largest of "
-        f"{ISO_MODULES[-1] * 1000:.0f} mm; split the storey mass over several devices (smaller --mass) or "
-        "lower --design-acceleration"
+        f"{ISO_MODULES[-1] * 1000:.0f} mm; split the storey mass over several devices (smaller `mass`) or "
+        "lower `design_acceleration`"
     )
 
 
@@ -171,7 +171,8 @@ def _with_generator(chain: Chain, braking_ratio: float, period: float) -> tuple[
     if damping > MAX_GENERATOR_DAMPING:
         raise InputError(f"braking_ratio = {braking_ratio:g}: gives a generator damping c = J / tau_g = "
                          f"{damping:.3g} N m s/rad, above the {MAX_GENERATOR_DAMPING:g} allowed; allowed "
-                         f"braking_ratio >= {inertia / (MAX_GENERATOR_DAMPING * period):.3g} here")
+                         f"`braking_ratio` >= {inertia / (MAX_GENERATOR_DAMPING * period):.3g} here",
+                         option="braking_ratio")
     return chain.stages[:-1] + (dataclasses.replace(chain.stages[-1], generator_damping=damping),)
 
 
@@ -211,33 +212,36 @@ def design(
     Raises:
         InputError: a parameter is out of range, or no admissible hardware exists.
     """
-    period = check_positive("period", period)
+    period = check_positive("period", period, option="period")
     if not MIN_PERIOD <= period <= MAX_PERIOD:
-        raise InputError(f"period = {period:g} s: allowed {MIN_PERIOD:g} to {MAX_PERIOD:g} s")
-    sigma = check_nonnegative("sigma", sigma)
-    mass = check_positive("mass", mass)
+        raise InputError(f"period = {period:g} s: allowed {MIN_PERIOD:g} to {MAX_PERIOD:g} s", option="period")
+    sigma = check_nonnegative("sigma", sigma, option="sigma")
+    mass = check_positive("mass", mass, option="mass")
     if mass > MAX_MASS:
-        raise InputError(f"mass = {mass:g} kg: allowed > 0 and up to {MAX_MASS:g} kg")
-    zeta = check_nonnegative("zeta", zeta)
+        raise InputError(f"mass = {mass:g} kg: allowed > 0 and up to {MAX_MASS:g} kg", option="mass")
+    zeta = check_nonnegative("zeta", zeta, option="zeta")
     if zeta > MAX_DAMPING_RATIO:
-        raise InputError(f"zeta = {zeta:g}: allowed 0 to {MAX_DAMPING_RATIO:g}")
-    design_acceleration = check_positive("design_acceleration", design_acceleration)
+        raise InputError(f"zeta = {zeta:g}: allowed 0 to {MAX_DAMPING_RATIO:g}", option="zeta")
+    design_acceleration = check_positive("design_acceleration", design_acceleration, option="design_acceleration")
     if isinstance(stages, bool) or not isinstance(stages, int) or not 1 <= stages <= 4:
-        raise InputError(f"stages = {stages!r}: allowed 1, 2, 3 or 4")
+        raise InputError(f"stages = {stages!r}: allowed 1, 2, 3 or 4", option="stages")
     if tau_ratio is not None and lambda_ratio is None:
-        raise InputError(f"tau_ratio = {tau_ratio:g}: needs lambda_ratio (a flexible frame)")
+        raise InputError(f"tau_ratio = {tau_ratio:g}: needs `lambda_ratio` (a flexible frame)", option="tau_ratio")
     if lambda_ratio is not None:
-        lambda_ratio = check_positive("lambda_ratio", lambda_ratio)
+        lambda_ratio = check_positive("lambda_ratio", lambda_ratio, option="lambda_ratio")
         if lambda_ratio > MAX_LAMBDA_RATIO:
             raise InputError(f"lambda_ratio = {lambda_ratio:g}: allowed > 0 and up to {MAX_LAMBDA_RATIO:g} "
-                             "(lambda / T0 of a flexible frame)")
+                             "(lambda / T0 of a flexible frame)", option="lambda_ratio")
         if sigma == 0.0:
-            raise InputError("lambda_ratio: needs sigma > 0 (lambda = sqrt(M_R / kf))")
-    tau_ratio = check_nonnegative("tau_ratio", 0.0 if tau_ratio is None else tau_ratio)
+            raise InputError("lambda_ratio: needs `sigma` > 0 (lambda = sqrt(M_R / kf))", option="lambda_ratio")
+    tau_ratio = check_nonnegative("tau_ratio", 0.0 if tau_ratio is None else tau_ratio, option="tau_ratio")
 
     storey = Storey(mass, mass * (2.0 * math.pi / period) ** 2, zeta)
     if name is not None:
-        check_name("name", name)
+        try:
+            check_name("name", name)
+        except InputError as error:
+            raise InputError(str(error), option="name") from None
     else:
         name = f"T{period:g}-sigma{sigma:g}" + ("-pair" if pair else "")
         if lambda_ratio is not None:
@@ -264,16 +268,16 @@ def design(
             raise InputError(
                 f"design_acceleration = {design_acceleration:g} m/s^2: the smallest gears that carry it need a "
                 f"flywheel {thickest:.3g} m thick for sigma = {sigma:g}, above the {MAX_LENGTH:g} m allowed; give a "
-                "larger design_acceleration (default 0.5 g) or more stages"
+                "larger `design_acceleration` (default 0.5 g) or more `stages`", option="design_acceleration"
             )
         if best is None:
             raise InputError(
-                f"stages = {stages}: the gearwheels alone exceed sigma = {sigma:g}; use fewer stages"
+                f"stages = {stages}: the gearwheels alone exceed sigma = {sigma:g}; use fewer stages", option="stages"
             )
         stages = best[1].stages
         generator = GeneratorMode(generator)
         if generator is not GeneratorMode.NONE:
-            braking_ratio = check_positive("braking_ratio", braking_ratio)
+            braking_ratio = check_positive("braking_ratio", braking_ratio, option="braking_ratio")
             stages = _with_generator(Chain(stages), braking_ratio, period)
         if pair:
             chains = (
@@ -282,10 +286,10 @@ def design(
             )
         else:
             if generator is GeneratorMode.IDLE:
-                raise InputError("generator = 'idle': needs a one-way clutch, i.e. pair = True")
+                raise InputError("generator = 'idle': needs a one-way clutch, i.e. `pair=True`", option="generator")
             chains = (Chain(stages, "chain", generator=generator),)
     elif pair:
-        raise InputError("pair: needs sigma > 0")
+        raise InputError("pair: needs `sigma` > 0", option="pair")
 
     frame = Frame()
     hardware = Hardware(storey, frame, chains, name, GEAR_MATERIAL)
@@ -296,10 +300,12 @@ def design(
             smallest = math.sqrt(hardware.rotational_mass / MAX_FRAME_STIFFNESS) / period
             if tau_ratio * period * kf > MAX_FRAME_DAMPING and kf <= MAX_FRAME_STIFFNESS:
                 raise InputError(f"tau_ratio = {tau_ratio:g}: gives a frame damping cf = {tau_ratio * period * kf:.3g} "
-                                 f"N s/m, above the {MAX_FRAME_DAMPING:g} a frame can have; give a smaller tau_ratio")
+                                 f"N s/m, above the {MAX_FRAME_DAMPING:g} a frame can have; give a smaller `tau_ratio`",
+                                 option="tau_ratio")
             raise InputError(f"lambda_ratio = {lambda_ratio:g}: gives a frame stiffness kf = M_R / lambda^2 = {kf:.3g} "
                              f"N/m (eq 39), above the {MAX_FRAME_STIFFNESS:g} N/m a frame can have; allowed "
-                             f"lambda_ratio >= {smallest:.3g} here (or a rigid frame: no lambda_ratio)")
+                             f"`lambda_ratio` >= {smallest:.3g} here (or a rigid frame: no `lambda_ratio`)",
+                             option="lambda_ratio")
         frame = Frame(FrameKind.FLEXIBLE, kf, tau_ratio * period * kf)
         hardware = Hardware(storey, frame, chains, name, GEAR_MATERIAL)
     return hardware

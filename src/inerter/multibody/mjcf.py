@@ -290,7 +290,7 @@ def timestep_rules(hardware: Hardware, *, max_step: float | None = None, gear_me
     if gear_mesh is GearMesh.COMPLIANT and hardware.chains:
         period = min(mode.period for mode in mesh_modes(hardware))
         rules.append(TimestepRule(period, STEPS_PER_MESH_PERIOD,
-                                  f"the fastest mesh vibration (period {period:.3g} s)", "rigid meshes (--meshes rigid)"))
+                                  f"the fastest mesh vibration (period {period:.3g} s)", "rigid meshes (`gear_mesh='rigid'`)"))
     return tuple(rules)
 
 

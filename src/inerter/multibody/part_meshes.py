@@ -226,7 +226,8 @@ def hardware_meshes(hardware: Hardware) -> dict[str, trimesh.Trimesh]:
 def export_meshes(hardware: Hardware, folder: pathlib.Path, *, file_type: str = MESH_FILE_TYPES[0]) -> list[pathlib.Path]:
     """Writes every part's mesh to `folder` as STL or GLB; returns the paths."""
     if file_type not in MESH_FILE_TYPES:
-        raise InputError(f"file_type = {file_type!r}: allowed " + ", ".join(repr(t) for t in MESH_FILE_TYPES))
+        raise InputError(f"file_type = {file_type!r}: allowed " + ", ".join(repr(t) for t in MESH_FILE_TYPES),
+                         option="file_type")
     folder.mkdir(parents=True, exist_ok=True)
     paths = []
     for name, mesh in hardware_meshes(hardware).items():

@@ -69,9 +69,10 @@ def record(response: Response, path: str | pathlib.Path, *, fps: float = DEFAULT
     `fps` frames per simulated second."""
     hardware = response.hardware
     if response.engine is not Engine.MUJOCO:
-        raise InputError("rerun: recordings show the multibody model; use --engine mujoco")
+        raise InputError(f"response: of the {response.engine.value} engine; a recording shows the multibody "
+                         "model: simulate with `engine='mujoco'`", option="response")
     if not (math.isfinite(fps) and fps > 0):
-        raise InputError(f"fps = {fps!r}: must be a number > 0")
+        raise InputError(f"fps = {fps!r}: must be a number > 0", option="fps")
     places = layout(hardware)  # the rest poses the MJCF is built from
     frames = _frames(response, fps)
     times = rr.TimeColumn(TIMELINE, duration=response.t[frames])
