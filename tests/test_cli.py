@@ -315,7 +315,7 @@ ERRORS = [
     ("maxwell on rigid frame", (*SIM, "--model", "maxwell", "--zeta-d", "0.2"), "model 'maxwell': needs a flexible frame"),
     ("zero dt", (*SIM, "--dt", "0"), "--dt 0 s: allowed 1e-07 s"),
     ("zero dt frequency", (*SIM, "--dt", "0", "--domain", "frequency"), "--dt 0 s: allowed 1e-07 s"),
-    ("negative duration", (*SIM, "--duration", "-1"), "duration = -1"),
+    ("negative duration", (*SIM, "--duration", "-1"), "--duration -1: must be > 0"),
 ]
 
 

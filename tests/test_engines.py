@@ -87,3 +87,89 @@ def test_method_in_the_frequency_domain_is_refused(hardware):
 def test_options_are_keyword_only(hardware):
     with pytest.raises(TypeError):
         simulate(hardware, RICKER, "mujoco")  # noqa: the engine must be named
+
+
+# ------------------------------------------------ solver settings and run size, one rule each
+
+def test_resolve_settings_is_choose_settings_with_the_given_timestep_and_integrator(hardware):
+    from inerter.engines import resolve_settings
+    from inerter.multibody.mjcf import DEFAULT_INTEGRATOR, ClutchModel, GearMesh, Integrator, SolverSettings, choose_settings
+
+    motion = parse_motion(RICKER)
+    chosen = choose_settings(hardware, max_step=motion.max_step)
+    assert resolve_settings(hardware, motion) == chosen and chosen.integrator is DEFAULT_INTEGRATOR
+    assert resolve_settings(hardware, None) == choose_settings(hardware)  # a model built without a motion
+    assert resolve_settings(hardware, motion, gear_mesh="compliant", clutch="viscous") == choose_settings(
+        hardware, max_step=motion.max_step, gear_mesh=GearMesh.COMPLIANT, clutch=ClutchModel.VISCOUS)
+    assert resolve_settings(hardware, motion, timestep=1e-4) == SolverSettings(timestep=1e-4)
+    assert resolve_settings(hardware, motion, integrator="Euler") == SolverSettings(
+        timestep=chosen.timestep, integrator=Integrator.EULER)
+    # simulate takes its settings from the one rule: the same run to the bit
+    a = simulate(hardware, motion, engine="mujoco", duration=2.0, timestep=4e-4, integrator="implicitfast")
+    b = simulate_mujoco(hardware, motion, duration=2.0,
+                        settings=resolve_settings(hardware, motion, timestep=4e-4, integrator="implicitfast"))
+    assert a.u.tobytes() == b.u.tobytes()
+
+
+@pytest.mark.parametrize("options, message, option", [
+    (dict(integrator="rk45"), "integrator = 'rk45': allowed 'Euler', 'implicitfast', 'RK4'", "integrator"),
+    (dict(gear_mesh="soft"), "gear_mesh = 'soft': allowed 'rigid', 'compliant'", "gear_mesh"),
+    (dict(clutch="sprag"), "clutch = 'sprag': allowed 'lock', 'viscous'", "clutch"),
+    (dict(timestep=-1.0), "timestep = -1.0: must be a finite number > 0 s", "timestep"),
+])
+def test_resolve_settings_refuses_a_bad_value_naming_the_keyword(hardware, options, message, option):
+    from inerter.engines import resolve_settings
+
+    with pytest.raises(InputError) as error:
+        resolve_settings(hardware, parse_motion(RICKER), **options)
+    assert (str(error.value), error.value.option) == (message, option)
+
+
+def test_estimate_work_counts_the_steps_and_the_states_mujoco_returns():
+    import glob
+
+    from inerter.engines import estimate_work, resolve_settings
+    from inerter.hardware.files import load_hardware
+    from inerter.multibody.mjcf import build_spec
+
+    motion = parse_motion(RICKER)
+    for path in sorted(glob.glob("models/*/*.toml")):
+        hardware = load_hardware(path)
+        settings = resolve_settings(hardware, motion, clutch="viscous")  # the clutch model with the most controls
+        work = estimate_work(hardware, motion, engine="mujoco", settings=settings, duration=2.0, runs=(1.0, 0.5))
+        model = build_spec(hardware, settings).compile()
+        assert work.steps == pytest.approx(3.0 * 2.0 / settings.timestep, rel=1e-12)
+        # time, positions, velocities and controls, 8 bytes each per step
+        assert work.state_bytes == pytest.approx(8.0 * work.steps * (1 + model.nq + model.nv + model.nu), rel=1e-12)
+        locked = build_spec(hardware, resolve_settings(hardware, motion)).compile()
+        assert work.state_bytes >= 8.0 * work.steps * (1 + locked.nq + locked.nv + locked.nu)
+        assert work.timestep == settings.timestep and work.rule.timestep == pytest.approx(settings.timestep)
+
+
+def test_estimate_work_gives_each_engines_output_step_and_samples(hardware):
+    from inerter.engines import estimate_work, resolve_settings
+    from inerter.sampling import default_duration, default_step, multibody_output_step
+
+    motion = parse_motion(RICKER)
+    reduced = estimate_work(hardware, motion)
+    assert reduced.duration == default_duration(hardware, motion) and reduced.output_step == default_step(hardware, motion)
+    assert reduced.samples == reduced.duration / reduced.output_step and reduced.steps == 0 and reduced.timestep is None
+    settings = resolve_settings(hardware, motion)
+    mujoco = estimate_work(hardware, motion, engine="mujoco", duration=3.0)
+    assert mujoco.output_step == multibody_output_step(hardware, settings.timestep) and mujoco.duration == 3.0
+    assert mujoco.rule.what.startswith("the storey's period T0")  # 2000 steps of T0 = 1 s: 5e-4 s
+    assert estimate_work(hardware, motion, engine="mujoco", gear_mesh="compliant").output_step is None
+    assert estimate_work(hardware, motion, dt=0.01, duration=2.0).samples == pytest.approx(200.0)
+
+
+@pytest.mark.parametrize("options, message, option", [
+    (dict(duration=-1.0), "duration = -1: must be > 0", "duration"),
+    (dict(dt=float("nan")), "dt = nan: expected a finite number", "dt"),
+    (dict(engine="opensees"), "engine = 'opensees': allowed 'reduced', 'mujoco'", "engine"),
+])
+def test_estimate_work_refuses_a_bad_value_naming_the_keyword(hardware, options, message, option):
+    from inerter.engines import estimate_work
+
+    with pytest.raises(InputError) as error:
+        estimate_work(hardware, parse_motion(RICKER), **options)
+    assert (str(error.value), error.value.option) == (message, option)

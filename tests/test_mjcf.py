@@ -142,3 +142,11 @@ def test_a_clutch_lock_is_the_last_equality_and_names_its_field():
     ratchets = dataclasses.replace(hardware, chains=tuple(dataclasses.replace(c, ratchet_teeth=24)
                                                           for c in hardware.chains))
     assert build_spec(ratchets, choose_settings(ratchets)).compile().nu == 3  # ratchets stay viscous
+
+
+def test_solver_settings_default_to_the_integrator_choose_settings_picks():
+    from inerter.multibody.mjcf import DEFAULT_INTEGRATOR
+
+    chosen = choose_settings(design(1.0, 1.0))
+    assert chosen.integrator is DEFAULT_INTEGRATOR is Integrator.RK4
+    assert SolverSettings(timestep=chosen.timestep, clutch=chosen.clutch) == chosen

@@ -43,3 +43,13 @@ def test_the_multibody_output_step_is_whole_timesteps_near_T0_over_200_or_a_shor
     assert multibody_output_step(hardware, h) == pytest.approx(17 * h)  # 0.005 / 3e-4 = 16.7
     assert multibody_output_step(hardware, h, shortest=1e-3) == pytest.approx(3 * h)
     assert multibody_output_step(hardware, 0.01) == 0.01  # at least one timestep
+
+
+def test_max_samples_is_the_reduced_engines_bound():
+    from inerter.errors import InputError
+    from inerter.reduced.models import simulate_reduced
+    from inerter.sampling import MAX_SAMPLES
+
+    hardware = design(1.0, 1.0)
+    with pytest.raises(InputError, match=r"samples over .*allowed up to 2e7"):  # refused before any work
+        simulate_reduced(hardware, RickerPulse(0.3 * G, 0.5, 1.0), dt=1e-3, duration=(MAX_SAMPLES + 1) * 1e-3)

@@ -1,4 +1,5 @@
-"""One entry point to both engines: `simulate(hardware, motion, *, engine=..., **options)`.
+"""One entry point to both engines: `simulate(hardware, motion, *, engine=..., **options)`,
+with the MuJoCo solver settings of a run (`resolve_settings`) and its size (`estimate_work`).
 
 The paper's reduced equations (`inerter.reduced.models`) and the multibody model
 (`inerter.multibody.engine`) take different options. They are checked here, in one place, for the
@@ -14,18 +15,23 @@ command line and for a notebook alike: an option that the chosen engine does not
 
 from __future__ import annotations
 
+import dataclasses
 import enum
+import math
 import os
 from typing import Any
 
-from inerter.errors import InputError
-from inerter.hardware.description import Hardware
+from inerter.errors import InputError, check_positive
+from inerter.hardware.description import ClutchKind, FrameKind, Hardware
 from inerter.hardware.files import load_hardware
 from inerter.motions.records import GroundMotion, parse_motion
+from inerter.multibody.mjcf import (ClutchModel, GearMesh, Integrator, SolverSettings, TimestepRule, choose_settings,
+                                    timestep_rules)
 from inerter.reduced.models import Method, ReducedModel, simulate_frequency_domain, simulate_reduced
 from inerter.response import Engine, Response
+from inerter.sampling import default_duration, default_step, multibody_output_step
 
-__all__ = ["Domain", "ENGINE_OPTIONS", "simulate"]
+__all__ = ["Domain", "ENGINE_OPTIONS", "WorkEstimate", "estimate_work", "resolve_settings", "simulate"]
 
 
 class Domain(enum.Enum):
@@ -110,15 +116,11 @@ def simulate(
     if not isinstance(motion, GroundMotion):
         motion = parse_motion(motion)
     if engine is Engine.MUJOCO:
-        from inerter.multibody.mjcf import GearMesh, Idealisation, Integrator, SolverSettings, choose_settings
+        from inerter.multibody.mjcf import Idealisation
         from inerter.multibody.engine import simulate_mujoco
 
         mesh = _choice(GearMesh, gear_mesh or GearMesh.RIGID, "gear_mesh")
-        settings = choose_settings(hardware, max_step=motion.max_step, gear_mesh=mesh)
-        if timestep is not None or integrator is not None:
-            settings = SolverSettings(
-                timestep=settings.timestep if timestep is None else timestep,
-                integrator=settings.integrator if integrator is None else _choice(Integrator, integrator, "integrator"))
+        settings = resolve_settings(hardware, motion, timestep=timestep, integrator=integrator, gear_mesh=mesh)
         return simulate_mujoco(hardware, motion, duration=duration, dt=dt, settings=settings,
                                idealisation=_choice(Idealisation, idealisation or Idealisation.HARDWARE,
                                                     "idealisation"), gear_mesh=mesh, progress=progress)
@@ -131,3 +133,116 @@ def simulate(
         return simulate_frequency_domain(hardware, motion, model=model, zeta_d=zeta_d, duration=duration, dt=dt)
     return simulate_reduced(hardware, motion, model=model, zeta_d=zeta_d, duration=duration, dt=dt,
                             method=_choice(Method, method or Method.EXACT, "method"), progress=progress)
+
+
+def resolve_settings(
+    hardware: Hardware,
+    motion: GroundMotion | None,
+    *,
+    timestep: float | None = None,
+    integrator: Integrator | str | None = None,
+    gear_mesh: GearMesh | str = GearMesh.RIGID,
+    clutch: ClutchModel | str = ClutchModel.LOCK,
+) -> SolverSettings:
+    """The MuJoCo solver settings of a run: `choose_settings` from the hardware and the
+    motion's own step (none for `motion` None: a model built without a motion), with the
+    `timestep` [s] and the `integrator` ("Euler", "implicitfast", "RK4") given instead of
+    the chosen ones where they are given. `gear_mesh` ("rigid", "compliant") and `clutch`
+    ("lock", "viscous") are those of the run: compliant meshes and viscous clutches ask for
+    finer steps.
+
+    Raises:
+        InputError: a value outside the choices, or a timestep that is not a number > 0 s,
+            naming the keyword argument (`InputError.option`).
+    """
+    mesh = _choice(GearMesh, gear_mesh, "gear_mesh")
+    clutch = _choice(ClutchModel, clutch, "clutch")
+    settings = choose_settings(hardware, max_step=None if motion is None else motion.max_step, gear_mesh=mesh,
+                               clutch=clutch)
+    if timestep is None and integrator is None:
+        return settings
+    return SolverSettings(timestep=settings.timestep if timestep is None else timestep,
+                          integrator=settings.integrator if integrator is None else _choice(Integrator, integrator,
+                                                                                             "integrator"),
+                          clutch=settings.clutch)
+
+
+@dataclasses.dataclass(frozen=True)
+class WorkEstimate:
+    """The size of a run, known before it starts (`estimate_work`).
+
+    Attributes:
+        duration: simulated time [s], given or the default (`inerter.sampling.default_duration`).
+        output_step: the output step [s], given or the engine's default; None where the
+            engine chooses it only as it runs (compliant meshes: their ringing).
+        samples: output steps, duration / output_step [-] (None with `output_step`).
+        timestep: the MuJoCo timestep [s]; None for the reduced engine.
+        steps: MuJoCo steps over all the runs [-]; 0 for the reduced engine.
+        state_bytes: memory of the states MuJoCo returns for them [bytes]: time, positions
+            and velocities, and the controls, 8 bytes each per step; 0 for the reduced engine.
+        rule: the time scale the MuJoCo timestep resolves (`timestep_rules`), the one
+            nearest to it; None for the reduced engine.
+    """
+
+    duration: float
+    output_step: float | None
+    samples: float | None
+    timestep: float | None = None
+    steps: float = 0.0
+    state_bytes: float = 0.0
+    rule: TimestepRule | None = None
+
+
+def estimate_work(
+    hardware: Hardware,
+    motion: GroundMotion,
+    *,
+    engine: Engine | str = Engine.REDUCED,
+    settings: SolverSettings | None = None,
+    gear_mesh: GearMesh | str = GearMesh.RIGID,
+    duration: float | None = None,
+    dt: float | None = None,
+    runs: tuple[float, ...] = (1.0,),
+) -> WorkEstimate:
+    """How large a run of `hardware` under `motion` is, before it starts: its duration [s]
+    and output samples, and for the mujoco engine its steps and the memory of their states.
+
+    Args:
+        engine: "reduced" or "mujoco".
+        settings: mujoco: the solver settings (default: `resolve_settings` with `gear_mesh`).
+        gear_mesh: mujoco: "rigid" (default) or "compliant" meshes.
+        duration: simulated time [s]; by default the motion plus 3 periods of the slowest mode.
+        dt: output step [s]; by default the engine's (`inerter.sampling`).
+        runs: mujoco: the timesteps of the runs per `settings.timestep` [-], each a run
+            over the whole duration (e.g. (1.0, 0.5): at the timestep and at half of it).
+
+    Raises:
+        InputError: a duration or dt that is not a number > 0 s, an engine or mesh outside
+            the choices, naming the keyword argument (`InputError.option`).
+    """
+    engine = _choice(Engine, engine, "engine")
+    mesh = _choice(GearMesh, gear_mesh, "gear_mesh")
+    duration = default_duration(hardware, motion) if duration is None else check_positive(
+        "duration", duration, option="duration")
+    if dt is not None:
+        dt = check_positive("dt", dt, option="dt")
+    if engine is Engine.REDUCED:
+        step = default_step(hardware, motion) if dt is None else dt
+        return WorkEstimate(duration, step, duration / step)
+    if settings is None:
+        settings = resolve_settings(hardware, motion, gear_mesh=mesh)
+    h = settings.timestep
+    if dt is not None:
+        step = dt
+    elif mesh is GearMesh.RIGID:
+        step = multibody_output_step(hardware, h)
+    else:
+        step = None  # compliant meshes are sampled finer, as they ring: the engine chooses it
+    steps = sum(duration / (h * r) for r in runs)
+    # the states MuJoCo returns, 1 + 2 nq each (time, positions, velocities), and the controls
+    one_way = sum(c.clutch is ClutchKind.ONE_WAY for c in hardware.chains)
+    dofs = 2 + (hardware.frame.kind is FrameKind.FLEXIBLE) + sum(len(c.stages) for c in hardware.chains) + one_way
+    memory = 8.0 * steps * (1 + 2 * dofs + 1 + one_way)
+    rules = timestep_rules(hardware, max_step=motion.max_step, gear_mesh=mesh, clutch=settings.clutch)
+    rule = min(rules, key=lambda rule: abs(math.log(rule.timestep / h)) if rule.timestep > 0.0 else math.inf)
+    return WorkEstimate(duration, step, None if step is None else duration / step, h, steps, memory, rule)

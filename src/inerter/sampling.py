@@ -4,7 +4,8 @@ one source of both engines' defaults.
 - `default_duration`: the motion, then 3 periods of the slowest mode, T0 sqrt(1 + sigma);
 - `default_step`: the reduced engine's output step, T0 / SAMPLES_PER_PERIOD or the motion's;
 - `multibody_output_step`: the multibody engine's, about T0 / SAMPLES_PER_PERIOD in whole
-  MuJoCo timesteps.
+  MuJoCo timesteps;
+- `MAX_SAMPLES`: the most output steps a reduced run may have.
 """
 
 from __future__ import annotations
@@ -14,10 +15,13 @@ import math
 from inerter.hardware.description import Configuration, Hardware
 from inerter.motions.records import GroundMotion, Record
 
-__all__ = ["SAMPLES_PER_PERIOD", "default_duration", "default_step", "multibody_output_step"]
+__all__ = ["MAX_SAMPLES", "SAMPLES_PER_PERIOD", "default_duration", "default_step", "multibody_output_step"]
 
 # The default output step resolves the storey period T0 with this many samples.
 SAMPLES_PER_PERIOD = 200
+# The most output steps of a reduced run, duration / dt [-] (its samples after t = 0, so
+# MAX_SAMPLES + 1 with it): 2e7 samples of its channels fill a few GB.
+MAX_SAMPLES = 20_000_000
 
 
 def default_duration(hardware: Hardware, motion: GroundMotion) -> float:

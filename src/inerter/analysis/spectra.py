@@ -30,7 +30,7 @@ from scipy.spatial import ConvexHull, QhullError
 from tqdm import tqdm
 
 from inerter.constants import G
-from inerter.hardware.design import DEFAULT_BRAKING_RATIO, at_period, design
+from inerter.hardware.design import DEFAULT_BRAKING_RATIO, DEFAULT_MASS, at_period, design
 from inerter.errors import InputError, check_finite, check_nonnegative, check_positive
 from inerter.hardware.description import MAX_PERIOD, MIN_PERIOD, GeneratorMode, Hardware
 from inerter.multibody.mjcf import choose_settings
@@ -86,7 +86,7 @@ class DesignFamily:
     engine: Engine = Engine.REDUCED
     label: str = ""
 
-    def hardware(self, period: float, *, mass: float = 1.0e5) -> Hardware:
+    def hardware(self, period: float, *, mass: float = DEFAULT_MASS) -> Hardware:
         """The hardware of this family for storey period T0 = `period` [s] (`design` at
         that period, its gears sized once)."""
         sigma = self.frame_sigma if self.model is ReducedModel.MAXWELL else self.sigma
@@ -281,7 +281,7 @@ def pulse_spectra(
     pulse: str = "ricker",
     ap: float = 0.5 * G,
     Tp: float = 1.0,
-    mass: float = 1.0e5,
+    mass: float = DEFAULT_MASS,
     jobs: int = 1,
     progress: bool = False,
 ) -> dict[str, PulseSpectrum]:
@@ -466,7 +466,7 @@ class RecordSpectrum:
     frame_force: np.ndarray
     zeta: float
     peaks: str = Peaks.SAMPLES.value
-    mass: float = 1.0e5
+    mass: float = DEFAULT_MASS
     component: str = "as recorded"
 
     @property
@@ -571,7 +571,7 @@ def response_spectrum(
     *,
     designs: list[DesignFamily] | DesignFamily = (),
     hardware: Hardware | None = None,
-    mass: float = 1.0e5,
+    mass: float = DEFAULT_MASS,
     duration: float | None = None,
     peaks: Peaks | str = Peaks.SAMPLES,
     engine: Engine = Engine.REDUCED,
@@ -685,7 +685,7 @@ def rotd_spectrum(
     designs: list[DesignFamily] | DesignFamily = (),
     percentile: float = 50.0,
     hardware: Hardware | None = None,
-    mass: float = 1.0e5,
+    mass: float = DEFAULT_MASS,
     angles: int = 180,
 ) -> RecordSpectrum:
     """RotD spectra (Boore 2010) of two horizontal components, for linear designs.

@@ -67,10 +67,11 @@ import pyarrow.parquet as pq
 
 from inerter.errors import InputError, NumericalError, check_nonnegative, check_positive
 from inerter.hardware.description import MAX_DAMPING_RATIO, MAX_MASS, MAX_PERIOD, MIN_PERIOD
+from inerter.hardware.design import DEFAULT_MASS
 from inerter.motions.records import GroundMotion, parse_motion
 from inerter.io.tables import write_atomically
 from inerter.response import Engine
-from inerter.analysis.spectra import MAX_PERIODS, parse_design, parse_periods, response_spectrum
+from inerter.analysis.spectra import DEFAULT_ZETA, MAX_PERIODS, parse_design, parse_periods, response_spectrum
 
 __all__ = ["CONNECT_TIMEOUT", "SCHEMA", "Study", "StudyRecord", "SweepAborted", "SweepCase", "SweepSummary",
            "load_study", "local_cluster", "read_sweep", "run_from_cli", "run_sweep"]
@@ -173,7 +174,7 @@ class Study:
     zeta: float
     designs: tuple[str, ...]
     engines: tuple[str, ...] = ("reduced",)
-    mass: float = 1.0e5
+    mass: float = DEFAULT_MASS
 
     @property
     def n_cases(self) -> int:
@@ -306,10 +307,10 @@ def load_study(path: str | os.PathLike[str]) -> Study:
     name = data.get("name", path.stem)
     if not isinstance(name, str) or not name.strip():
         raise InputError(f"{where}: name = {_short(name)}: expected a non-empty string")
-    zeta = check_nonnegative(f"{where}: zeta", data.get("zeta", 0.05))
+    zeta = check_nonnegative(f"{where}: zeta", data.get("zeta", DEFAULT_ZETA))
     if zeta > MAX_DAMPING_RATIO:
         raise InputError(f"{where}: zeta = {zeta:g}: allowed 0 to {MAX_DAMPING_RATIO:g}")
-    mass = check_positive(f"{where}: mass", data.get("mass", 1.0e5))
+    mass = check_positive(f"{where}: mass", data.get("mass", DEFAULT_MASS))
     if mass > MAX_MASS:
         raise InputError(f"{where}: mass = {mass:g} kg: allowed > 0 and up to {MAX_MASS:g} kg")
     periods = _periods(where, data["periods"])

@@ -92,51 +92,41 @@ def _check_steps(args: argparse.Namespace) -> None:
         raise InputError(f"--fps {fps:g}: allowed {MIN_FPS:g} frames per simulated second and more")
 
 
-def _timestep_source(hardware, motion, settings, gear_mesh) -> str:
-    """What sets the MuJoCo timestep that `choose_settings` chose, and what would lengthen it, in words."""
-    from inerter.multibody.mjcf import timestep_rules
-
-    h = settings.timestep
-    rules = timestep_rules(hardware, max_step=None if motion is None else motion.max_step, gear_mesh=gear_mesh,
-                           clutch=settings.clutch)
-    rule = min(rules, key=lambda rule: abs(math.log(rule.timestep / h)) if rule.timestep > 0.0 else math.inf)
-    return f"{rule.what} with {rule.steps} steps; give {rule.longer}"
-
-
-def _check_work(args: argparse.Namespace, hardware, motion, settings, gear_mesh, *,
-                runs: tuple[float, ...] = (1.0,)) -> None:
-    """Sizes a MuJoCo run before it starts: refuses a chosen timestep below MIN_STEP, and
-    (unless --force) a run of more than MAX_STEPS steps or MAX_STATE_BYTES of states, with
-    the estimate and what to change. `runs` are the runs' timesteps per `settings.timestep`
-    (verify runs at the timestep and at half of it)."""
-    from inerter.hardware.description import ClutchKind, FrameKind
-    from inerter.sampling import default_duration
-
-    h = settings.timestep
+def _check_work(args: argparse.Namespace, work) -> None:
+    """Refuses a MuJoCo run sized by `inerter.engines.estimate_work` (`work`) before it
+    starts: a chosen timestep below MIN_STEP, and (unless --force) more than MAX_STEPS steps
+    or MAX_STATE_BYTES of states, with the estimate and what to change."""
+    h = work.timestep
     if args.timestep is None and h < MIN_STEP:
+        rule = work.rule
         raise InputError(
             f"the MuJoCo timestep would be {h:.3g} s, below the {MIN_STEP:g} s allowed: it resolves "
-            f"{_timestep_source(hardware, motion, settings, gear_mesh)}, or --timestep {MIN_STEP:g} or longer"
+            f"{rule.what} with {rule.steps} steps; give {rule.longer}, or --timestep {MIN_STEP:g} or longer"
         )
-    given = args.duration
-    duration = default_duration(hardware, motion) if given is None else given
-    if not (math.isfinite(duration) and duration > 0.0):
-        return  # the engine names it
-    steps = sum(duration / (h * r) for r in runs)
-    # the states MuJoCo returns, 1 + 2 nq each (time, positions, velocities), and the controls
-    one_way = sum(c.clutch is ClutchKind.ONE_WAY for c in hardware.chains)
-    dofs = 2 + (hardware.frame.kind is FrameKind.FLEXIBLE) + sum(len(c.stages) for c in hardware.chains) + one_way
-    memory = 8.0 * steps * (1 + 2 * dofs + 1 + one_way)
-    if (steps > MAX_STEPS or memory > MAX_STATE_BYTES) and not getattr(args, "force", False):
-        span = (f"--duration {duration:g} s" if given is not None else
-                f"the default duration {duration:.3g} s (the motion and 3 periods of the slowest mode)")
+    if (work.steps > MAX_STEPS or work.state_bytes > MAX_STATE_BYTES) and not getattr(args, "force", False):
         step = f"--timestep {h:g} s" if args.timestep is not None else f"the MuJoCo timestep {h:.3g} s"
         raise InputError(
-            f"{span} at {step}: {steps:.3g} steps and about {memory / 2**30:.3g} GiB of states, beyond the "
-            f"{MAX_STEPS:.0e} steps and {MAX_STATE_BYTES >> 30} GiB allowed; shorten --duration"
+            f"{_span(args, work)} at {step}: {work.steps:.3g} steps and about {work.state_bytes / 2**30:.3g} GiB of "
+            f"states, beyond the {MAX_STEPS:.0e} steps and {MAX_STATE_BYTES >> 30} GiB allowed; shorten --duration"
             + (", lengthen --timestep" if args.timestep is not None else "")
             + " or give --force"
         )
+
+
+def _span(args: argparse.Namespace, work) -> str:
+    """The run's duration in words: the --duration given, or the default."""
+    return (f"--duration {work.duration:g} s" if args.duration is not None else
+            f"the default duration {work.duration:.3g} s (the motion and 3 periods of the slowest mode)")
+
+
+def _estimate(args: argparse.Namespace, hardware, motion, *, engine, settings=None, gear_mesh=None,
+              runs: tuple[float, ...] = (1.0,)):
+    """`inerter.engines.estimate_work` of the run the arguments ask for."""
+    from inerter.engines import estimate_work
+    from inerter.multibody.mjcf import GearMesh
+
+    return estimate_work(hardware, motion, engine=engine, settings=settings, gear_mesh=gear_mesh or GearMesh.RIGID,
+                         duration=args.duration, dt=getattr(args, "dt", None), runs=runs)
 
 
 def _cmd_design(args: argparse.Namespace) -> int:
@@ -198,27 +188,22 @@ def _cmd_info(args: argparse.Namespace) -> int:
     return 0
 
 
-# The most output samples the reduced engine gives (inerter.reduced.models allows 2e7).
-MAX_SAMPLES = 2e7
+def _check_output_step(args: argparse.Namespace, work, rule: str) -> None:
+    """With no --dt, refuses a duration that the output step the engine chooses (by `rule`)
+    does not fit in, or (the reduced engine) divides into more than MAX_SAMPLES samples,
+    naming the duration (the engines would name the dt that the user never gave)."""
+    from inerter.response import Engine
+    from inerter.sampling import MAX_SAMPLES
 
-
-def _check_output_step(args: argparse.Namespace, step: float, rule: str, default_duration: float | None = None) -> None:
-    """With no --dt, refuses a --duration that the output step the engine chooses (`step`
-    [s], by `rule`) does not fit in, or a duration (given, or `default_duration`) that it
-    divides into more than MAX_SAMPLES samples (for the reduced engine, which gives a
-    `default_duration`), naming the duration (the engines would name the dt that the user
-    never gave)."""
-    duration = default_duration if args.duration is None else args.duration
-    if args.dt is not None or duration is None or not (math.isfinite(duration) and duration > 0.0):
-        return  # a given --dt, or a bad --duration, the engine names
-    span = (f"--duration {duration:g} s" if args.duration is not None else
-            f"the default duration {duration:.3g} s (the motion and 3 periods of the slowest mode)")
-    if step > duration * (1.0 + 1e-9):
-        raise InputError(f"{span}: shorter than the output step {step:.3g} s ({rule}); give a "
-                         f"longer --duration, or --dt {duration:g} or shorter")
-    if default_duration is not None and duration / step > MAX_SAMPLES:  # the reduced engine's bound
-        raise InputError(f"{span}: gives {duration / step:.3g} samples at the output step {step:.3g} s ({rule}), "
-                         f"beyond the {MAX_SAMPLES:.0e} allowed; give a shorter --duration or a longer --dt")
+    step = work.output_step
+    if args.dt is not None or step is None:
+        return  # a given --dt the engine names; compliant meshes' step it checks
+    if step > work.duration * (1.0 + 1e-9):
+        raise InputError(f"{_span(args, work)}: shorter than the output step {step:.3g} s ({rule}); give a "
+                         f"longer --duration, or --dt {work.duration:g} or shorter")
+    if work.timestep is None and work.samples > MAX_SAMPLES:  # the reduced engine's bound
+        raise InputError(f"{_span(args, work)}: gives {work.samples:.3g} samples at the output step {step:.3g} s "
+                         f"({rule}), beyond the {MAX_SAMPLES:.0e} allowed; give a shorter --duration or a longer --dt")
 
 
 def _cmd_simulate(args: argparse.Namespace) -> int:
@@ -235,17 +220,12 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         from inerter.multibody.mjcf import GearMesh
 
         gear_mesh = GearMesh(args.meshes or GearMesh.RIGID.value)
-        settings = _settings(args, hardware, motion, gear_mesh)
-        _check_work(args, hardware, motion, settings, gear_mesh)
-        if gear_mesh is GearMesh.RIGID:  # compliant meshes are sampled finer: the engine checks those
-            from inerter.sampling import multibody_output_step
-
-            _check_output_step(args, multibody_output_step(hardware, settings.timestep), "T0/200 in whole timesteps")
+        work = _estimate(args, hardware, motion, engine=Engine.MUJOCO, settings=_settings(args, hardware, motion,
+                                                                                           gear_mesh), gear_mesh=gear_mesh)
+        _check_work(args, work)
+        _check_output_step(args, work, "T0/200 in whole timesteps")
     else:
-        from inerter.sampling import default_duration, default_step
-
-        _check_output_step(args, default_step(hardware, motion), "T0/200 or the motion's step",
-                           default_duration(hardware, motion))
+        _check_output_step(args, _estimate(args, hardware, motion, engine=Engine.REDUCED), "T0/200 or the motion's step")
     response = simulate(hardware, motion, engine=args.engine, duration=args.duration, dt=args.dt,
                         model=args.model, zeta_d=args.zeta_d, method=args.method, domain=args.domain,
                         timestep=args.timestep, integrator=args.integrator, idealisation=args.idealisation,
@@ -274,17 +254,12 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
 
 
 def _settings(args: argparse.Namespace, hardware, motion, gear_mesh=None):
-    from inerter.multibody.mjcf import ClutchModel, GearMesh, Integrator, SolverSettings, choose_settings
+    """`inerter.engines.resolve_settings` of the arguments (--timestep, --integrator, --clutch)."""
+    from inerter.engines import resolve_settings
+    from inerter.multibody.mjcf import ClutchModel, GearMesh
 
-    settings = choose_settings(hardware, max_step=None if motion is None else motion.max_step,
-                               gear_mesh=GearMesh.RIGID if gear_mesh is None else gear_mesh,
-                               clutch=ClutchModel(getattr(args, "clutch", None) or ClutchModel.LOCK.value))
-    if args.timestep is not None:
-        settings = SolverSettings(timestep=args.timestep, integrator=settings.integrator, clutch=settings.clutch)
-    if getattr(args, "integrator", None):
-        settings = SolverSettings(timestep=settings.timestep, integrator=Integrator(args.integrator),
-                                  clutch=settings.clutch)
-    return settings
+    return resolve_settings(hardware, motion, timestep=args.timestep, integrator=getattr(args, "integrator", None),
+                            gear_mesh=gear_mesh or GearMesh.RIGID, clutch=getattr(args, "clutch", None) or ClutchModel.LOCK)
 
 
 def _cmd_build(args: argparse.Namespace) -> int:
@@ -314,13 +289,12 @@ def _cmd_verify(args: argparse.Namespace) -> int:
     from inerter.hardware.files import load_hardware
     from inerter.multibody.mjcf import Idealisation
     from inerter.motions.records import parse_motion
+    from inerter.response import Engine
 
     hardware = load_hardware(args.hardware)
     motion = parse_motion(args.motion)
-    from inerter.multibody.mjcf import GearMesh
-
     settings = _settings(args, hardware, motion)
-    _check_work(args, hardware, motion, settings, GearMesh.RIGID, runs=(1.0, 0.5))
+    _check_work(args, _estimate(args, hardware, motion, engine=Engine.MUJOCO, settings=settings, runs=(1.0, 0.5)))
     rows = convergence(hardware, motion, settings=settings,
                        idealisation=Idealisation(args.idealisation), duration=args.duration)
     print(f"{hardware.name} under {motion.label}; multibody ({args.idealisation} masses) against the reduced model")
@@ -363,6 +337,7 @@ def _cmd_loads(args: argparse.Namespace) -> int:
     from inerter.multibody.mjcf import GearMesh, Idealisation
     from inerter.motions.records import parse_motion
     from inerter.io.tables import write_atomically
+    from inerter.response import Engine
 
     hardware = load_hardware(args.hardware)
     motion = parse_motion(args.motion)
@@ -373,7 +348,8 @@ def _cmd_loads(args: argparse.Namespace) -> int:
     tolerance = None if args.no_refine else args.tolerance
     halvings = 0 if tolerance is None else args.max_halvings
     for kind in kinds:  # sized for every halving the refinement may need
-        _check_work(args, hardware, motion, settings[kind], kind, runs=tuple(0.5**k for k in range(halvings + 1)))
+        _check_work(args, _estimate(args, hardware, motion, engine=Engine.MUJOCO, settings=settings[kind], gear_mesh=kind,
+                                    runs=tuple(0.5**k for k in range(halvings + 1))))
 
     def report(loads) -> None:  # one line per run of the refinement, on stderr
         if loads.errors is None:
@@ -606,7 +582,7 @@ def _parser() -> argparse.ArgumentParser:
     from inerter.engines import Domain
     from inerter.hardware.description import GeneratorMode
     from inerter.analysis.loads import LOADS_TOLERANCE, MAX_HALVINGS
-    from inerter.multibody.mjcf import ClutchModel, GearMesh, Idealisation, Integrator
+    from inerter.multibody.mjcf import DEFAULT_INTEGRATOR, ClutchModel, GearMesh, Idealisation, Integrator
     from inerter.paper.experiments import BRAKING_RATIOS, DEPARTURE_RATIOS, REPRODUCE_JOBS, REPRODUCE_POINTS
     from inerter.analysis.pulsefit import PulseKind
     from inerter.reduced.models import Method, ReducedModel
@@ -668,7 +644,7 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--idealisation", choices=[e.value for e in Idealisation],
                    help="mujoco: real masses on the frame (hardware, the default), or the paper's massless frame")
     p.add_argument("--timestep", type=_number, help="mujoco: integration step [s] (default: from the hardware)")
-    p.add_argument("--integrator", choices=[e.value for e in Integrator], help="mujoco: integrator (default RK4)")
+    p.add_argument("--integrator", choices=[e.value for e in Integrator], help=f"mujoco: integrator (default {DEFAULT_INTEGRATOR.value})")
     p.add_argument("--gear-mesh", "--meshes", dest="meshes", choices=[e.value for e in GearMesh],
                    help="mujoco: gear meshes as constraints (rigid, the default) or as springs of the hardware's "
                         "mesh stiffness")

@@ -51,7 +51,7 @@ from inerter.errors import InputError, NumericalError
 from inerter.hardware.description import ClutchKind, FrameKind, GeneratorMode, Hardware, Sense
 from inerter.hardware.layout import ChainPlaces, Layout, layout
 
-__all__ = ["ClutchModel", "GearMesh", "Idealisation", "Integrator", "MeshMode", "SolverSettings", "build_spec", "choose_settings",
+__all__ = ["DEFAULT_INTEGRATOR", "ClutchModel", "GearMesh", "Idealisation", "Integrator", "MeshMode", "SolverSettings", "build_spec", "choose_settings",
            "compile_model", "mesh_modes", "timestep_rules", "to_xml"]
 
 # Translational mass of frame and shafts in the paper's idealisation, per storey mass.
@@ -167,7 +167,7 @@ def mesh_modes(hardware: Hardware) -> list[MeshMode]:
 
 
 class Integrator(enum.Enum):
-    """MuJoCo's integrator for the run (RK4 by default: `choose_settings`)."""
+    """MuJoCo's integrator for the run (DEFAULT_INTEGRATOR, RK4, by default)."""
 
     EULER = "Euler"
     IMPLICITFAST = "implicitfast"
@@ -182,13 +182,19 @@ class Integrator(enum.Enum):
         }[self]
 
 
+# The integrator of every run that does not name one (`SolverSettings`, `choose_settings`):
+# RK4, which on this model is accurate to ~1e-5 of the peak where the first-order
+# `implicitfast` gives ~1e-3 at the same cost (measured: `tests/test_crosscheck.py`).
+DEFAULT_INTEGRATOR = Integrator.RK4
+
+
 @dataclasses.dataclass(frozen=True)
 class SolverSettings:
     """How MuJoCo integrates the model.
 
     Attributes:
         timestep: integration step [s].
-        integrator: MuJoCo's integrator.
+        integrator: MuJoCo's integrator (default DEFAULT_INTEGRATOR).
         solref: (timeconst [s], dampratio [-]) of the mesh constraints.
         solimp: (dmin, dmax, width [m], midpoint, power) of the mesh constraints.
         base_mass_ratio: shaker base mass per mass it carries [-].
@@ -197,7 +203,7 @@ class SolverSettings:
     """
 
     timestep: float
-    integrator: Integrator = Integrator.IMPLICITFAST
+    integrator: Integrator = DEFAULT_INTEGRATOR
     solref: tuple[float, float] = (0.0, 1.0)
     solimp: tuple[float, float, float, float, float] = (0.9999, 0.9999, 0.001, 0.5, 2.0)
     base_mass_ratio: float = 1e6
@@ -205,7 +211,7 @@ class SolverSettings:
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.timestep) and self.timestep > 0.0):
-            raise InputError(f"timestep = {self.timestep!r}: must be a finite number > 0 s")
+            raise InputError(f"timestep = {self.timestep!r}: must be a finite number > 0 s", option="timestep")
         timeconst = self.solref[0] if self.solref[0] > 0.0 else 2.0 * self.timestep
         object.__setattr__(self, "solref", (timeconst, float(self.solref[1])))
         if not isinstance(self.clutch, ClutchModel):
@@ -213,7 +219,7 @@ class SolverSettings:
                 object.__setattr__(self, "clutch", ClutchModel(self.clutch))
             except ValueError:
                 raise InputError(f"clutch = {self.clutch!r}: allowed "
-                                 f"{', '.join(repr(c.value) for c in ClutchModel)}") from None
+                                 f"{', '.join(repr(c.value) for c in ClutchModel)}", option="clutch") from None
         if self.solref[0] < 2.0 * self.timestep * (1.0 - 1e-12):
             raise InputError(
                 f"solref timeconst = {self.solref[0]:g} s: MuJoCo needs at least 2 timesteps "
@@ -298,14 +304,12 @@ def choose_settings(hardware: Hardware, *, max_step: float | None = None,
                     gear_mesh: GearMesh = GearMesh.RIGID, clutch: ClutchModel = ClutchModel.LOCK) -> SolverSettings:
     """Solver settings from the hardware's fastest dynamics.
 
-    MuJoCo's RK4 integrator, which on this model is accurate to ~1e-5 of the peak where the
-    first-order `implicitfast` gives ~1e-3 at the same cost (measured: `tests/test_crosscheck.py`),
-    at the smallest step of `timestep_rules` (`max_step` [s], the motion's own step). The
-    mesh constraints get the stiffest softness MuJoCo allows, a time constant of two steps,
-    critically damped.
+    MuJoCo's DEFAULT_INTEGRATOR (RK4) at the smallest step of `timestep_rules` (`max_step`
+    [s], the motion's own step). The mesh constraints get the stiffest softness MuJoCo
+    allows, a time constant of two steps, critically damped.
     """
     rules = timestep_rules(hardware, max_step=max_step, gear_mesh=gear_mesh, clutch=clutch)
-    return SolverSettings(timestep=min(rule.timestep for rule in rules), integrator=Integrator.RK4, clutch=clutch)
+    return SolverSettings(timestep=min(rule.timestep for rule in rules), clutch=clutch)
 
 
 def _disk_inertia(mass: float, radius: float, thickness: float, offset: float) -> np.ndarray:

@@ -14,7 +14,7 @@ from collections.abc import Mapping
 import numpy as np
 
 from inerter.constants import G
-from inerter.hardware.design import DEFAULT_BRAKING_RATIO, design
+from inerter.hardware.design import DEFAULT_BRAKING_RATIO, DEFAULT_MASS, design
 from inerter.errors import InputError
 from inerter.hardware.description import GeneratorMode
 from inerter.io.tables import write_table
@@ -45,7 +45,7 @@ def fig4(
     Tp: float = 0.5,  # ... and Tp = 0.5 s
     duration: float = 4.0,  # Fig. 4's time axis: 0-4 s
     dt: float = 1e-3,
-    mass: float = 1.0e5,
+    mass: float = DEFAULT_MASS,
 ) -> dict[str, Response]:
     """Fig. 4: the single inerter (eq 15) and the ratcheted pair (eqs 26-27) under a
     one-sine pulse, each as four time histories (u, u', F1, total acceleration).
