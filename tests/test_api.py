@@ -82,18 +82,18 @@ def test_importing_the_package_does_not_switch_the_matplotlib_backend():
 # Each module imports only modules before it (the package root, which exports from all,
 # comes last); the harness (tools/, outside the package) may import any.
 DATA_FLOW = [
-    "errors", "constants", "io", "io.tables", "io.toml_files",  # the shared ground: errors, units, files
+    "errors", "constants", "io", "io.tables", "io.toml_files", "io.paths",  # the shared ground: errors, units, files
     "hardware", "hardware.description", "hardware.files", "hardware.gearing", "hardware.design", "hardware.layout",
     "motions", "motions.records",  # ground motions
     "sampling", "response",  # how long and how finely a run is sampled; the one result type
     "reduced", "reduced.kernels", "reduced.models",  # the reduced engine
-    "multibody", "multibody.mjcf", "multibody.switching", "multibody.engine", "multibody.model_folders",
+    "multibody", "multibody.logs", "multibody.mjcf", "multibody.switching", "multibody.engine", "multibody.model_folders",
     "multibody.part_meshes", "multibody.recording",  # the multibody engine
     "engines",  # one entry point to both
     "analysis", "analysis.crosscheck", "analysis.loads", "analysis.spectra", "analysis.plots", "analysis.pulsefit",
     "analysis.tooth_contact", "analysis.sweep",  # the analyses of their results
     "paper", "paper.figures", "paper.findings", "paper.experiments", "paper.reproduce",  # the paper
-    "cli", "cli.main", "cli.__main__",  # the command line
+    "cli", "cli.parser", "cli.main", "cli.__main__",  # the command line
 ]
 
 

@@ -627,7 +627,7 @@ def test_the_parsers_defaults_and_choices_are_the_librarys_constants_and_enums()
     from inerter import constants
     from tools import bench
     from inerter.analysis import spectra
-    from inerter.cli.main import _parser
+    from inerter.cli.parser import build_parser
     from inerter.multibody.mjcf import ClutchModel
     from inerter.paper import experiments
     from inerter.paper.reproduce import reproduce
@@ -641,7 +641,7 @@ def test_the_parsers_defaults_and_choices_are_the_librarys_constants_and_enums()
         return next(a for a in sub._actions if a.dest == dest).choices
 
     design = importlib.import_module("inerter.hardware.design")  # the package's `design` is the function
-    parser = _parser()
+    parser = build_parser()
     args = parser.parse_args(["design", "--period", "1", "--sigma", "1", "-o", "x.toml"])
     assert (args.mass, args.zeta, args.stages, args.braking_ratio, args.design_acceleration) == (
         design.DEFAULT_MASS, design.DEFAULT_ZETA, design.DEFAULT_STAGES, design.DEFAULT_BRAKING_RATIO,
@@ -682,3 +682,15 @@ def test_the_harness_commands_say_in_one_line_that_they_need_a_checkout(capsys, 
         status, out, err = run(capsys, *argv)
         assert status == 2 and out == "", argv
         assert err.count("\n") == 1 and f"inerter {argv[0]}: needs a checkout of the repository" in err, err
+
+
+def test_every_command_of_the_parser_has_its_handler():
+    import argparse
+
+    import inerter.cli.main as cli
+    from inerter.cli.parser import build_parser
+
+    parser = build_parser()
+    sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    for command in sub.choices:
+        assert callable(getattr(cli, "_cmd_" + command.replace("-", "_"))), command

@@ -173,3 +173,25 @@ def test_estimate_work_refuses_a_bad_value_naming_the_keyword(hardware, options,
     with pytest.raises(InputError) as error:
         estimate_work(hardware, parse_motion(RICKER), **options)
     assert (str(error.value), error.value.option) == (message, option)
+
+
+def test_hardware_info_is_the_summary_with_what_the_engines_make_of_the_hardware():
+    from inerter.engines import hardware_info
+    from inerter.hardware.files import load_hardware
+    from inerter.multibody.engine import measured_sigma
+    from inerter.multibody.mjcf import mesh_modes
+
+    single = load_hardware("models/fig4-single/fig4-single.toml")
+    info = hardware_info(single)
+    summary = single.summary()
+    assert list(info)[:len(summary)] == list(summary) and all(info[k] == v for k, v in summary.items())
+    assert info["sigma measured in MuJoCo [-]"] == measured_sigma(single)
+    assert info["gear material"] == single.gear_material.name
+    assert info["allowable_bending_stress [Pa]"] == single.gear_material.allowable_bending_stress
+    for mode in mesh_modes(single):
+        assert info[f"{mode.name} stiffness [N/m], compliant"] == mode.stiffness
+        assert info[f"{mode.name} period [s], compliant"] == mode.period
+    pair = hardware_info(load_hardware("models/fig4-pair/fig4-pair.toml"))  # one-way clutches: sigma not measured
+    assert "sigma measured in MuJoCo [-]" not in pair and "front_mesh1 period [s], compliant" in pair
+    bare = hardware_info(design(1.0, 0.0))
+    assert "compliant meshes" not in bare and not any("compliant" in k for k in bare)

@@ -581,3 +581,30 @@ def test_a_motion_spec_that_is_a_bundled_record_name_reads_the_shipped_record(tm
     with pytest.raises(InputError, match=r"^motion 'elcentro.AT2': no such file here, and not a record shipped "
                                          r"with inerter \(RSN6_IMPVALL"):
         parse_motion("elcentro.AT2")
+
+
+def test_load_records_reads_the_at2_and_csv_files_of_a_folder_in_sorted_order(tmp_path):
+    from inerter.motions.records import load_records
+
+    shutil.copy(PACOIMA, tmp_path / "b.at2")
+    shutil.copy(CHINO_HILLS, tmp_path / "A.AT2")
+    (tmp_path / "c.CSV").write_text("time [s],acceleration [g]\n0,0\n0.01,0.1\n0.02,0\n")
+    (tmp_path / "notes.txt").write_text("not a record")
+    (tmp_path / "sub").mkdir()
+    shutil.copy(PACOIMA, tmp_path / "sub" / "d.AT2")  # a subfolder's records are not read
+    records = load_records(tmp_path)
+    assert [r.name for r in records] == ["A.AT2", "b.at2", "c.CSV"]
+    assert np.array_equal(records[1].samples, load_at2(PACOIMA).samples)
+    assert records[2].time_step == pytest.approx(0.01) and records[2].samples[1] == pytest.approx(0.1 * G)
+
+
+def test_load_records_refuses_a_path_that_is_no_folder_or_holds_no_record(tmp_path):
+    from inerter.motions.records import load_records
+
+    (tmp_path / "notes.txt").write_text("")
+    for path, message in ((tmp_path / "absent", f"folder {tmp_path / 'absent'}: not a folder"),
+                          (tmp_path / "notes.txt", f"folder {tmp_path / 'notes.txt'}: not a folder"),
+                          (tmp_path, f"folder {tmp_path}: holds no records (*.AT2, *.csv)")):
+        with pytest.raises(InputError) as error:
+            load_records(path)
+        assert (str(error.value), error.value.option) == (message, "folder")

@@ -1,5 +1,6 @@
 """One entry point to both engines: `simulate(hardware, motion, *, engine=..., **options)`,
-with the MuJoCo solver settings of a run (`resolve_settings`) and its size (`estimate_work`).
+with the MuJoCo solver settings of a run (`resolve_settings`), its size (`estimate_work`),
+and what both engines make of a hardware (`hardware_info`).
 
 The paper's reduced equations (`inerter.reduced.models`) and the multibody model
 (`inerter.multibody.engine`) take different options. They are checked here, in one place, for the
@@ -26,12 +27,12 @@ from inerter.hardware.description import ClutchKind, FrameKind, Hardware
 from inerter.hardware.files import load_hardware
 from inerter.motions.records import GroundMotion, parse_motion
 from inerter.multibody.mjcf import (ClutchModel, GearMesh, Integrator, SolverSettings, TimestepRule, choose_settings,
-                                    timestep_rules)
+                                    mesh_modes, timestep_rules)
 from inerter.reduced.models import Method, ReducedModel, simulate_frequency_domain, simulate_reduced
 from inerter.response import Engine, Response
 from inerter.sampling import default_duration, default_step, multibody_output_step
 
-__all__ = ["Domain", "ENGINE_OPTIONS", "WorkEstimate", "estimate_work", "resolve_settings", "simulate"]
+__all__ = ["Domain", "ENGINE_OPTIONS", "WorkEstimate", "estimate_work", "hardware_info", "resolve_settings", "simulate"]
 
 
 class Domain(enum.Enum):
@@ -246,3 +247,30 @@ def estimate_work(
     rules = timestep_rules(hardware, max_step=motion.max_step, gear_mesh=mesh, clutch=settings.clutch)
     rule = min(rules, key=lambda rule: abs(math.log(rule.timestep / h)) if rule.timestep > 0.0 else math.inf)
     return WorkEstimate(duration, step, None if step is None else duration / step, h, steps, memory, rule)
+
+
+def hardware_info(hardware: Hardware) -> dict[str, float | str]:
+    """What `inerter info` shows of a hardware: its `Hardware.summary()` (the derived
+    quantities, named with their units), then the sigma [-] measured on its MuJoCo model
+    where no chain has a clutch (`inerter.multibody.engine.measured_sigma`), its gear
+    material's name and allowable bending and contact stresses [Pa] where given, and each
+    compliant mesh's stiffness [N/m] and period [s] (`mesh_modes`), or why compliant meshes
+    are not available (e.g. a clutch pinion without inertia)."""
+    info = hardware.summary()
+    if hardware.chains and all(c.clutch is ClutchKind.NONE for c in hardware.chains):
+        from inerter.multibody.engine import measured_sigma
+
+        info["sigma measured in MuJoCo [-]"] = measured_sigma(hardware)
+    material = hardware.gear_material
+    info["gear material"] = material.name
+    for key in ("allowable_bending_stress", "allowable_contact_stress"):
+        if getattr(material, key) is not None:
+            info[f"{key} [Pa]"] = getattr(material, key)
+    if hardware.chains:
+        try:
+            for mode in mesh_modes(hardware):
+                info[f"{mode.name} stiffness [N/m], compliant"] = mode.stiffness
+                info[f"{mode.name} period [s], compliant"] = mode.period
+        except InputError as error:  # e.g. a clutch pinion without inertia: rigid meshes only
+            info["compliant meshes"] = f"not available: {error}"
+    return info

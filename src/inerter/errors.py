@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import math
 
-__all__ = ["InputError", "NumericalError", "check_bounded", "check_finite", "check_nonnegative", "check_positive"]
+__all__ = ["InputError", "NumericalError", "check_bounded", "check_finite", "check_nonnegative", "check_positive",
+           "one_line"]
 
 
 class InputError(ValueError):
@@ -26,6 +27,11 @@ class InputError(ValueError):
 
 class NumericalError(RuntimeError):
     """A computation could not be trusted; the message says what to change."""
+
+
+def one_line(text: object) -> str:
+    """`text` (a message, an exception) on one line: its non-blank lines, stripped, joined by spaces."""
+    return " ".join(line.strip() for line in str(text).splitlines() if line.strip())
 
 
 def check_finite(field: str, value: object, *, option: str | None = None) -> float:

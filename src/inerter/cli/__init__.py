@@ -1,3 +1,4 @@
-"""The command line, `inerter` (`inerter.cli.main`): it parses, calls the library and prints."""
+"""The command line, `inerter` (`inerter.cli.main`): it parses (`inerter.cli.parser`), calls
+the library and prints."""
 
 __all__: list[str] = []  # the modules are the interface

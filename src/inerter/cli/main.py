@@ -9,8 +9,9 @@ Every failure prints one line on stderr and no traceback (unless `inerter --debu
 - Ctrl-C `inerter: interrupted`, status 130;
 - anything else `inerter: internal error: ...`, status 1: a bug, to be reported.
 
-MuJoCo's warnings are caught (never written to MUJOCO_LOG.TXT in the working folder) and
-reported in that line.
+MuJoCo's warnings are caught (`inerter.multibody.logs`: never written to MUJOCO_LOG.TXT in
+the working folder) and reported in that line. A library message names keyword arguments
+(`InputError.option`, advice in backticks); the line names their flags (`_in_flags`).
 """
 
 from __future__ import annotations
@@ -28,49 +29,12 @@ import warnings
 
 import numpy as np
 
+from inerter.cli.parser import MAX_POINTS, MAX_REPEATS, MAX_STATE_BYTES, MAX_STEPS, MIN_FPS, MIN_STEP, build_parser
 from inerter.constants import G
-from inerter.errors import InputError, NumericalError
+from inerter.errors import InputError, NumericalError, one_line
+from inerter.multibody.logs import capture_warnings, warning_note
 
 __all__ = ["main"]
-
-# The shortest integration or output step the command takes [s]. Below it one simulated
-# second takes more than 1e7 steps, and no dynamics of valid hardware need it (its shortest
-# period, MIN_PERIOD = 1e-3 s, gets 2000 steps of 5e-7 s).
-MIN_STEP = 1e-7
-# The most MuJoCo steps, and the most memory for their states, a run may take without
-# --force: 1e8 steps are about an hour at the engine's speed, and the states are kept.
-MAX_STEPS = 1e8
-MAX_STATE_BYTES = 2 << 30
-# The fewest frames per simulated second of a Rerun recording: one per longest storey
-# period (MAX_PERIOD = 1000 s) and no fewer.
-MIN_FPS = 1e-3
-# The most T0/Tp values of `inerter paper`'s spectra and repeats of `inerter bench`: each is
-# a run of every curve of every figure, or of every benchmark.
-MAX_POINTS = 1000
-MAX_REPEATS = 100
-
-
-def _positive_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r}: expected a whole number") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"{text}: must be >= 1")
-    return value
-
-
-def _e(value: float) -> str:
-    """`value` in a help text as 1e5 (not 100000 or 1e+05)."""
-    mantissa, _, exponent = f"{value:e}".partition("e")
-    return f"{float(mantissa):g}e{int(exponent)}"
-
-
-def _number(text: str) -> float:
-    try:
-        return float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r}: expected a number") from None
 
 
 def _check_ratios(ratios: list[float], what: str, low: float, high: float) -> None:
@@ -156,34 +120,15 @@ def _cmd_design(args: argparse.Namespace) -> int:
 
 
 def _cmd_info(args: argparse.Namespace) -> int:
-    from inerter.hardware.description import ClutchKind
+    from inerter.engines import hardware_info
     from inerter.hardware.files import load_hardware
 
-    hardware = load_hardware(args.hardware)
-    summary = hardware.summary()
-    if hardware.chains and all(c.clutch is ClutchKind.NONE for c in hardware.chains):
-        from inerter.multibody.engine import measured_sigma
-
-        summary["sigma measured in MuJoCo [-]"] = measured_sigma(hardware)
-    material = hardware.gear_material
-    summary["gear material"] = material.name
-    for key in ("allowable_bending_stress", "allowable_contact_stress"):
-        if getattr(material, key) is not None:
-            summary[f"{key} [Pa]"] = getattr(material, key)
-    if hardware.chains:
-        from inerter.multibody.mjcf import mesh_modes
-
-        try:
-            for mode in mesh_modes(hardware):
-                summary[f"{mode.name} stiffness [N/m], compliant"] = mode.stiffness
-                summary[f"{mode.name} period [s], compliant"] = mode.period
-        except InputError as error:  # e.g. a clutch pinion without inertia: rigid meshes only
-            summary["compliant meshes"] = f"not available: {error}"
+    info = hardware_info(load_hardware(args.hardware))
     if args.json:
-        print(json.dumps(summary))
+        print(json.dumps(info))
     else:
-        width = max(len(k) for k in summary)
-        for key, value in summary.items():
+        width = max(len(k) for k in info)
+        for key, value in info.items():
             print(f"{key:<{width}}  {value:.6g}" if isinstance(value, float) else f"{key:<{width}}  {value}")
     return 0
 
@@ -192,7 +137,6 @@ def _check_output_step(args: argparse.Namespace, work, rule: str) -> None:
     """With no --dt, refuses a duration that the output step the engine chooses (by `rule`)
     does not fit in, or (the reduced engine) divides into more than MAX_SAMPLES samples,
     naming the duration (the engines would name the dt that the user never gave)."""
-    from inerter.response import Engine
     from inerter.sampling import MAX_SAMPLES
 
     step = work.output_step
@@ -456,17 +400,12 @@ def _cmd_tables(args: argparse.Namespace) -> int:
 
 
 def _records(args: argparse.Namespace) -> list:
-    from inerter.motions.records import parse_motion
+    """The motions of --motion (repeatable), then the records of the --records folder."""
+    from inerter.motions.records import load_records, parse_motion
 
     motions = [parse_motion(m) for m in (args.motion or [])]
     if args.records is not None:
-        folder = pathlib.Path(args.records)
-        if not folder.is_dir():
-            raise InputError(f"--records {folder}: not a folder")
-        files = sorted(p for p in folder.iterdir() if p.suffix.lower() in (".at2", ".csv"))
-        if not files:
-            raise InputError(f"--records {folder}: holds no records (*.AT2, *.csv)")
-        motions += [parse_motion(str(p)) for p in files]
+        motions += load_records(args.records)
     if not motions:
         raise InputError("--motion: give a record (--motion REC, repeatable) or a folder of them (--records DIR)")
     return motions
@@ -567,226 +506,10 @@ def _cmd_paper(args: argparse.Namespace) -> int:
     return 0
 
 
-def _add_force(p: argparse.ArgumentParser) -> None:
-    """The --force option of the commands that size MuJoCo work (`_check_work`)."""
-    p.add_argument("--force", action="store_true",
-                   help=f"mujoco: run even beyond {MAX_STEPS:.0e} steps or {MAX_STATE_BYTES >> 30} GiB of states")
-
-
-def _parser() -> argparse.ArgumentParser:
-    # The defaults and choices come from the library; recording.py and paper/reproduce.py
-    # import Rerun and Matplotlib, so theirs are read from constants.py and paper/experiments.py.
-    from inerter.constants import DEFAULT_FPS, MESH_FILE_TYPES
-    from inerter.hardware.design import (DEFAULT_BRAKING_RATIO, DEFAULT_DESIGN_ACCELERATION, DEFAULT_MASS, DEFAULT_STAGES,
-                                DEFAULT_ZETA)
-    from inerter.engines import Domain
-    from inerter.hardware.description import GeneratorMode
-    from inerter.analysis.loads import LOADS_TOLERANCE, MAX_HALVINGS
-    from inerter.multibody.mjcf import DEFAULT_INTEGRATOR, ClutchModel, GearMesh, Idealisation, Integrator
-    from inerter.paper.experiments import BRAKING_RATIOS, DEPARTURE_RATIOS, REPRODUCE_JOBS, REPRODUCE_POINTS
-    from inerter.analysis.pulsefit import PulseKind
-    from inerter.reduced.models import Method, ReducedModel
-    from inerter.response import Engine
-    from inerter.analysis.spectra import DEFAULT_ZETA as SPECTRUM_ZETA
-    from inerter.analysis.spectra import Peaks
-
-    parser = argparse.ArgumentParser(
-        prog="inerter",
-        description="Seismic protection with supplemental rotational inertia (Makris & Kampas 2016).",
-    )
-    parser.add_argument("--debug", action="store_true",
-                        help="let a failure raise, with its traceback (for a bug report)")
-    sub = parser.add_subparsers(dest="command", title="commands", metavar="COMMAND")
-
-    p = sub.add_parser("paper", help="reproduce the paper's Figs. 4, 5, 6, 8 and check its findings")
-    p.add_argument("-o", "--output", default="results/paper", help="output folder (default results/paper)")
-    p.add_argument("--points", type=_positive_int, default=REPRODUCE_POINTS,
-                   help=f"T0/Tp points per spectrum (default {REPRODUCE_POINTS})")
-    p.add_argument("--jobs", type=_positive_int, default=REPRODUCE_JOBS,
-                   help=f"processes for the spectra (default {REPRODUCE_JOBS})")
-    p.add_argument("--skip-fig8", action="store_true", help="leave out the flexible-frame spectra")
-    p.add_argument("--recordings", default="recordings", help="folder for the Rerun recordings (default recordings)")
-    p.set_defaults(run=_cmd_paper)
-
-    p = sub.add_parser("design", help="hardware file from the paper's nondimensional parameters")
-    p.add_argument("--period", type=_number, required=True, help="T0 [s]")
-    p.add_argument("--sigma", type=_number, required=True, help="sigma = M_R / m [-]")
-    p.add_argument("--mass", type=_number, default=DEFAULT_MASS, help=f"storey mass [kg] (default {_e(DEFAULT_MASS)})")
-    p.add_argument("--zeta", type=_number, default=DEFAULT_ZETA,
-                   help=f"storey damping ratio [-] (default {DEFAULT_ZETA:g})")
-    p.add_argument("--stages", type=_positive_int, default=DEFAULT_STAGES,
-                   help=f"stages per chain (default {DEFAULT_STAGES})")
-    p.add_argument("--lambda-ratio", type=_number, help="lambda/T0 of a flexible frame [-]")
-    p.add_argument("--tau-ratio", type=_number, help="tau_f/T0 of a flexible frame [-]")
-    p.add_argument("--pair", action="store_true", help="ratcheted pair of one-way chains")
-    p.add_argument("--generator", choices=[g.value for g in GeneratorMode], default=GeneratorMode.NONE.value,
-                   help="generator on each flywheel shaft: always on, or only while its clutch is free")
-    p.add_argument("--braking-ratio", type=_number, default=DEFAULT_BRAKING_RATIO,
-                   help=f"braking time of a free chain per T0 [-] (default {DEFAULT_BRAKING_RATIO:g})")
-    p.add_argument("--design-acceleration", type=_number, default=DEFAULT_DESIGN_ACCELERATION,
-                   help="relative acceleration that sizes the gears [m/s^2] "
-                        f"(default {DEFAULT_DESIGN_ACCELERATION / G:g} g)")
-    p.add_argument("--name", help="name written in the file")
-    p.add_argument("-o", "--output", type=pathlib.Path, required=True, help="hardware TOML to write")
-    p.set_defaults(run=_cmd_design)
-
-    p = sub.add_parser("info", help="derived quantities of a hardware file (sigma, lambda, tau_f, ...)")
-    p.add_argument("hardware", type=pathlib.Path)
-    p.add_argument("--json", action="store_true")
-    p.set_defaults(run=_cmd_info)
-
-    p = sub.add_parser("simulate", help="response of a hardware file to a ground motion")
-    p.add_argument("hardware", type=pathlib.Path)
-    p.add_argument("--motion", required=True,
-                   help="ricker:ap=0.5g,Tp=0.5,t0=1.5 | ricker-anti:... | sine:ap=..,Tp=.. | FILE.AT2 | FILE.csv")
-    p.add_argument("--engine", choices=[e.value for e in Engine], default=Engine.REDUCED.value,
-                   help="reduced: the paper's equations; mujoco: the multibody model")
-    p.add_argument("--idealisation", choices=[e.value for e in Idealisation],
-                   help="mujoco: real masses on the frame (hardware, the default), or the paper's massless frame")
-    p.add_argument("--timestep", type=_number, help="mujoco: integration step [s] (default: from the hardware)")
-    p.add_argument("--integrator", choices=[e.value for e in Integrator], help=f"mujoco: integrator (default {DEFAULT_INTEGRATOR.value})")
-    p.add_argument("--gear-mesh", "--meshes", dest="meshes", choices=[e.value for e in GearMesh],
-                   help="mujoco: gear meshes as constraints (rigid, the default) or as springs of the hardware's "
-                        "mesh stiffness")
-    p.add_argument("--rerun", type=pathlib.Path, help="mujoco: write a Rerun recording (.rrd) of the run")
-    p.add_argument("--fps", type=_number, default=DEFAULT_FPS, help="frames per simulated second in the recording")
-    p.add_argument("--model", choices=[m.value for m in ReducedModel],
-                   help="reduced model (default: the one that describes the hardware)")
-    p.add_argument("--zeta-d", type=_number, help="added damping ratio of the damper models [-]")
-    p.add_argument("--domain", choices=[d.value for d in Domain],
-                   help="reduced: time (the default) or frequency: eqs 49-51 by FFT (linear models only)")
-    p.add_argument("--method", choices=[m.value for m in Method],
-                   help="reduced, time domain: exact (discrete-time, the default) or dop853 (adaptive, the check)")
-    p.add_argument("--duration", type=_number, help="simulated time [s]")
-    p.add_argument("--dt", type=_number, help="output time step [s]")
-    p.add_argument("-o", "--output", type=pathlib.Path, help="CSV of the time histories")
-    p.add_argument("--json", action="store_true", help="print the peaks as JSON")
-    _add_force(p)
-    p.set_defaults(run=_cmd_simulate)
-
-    p = sub.add_parser("build", help="write the MuJoCo model (MJCF) of a hardware file")
-    p.add_argument("hardware", type=pathlib.Path)
-    p.add_argument("-o", "--output", type=pathlib.Path, required=True, help="MJCF XML to write")
-    p.add_argument("--idealisation", choices=[e.value for e in Idealisation], default=Idealisation.HARDWARE.value)
-    p.add_argument("--meshes", choices=[e.value for e in GearMesh], default=GearMesh.RIGID.value,
-                   help="gear meshes as constraints or as springs of the hardware's mesh stiffness (default rigid)")
-    p.add_argument("--visual", choices=["primitives", "meshes"], default="primitives",
-                   help="visual geoms: cylinders and boxes, or the involute gear, rack and flywheel meshes "
-                        "of `inerter meshes` (default primitives)")
-    p.add_argument("--timestep", type=_number, help="integration step [s] (default: from the hardware)")
-    p.set_defaults(run=_cmd_build)
-
-    p = sub.add_parser("verify", help="both engines side by side, at the timestep and half of it")
-    p.add_argument("hardware", type=pathlib.Path)
-    p.add_argument("--motion", required=True)
-    p.add_argument("--idealisation", choices=[e.value for e in Idealisation], default=Idealisation.PAPER.value)
-    p.add_argument("--timestep", type=_number, help="integration step [s] (default: from the hardware)")
-    p.add_argument("--integrator", choices=[e.value for e in Integrator])
-    p.add_argument("--duration", type=_number, help="simulated time [s]")
-    _add_force(p)
-    p.set_defaults(run=_cmd_verify)
-
-    p = sub.add_parser("departure", help="how the real masses on the frame move the Fig. 8 peaks (a table)")
-    p.add_argument("--ratios", type=_number, nargs="+", default=list(DEPARTURE_RATIOS), help="T0/Tp values")
-    p.set_defaults(run=_cmd_departure)
-
-    p = sub.add_parser("braking", help="how the multibody pair approaches eqs 26-27 as idle braking grows")
-    p.add_argument("--ratios", type=_number, nargs="+", default=list(BRAKING_RATIOS), help="braking times tau_g/T0")
-    p.set_defaults(run=_cmd_braking)
-
-    p = sub.add_parser("loads", help="peak tooth, shaft, clutch and frame loads, stresses and safety factors")
-    p.add_argument("hardware", type=pathlib.Path)
-    p.add_argument("--motion", required=True, help="ground motion (as for simulate)")
-    p.add_argument("--meshes", choices=[e.value for e in GearMesh] + ["both"], default=GearMesh.RIGID.value,
-                   help="gear meshes as constraints or as springs of the hardware's mesh stiffness, or both "
-                        "side by side (default rigid)")
-    p.add_argument("--idealisation", choices=[e.value for e in Idealisation], default=Idealisation.HARDWARE.value)
-    p.add_argument("--timestep", type=_number, help="integration step [s] (default: from the hardware)")
-    p.add_argument("--duration", type=_number, help="simulated time [s]")
-    p.add_argument("--dt", type=_number, help="output time step [s]")
-    p.add_argument("--no-stresses", action="store_true", help="forces only (no Lewis/Hertz stresses)")
-    p.add_argument("--tolerance", type=_number, default=LOADS_TOLERANCE,
-                   help=f"halve the step until every peak changes by less than this fraction of itself "
-                        f"(default {LOADS_TOLERANCE:g})")
-    p.add_argument("--clutch", choices=[c.value for c in ClutchModel], default=ClutchModel.LOCK.value,
-                   help=f"one-way clutches as switched locks ({ClutchModel.LOCK.value}, the default) or "
-                        f"{ClutchModel.VISCOUS.value} sprags, whose slip "
-                        "makes the first meshes' loads converge only to first order in the step")
-    p.add_argument("--max-halvings", type=int, default=MAX_HALVINGS,
-                   help=f"at most this many halvings, each doubling the cost of the run before (default {MAX_HALVINGS})")
-    p.add_argument("--no-refine", action="store_true", help="one run at the step, with no error estimate")
-    p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
-    p.add_argument("-o", "--output", type=pathlib.Path, help="JSON of the peaks")
-    p.add_argument("--csv", type=pathlib.Path, help="CSV of the load histories")
-    p.add_argument("--plot", type=pathlib.Path, help="PNG of the tooth forces against time")
-    _add_force(p)
-    p.set_defaults(run=_cmd_loads)
-
-    p = sub.add_parser("meshes", help="export the gear, rack and flywheel meshes for CAD")
-    p.add_argument("hardware", type=pathlib.Path)
-    p.add_argument("-o", "--output", type=pathlib.Path, required=True, help="folder to write")
-    p.add_argument("--format", choices=list(MESH_FILE_TYPES), default=MESH_FILE_TYPES[0])
-    p.set_defaults(run=_cmd_meshes)
-
-    p = sub.add_parser("spectrum", help="response spectra of records for designs (Sd, PSA, Sa, frame force vs T0)")
-    p.add_argument("--motion", action="append", help="a record (.AT2, .csv) or pulse spec; repeat for an ensemble")
-    p.add_argument("--records", type=pathlib.Path, help="a folder of records (*.AT2, *.csv), each used")
-    p.add_argument("--motion-pair", help="the second horizontal component of --motion, for --rotd")
-    p.add_argument("--rotd", type=_number, help="RotD percentile over rotation angles (Boore 2010): 50 or 100")
-    p.add_argument("--periods", default="0.05:10:100",
-                   help="a:b:n for n log-spaced periods, or T1,T2,... [s] (default 0.05:10:100)")
-    p.add_argument("--zeta", type=_number, default=SPECTRUM_ZETA,
-                   help=f"storey damping ratio of the designs [-] (default {SPECTRUM_ZETA:g})")
-    p.add_argument("--design", action="append", default=[],
-                   help="bare | inerter:sigma=S | pair:sigma=S | damper:zeta_d=Z | flexible:sigma=S,lambda=L,tau=T "
-                        "| flexible-pair:... | maxwell:zeta_d=Z,sigma=S,lambda=L,tau=T (lambda, tau per T0); repeat")
-    p.add_argument("--hardware", type=pathlib.Path, help="also this hardware file, its storey stiffness varied")
-    p.add_argument("--engine", choices=[e.value for e in Engine], default=Engine.REDUCED.value,
-                   help="reduced: the paper's equations (all periods at once); mujoco: the multibody model")
-    p.add_argument("--jobs", type=_positive_int, default=os.cpu_count() or 1,
-                   help="processes for --engine mujoco (default: the cores)")
-    p.add_argument("--peaks", choices=[k.value for k in Peaks], default=Peaks.SAMPLES.value,
-                   help="peaks at the record's samples (PEER's convention, default) or between them too")
-    p.add_argument("-o", "--output", type=pathlib.Path, help="tidy CSV: record,design,period,sd,psa,sa_total,frame_force")
-    p.add_argument("--plot", type=pathlib.Path, help="PNG of the spectra")
-    p.add_argument("--json", action="store_true", help="print the spectra as JSON")
-    p.set_defaults(run=_cmd_spectrum)
-
-    p = sub.add_parser("sweep", help="records x designs x periods x engines of a study file, on Dask (resumable)")
-    p.add_argument("study", type=pathlib.Path, help="study TOML: records, periods, zeta, designs, engines")
-    p.add_argument("-o", "--output", type=pathlib.Path, required=True,
-                   help="Parquet dataset folder; a rerun skips the cases already in it")
-    p.add_argument("--scheduler", help="address of a running dask scheduler (default: a LocalCluster)")
-    p.add_argument("--workers", type=_positive_int, help="LocalCluster worker processes (default: the cores)")
-    p.add_argument("--keep-errors", action="store_true", help="do not retry cases that failed in an earlier run")
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
-    p.set_defaults(run=_cmd_sweep)
-
-    p = sub.add_parser("fit-pulse", help="fit a Ricker pulse (ap, Tp, t0) to a record (the paper's Fig. 5)")
-    p.add_argument("record", type=pathlib.Path)
-    p.add_argument("--kind", choices=[k.value for k in PulseKind], default=PulseKind.RICKER.value)
-    p.add_argument("--window", type=_number, nargs=2, metavar=("START", "END"), help="fit over this window [s]")
-    p.add_argument("--plot", type=pathlib.Path, help="PNG of the record with the wavelet")
-    p.add_argument("--json", action="store_true")
-    p.set_defaults(run=_cmd_fit_pulse)
-
-    p = sub.add_parser("bench", help="speed of the engines, as ratios measured in one run")
-    p.add_argument("what", nargs="?", choices=["all", "multibody", "spectra", "multibody-spectrum"], default="all",
-                   help="which benchmarks (default all)")
-    p.add_argument("--repeats", type=_positive_int, help="runs of each, the best kept (default: the benchmark's, 3)")
-    p.set_defaults(run=_cmd_bench)
-
-    p = sub.add_parser("tables", help="regenerate the tables of measured figures in README.md and docs/")
-    p.add_argument("names", nargs="*", metavar="NAME", help="which tables (default all; --list names them)")
-    p.add_argument("--check", action="store_true",
-                   help="write nothing; exit 1 if a deterministic table differs from its page (timing tables are skipped)")
-    p.add_argument("--list", action="store_true", help="list the tables, their pages and kinds")
-    p.add_argument("--root", type=pathlib.Path, help="the repository (default: the working folder or a parent "
-                                                     "holding README.md and docs/)")
-    p.set_defaults(run=_cmd_tables)
-    for command in sub.choices.values():  # `inerter simulate ... --debug` as well as `inerter --debug simulate ...`
-        command.add_argument("--debug", action="store_true", default=argparse.SUPPRESS, help=argparse.SUPPRESS)
-    return parser
+def _handler(command: str):
+    """The function that runs `command` (a subcommand of `inerter.cli.parser.build_parser`):
+    `_cmd_<command>`, looked up when it runs."""
+    return globals()["_cmd_" + command.replace("-", "_")]
 
 
 _INPUTS = ("hardware", "motion", "motion_pair", "records", "record", "study")
@@ -800,106 +523,20 @@ def _paths(value) -> list[pathlib.Path]:
     return [pathlib.Path(v) for v in values if v is not None]
 
 
-def _check_folder_output(option: str, value, inputs: list[pathlib.Path]) -> None:
-    """Refuses an output folder that is empty text, an existing file (or pipe, device), an
-    input of the run, or under a file or in a folder that is not writable."""
-    if not str(value).strip():
-        raise InputError(f"{option} '': an empty path; give the path of a folder")
-    path = pathlib.Path(value)
-    if any(path.resolve() == source.resolve() for source in inputs):
-        raise InputError(f"{option} {path}: is an input of this run; choose another folder")
-    if path.exists() and not path.is_dir():
-        raise InputError(f"{option} {path}: is a file, not a folder; give the path of a folder")
-    existing = next((p for p in (path, *path.parents) if p.exists()), pathlib.Path("."))
-    if not existing.is_dir():
-        raise InputError(f"{option} {path}: {existing} is not a folder")
-    if not os.access(existing, os.W_OK | os.X_OK):
-        raise InputError(f"{option} {path}: folder {existing} is not writable")
-
-
 def check_outputs(args: argparse.Namespace) -> None:
-    """Refuses, before any work, an output that would clobber an input or is not a file.
+    """Refuses, before any work, an output that would clobber an input or is not a file
+    (`inerter.io.paths`): each output file or folder of the command against its inputs."""
+    from inerter.io.paths import check_output_file, check_output_folder
 
-    An output file may not be one of the run's input files (hardware, motion record),
-    nor a directory, pipe, device or symbolic link; its folder must be writable.
-    """
-    inputs = [p for name in _INPUTS for p in _paths(getattr(args, name, None)) if p.exists()]
+    inputs = [p for name in _INPUTS for p in _paths(getattr(args, name, None))]
+    folders = args.command in _FOLDER_OUTPUT_COMMANDS
     for name in _FOLDER_OUTPUTS:
-        value = getattr(args, name, None)
-        if args.command in _FOLDER_OUTPUT_COMMANDS and value is not None:
-            _check_folder_output("-o" if name == "output" else f"--{name}", value, inputs)
+        if folders and getattr(args, name, None) is not None:
+            check_output_folder(name, getattr(args, name), inputs=inputs)
     for name in _FILE_OUTPUTS:
-        if args.command in _FOLDER_OUTPUT_COMMANDS and name == "output":
-            continue
-        for path in _paths(getattr(args, name, None)):
-            option = "-o" if name == "output" else f"--{name}"
-            for source in inputs:
-                if path.exists() and os.path.samefile(path, source) or path.resolve() == source.resolve():
-                    raise InputError(f"{option} {path}: is an input of this run ({source}); "
-                                     "choose another output path")
-            if path.is_symlink():
-                raise InputError(f"{option} {path}: is a symbolic link; give the path of a regular file")
-            if path.exists() and not path.is_file():
-                raise InputError(f"{option} {path}: is not a regular file (a directory, pipe or device); "
-                                 "give the path of a file")
-            parent = path.parent if str(path.parent) else pathlib.Path(".")
-            existing = next((p for p in (parent, *parent.parents) if p.exists()), pathlib.Path("."))
-            if not existing.is_dir():
-                raise InputError(f"{option} {path}: {existing} is not a folder")
-            if not os.access(existing, os.W_OK | os.X_OK):
-                raise InputError(f"{option} {path}: folder {existing} is not writable")
-
-
-_MUJOCO_LOG = "MUJOCO_LOG.TXT"  # where MuJoCo's default handler logs, in the working folder
-
-
-def _one_line(text: object) -> str:
-    return " ".join(line.strip() for line in str(text).splitlines() if line.strip())
-
-
-@contextlib.contextmanager
-def _mujoco_warnings(messages: list[str]):
-    """Collects MuJoCo's warnings into `messages` instead of its log file and the console.
-
-    MuJoCo's default handler appends each warning to MUJOCO_LOG.TXT in the working folder
-    and prints it. Here its file logging is switched off (`mujoco.MjLogConfig`) and a warning
-    handler (`mujoco.set_mju_user_warning`, which the default handler calls instead of
-    printing) keeps the text for the one line the command prints. Both are restored on the
-    way out. Worker processes (spawned, so without these settings) may still write the log:
-    a log that was not there before the command is read into `messages` and removed.
-    """
-    import mujoco
-
-    log = pathlib.Path(_MUJOCO_LOG)
-    existed = log.exists()
-    config = mujoco.MjLogConfig.get()
-    quiet = mujoco.MjLogConfig.get()
-    quiet.logto_file = False
-    quiet.set()
-    previous = mujoco.get_mju_user_warning()
-
-    def on_warning(text: str) -> None:
-        if len(messages) < 1000:
-            messages.append(_one_line(text))
-
-    mujoco.set_mju_user_warning(on_warning)
-    try:
-        yield messages
-    finally:
-        mujoco.set_mju_user_warning(previous)
-        config.set()
-        if not existed and log.is_file():
-            with contextlib.suppress(OSError):
-                lines = log.read_text(errors="replace").splitlines()
-                log.unlink()
-                messages.extend(_one_line(line.partition(": ")[2]) for line in lines if ": " in line)
-
-
-def _mujoco_note(messages: list[str]) -> str:
-    if not messages:
-        return ""
-    more = f" (and {len(messages) - 1} more)" if len(messages) > 1 else ""
-    return f"; MuJoCo warned: {messages[0]}{more}"
+        if not (folders and name == "output"):
+            for path in _paths(getattr(args, name, None)):
+                check_output_file(name, path, inputs=inputs)
 
 
 # The library's keyword arguments that the command line names by another flag; any other
@@ -910,7 +547,8 @@ _FLAGS = {
     "h1": "--motion",  # rotd_spectrum(h1, h2, ...)
     "h2": "--motion-pair",
     "gear_mesh": "--meshes",  # simulate's --gear-mesh is the same flag
-    "output": "-o",
+    "output": "-o",  # the outputs (inerter.io.paths), a sweep's dataset folder
+    "folder": "--records",  # load_records(folder)
     "file_type": "--format",  # export_meshes(file_type=...)
 }
 
@@ -925,8 +563,9 @@ _ADVICE = re.compile(r"`(?P<name>[a-z_][a-z0-9_]*)(?:=(?P<value>[^`]*))?`")
 
 def _in_flags(error: Exception) -> str:
     """The library's message of `error` in the command line's terms: its leading keyword
-    (`InputError.option`) as the flag ("mass = 2 kg: ..." as "--mass 2 kg: ..."), and each keyword argument its advice names in
-    backticks (`engine='mujoco'`, `mass`) as the flag with the value (--engine mujoco, --mass)."""
+    (`InputError.option`) as the flag ("mass = 2 kg: ..." as "--mass 2 kg: ..."), and each
+    keyword argument its advice names in backticks (`engine='mujoco'`, `mass`) as the flag
+    with the value (--engine mujoco, --mass)."""
     text = str(error)
     option = getattr(error, "option", None)
     if option is not None and text.startswith(option):
@@ -946,22 +585,22 @@ def _failure(error: Exception, messages: list[str]) -> tuple[int, str]:
     """The exit status and the one line for a failure."""
     mujoco = sys.modules.get("mujoco")
     if isinstance(error, InputError):
-        return 2, f"inerter: error: {_one_line(_in_flags(error))}"
+        return 2, f"inerter: error: {one_line(_in_flags(error))}"
     if isinstance(error, OSError):  # a path the command could not read or write
         where = f"{error.filename}: " if error.filename is not None else ""
-        return 2, f"inerter: error: {where}{error.strerror or _one_line(error)}; choose another path"
+        return 2, f"inerter: error: {where}{error.strerror or one_line(error)}; choose another path"
     if isinstance(error, NumericalError):
-        return 1, f"inerter: numerical trouble: {_one_line(_in_flags(error))}{_mujoco_note(messages)}"
+        return 1, f"inerter: numerical trouble: {one_line(_in_flags(error))}{warning_note(messages)}"
     if isinstance(error, (ArithmeticError, np.linalg.LinAlgError)):  # overflow, zero division, singular matrix
-        return 1, (f"inerter: numerical trouble: {type(error).__name__}: {_one_line(error)}{_mujoco_note(messages)}; "
+        return 1, (f"inerter: numerical trouble: {type(error).__name__}: {one_line(error)}{warning_note(messages)}; "
                    "the computation overflowed or met a singular matrix: check the hardware and motion for extreme "
                    "values (run with --debug for the traceback)")
     if isinstance(error, MemoryError):
-        return 1, (f"inerter: numerical trouble: out of memory ({_one_line(error) or 'MemoryError'}); "
+        return 1, (f"inerter: numerical trouble: out of memory ({one_line(error) or 'MemoryError'}); "
                    "shorten --duration or lengthen the step")
     if mujoco is not None and isinstance(error, mujoco.FatalError):
-        return 1, f"inerter: numerical trouble: MuJoCo: {_one_line(error)}{_mujoco_note(messages)}"
-    return 1, (f"inerter: internal error: {type(error).__name__}: {_one_line(error)}{_mujoco_note(messages)} "
+        return 1, f"inerter: numerical trouble: MuJoCo: {one_line(error)}{warning_note(messages)}"
+    return 1, (f"inerter: internal error: {type(error).__name__}: {one_line(error)}{warning_note(messages)} "
                "(run with --debug for the traceback; please report it)")
 
 
@@ -969,7 +608,7 @@ def main(argv: list[str] | None = None) -> int:
     """Runs the command line `argv` (default sys.argv[1:]); returns the exit status: 0, 1
     (numerical trouble, internal error), 2 (bad input) or 130 (interrupted)."""
     try:
-        parser = _parser()  # imports the engines: seconds in which Ctrl-C is likely too
+        parser = build_parser()  # imports the engines: seconds in which Ctrl-C is likely too
     except KeyboardInterrupt:
         print("inerter: interrupted", file=sys.stderr)
         return 130
@@ -984,13 +623,13 @@ def main(argv: list[str] | None = None) -> int:
     def run() -> int:
         _check_steps(args)
         check_outputs(args)
-        return args.run(args)
+        return _handler(args.command)(args)
 
     if args.debug:
-        with _mujoco_warnings(messages):
+        with capture_warnings(messages):
             return run()
     try:
-        with _mujoco_warnings(messages), warnings.catch_warnings(record=True) as caught:
+        with capture_warnings(messages), warnings.catch_warnings(record=True) as caught:
             status = run()
             sys.stdout.flush()  # a closed pipe shows here, not as Python's complaint at exit
     except KeyboardInterrupt:
@@ -1008,8 +647,7 @@ def main(argv: list[str] | None = None) -> int:
         warnings.warn_explicit(warning.message, warning.category, warning.filename, warning.lineno,
                                source=warning.source)
     if messages:
-        print(f"inerter: MuJoCo warned: {messages[0]}" + (f" (and {len(messages) - 1} more)" if len(messages) > 1
-                                                          else ""), file=sys.stderr)
+        print("inerter: " + warning_note(messages).removeprefix("; "), file=sys.stderr)
     return status
 
 

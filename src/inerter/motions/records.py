@@ -41,6 +41,7 @@ from inerter.errors import InputError, check_finite, check_positive
 
 __all__ = [
     "ANTISYMMETRIC_RICKER_BETA",
+    "RECORD_SUFFIXES",
     "TRUNCATION_TOLERANCE",
     "GroundMotion",
     "RickerPulse",
@@ -51,6 +52,7 @@ __all__ = [
     "bundled_record_names",
     "load_at2",
     "load_csv",
+    "load_records",
     "parse_motion",
 ]
 
@@ -1013,3 +1015,27 @@ def parse_motion(spec: str) -> GroundMotion:
                 f"t0 >= {t0_min_up:g} s ({t0_min / tp:.3f} Tp)"
             )
     return motion
+
+
+RECORD_SUFFIXES = (".at2", ".csv")
+"""The file endings `load_records` reads (any case): PEER's AT2 files and CSV records."""
+
+
+def load_records(folder: str | os.PathLike[str]) -> list[Record]:
+    """Every record in `folder`: the entries of the folder itself (not of its subfolders)
+    whose names end in ``.AT2`` or ``.csv`` (any case; `RECORD_SUFFIXES`), each read by
+    `parse_motion` (`load_at2`, `load_csv`: accelerations [m/s^2] at a time step [s]), in
+    the order of their paths sorted (by name, as Python compares text: ``A.AT2`` before
+    ``B.csv`` before ``a.AT2``). Other files are left out.
+
+    Raises:
+        InputError: `folder` is not a folder, or holds no record (its `option` is "folder");
+            or a record that does not read (as `parse_motion` says).
+    """
+    path = Path(folder)
+    if not path.is_dir():
+        raise InputError(f"folder {path}: not a folder", option="folder")
+    files = sorted(p for p in path.iterdir() if p.suffix.lower() in RECORD_SUFFIXES)
+    if not files:
+        raise InputError(f"folder {path}: holds no records (*.AT2, *.csv)", option="folder")
+    return [parse_motion(str(p)) for p in files]

@@ -1,5 +1,6 @@
 """The multibody engine: the real mechanism in MuJoCo.
 
+- `inerter.multibody.logs`: MuJoCo's warnings, caught instead of its log file;
 - `inerter.multibody.mjcf`: the MJCF built from the hardware with `mujoco.MjSpec`, and the
   solver settings;
 - `inerter.multibody.switching`: how a run switches clutches, pawls and idle generators;
