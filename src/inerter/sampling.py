@@ -4,7 +4,8 @@ one source of both engines' defaults.
 - `default_duration`: the motion, then 3 periods of the slowest mode, T0 sqrt(1 + sigma);
 - `default_step`: the reduced engine's output step, T0 / SAMPLES_PER_PERIOD or the motion's;
 - `multibody_output_step`: the multibody engine's, about T0 / SAMPLES_PER_PERIOD in whole
-  MuJoCo timesteps.
+  MuJoCo timesteps;
+- `MAX_SAMPLES`: the most output steps a reduced run may have.
 """
 
 from __future__ import annotations
@@ -17,11 +18,14 @@ from inerter.errors import InputError, check_positive
 from inerter.hardware.description import Configuration, Hardware
 from inerter.motions.records import GroundMotion, Record
 
-__all__ = ["SAMPLES_PER_PERIOD", "default_duration", "default_step", "first_motion_time", "last_motion_time",
-           "multibody_output_step", "multibody_steps", "output_grid", "time_grid"]
+__all__ = ["MAX_SAMPLES", "SAMPLES_PER_PERIOD", "default_duration", "default_step", "first_motion_time",
+           "last_motion_time", "multibody_output_step", "multibody_steps", "output_grid", "time_grid"]
 
 # The default output step resolves the storey period T0 with this many samples.
 SAMPLES_PER_PERIOD = 200
+# The most output steps of a reduced run, duration / dt [-] (its samples after t = 0, so
+# MAX_SAMPLES + 1 with it): 2e7 samples of its channels fill a few GB.
+MAX_SAMPLES = 20_000_000
 
 
 def default_duration(hardware: Hardware, motion: GroundMotion) -> float:
@@ -67,7 +71,7 @@ def output_grid(hardware: Hardware, motion: GroundMotion, duration: float | None
     if dt > duration:
         raise InputError(f"dt = {dt:g} s: must not exceed the duration {duration:g} s")
     n = int(math.floor(duration / dt + 1e-9)) + 1
-    if n > 20_000_001:
+    if n > MAX_SAMPLES + 1:
         raise InputError(f"dt = {dt:g} s: gives {n:.3g} samples over {duration:g} s; allowed up to 2e7")
     return dt, n
 

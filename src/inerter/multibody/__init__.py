@@ -2,6 +2,7 @@
 
 In the order data flows:
 
+- `inerter.multibody.logs`: MuJoCo's warnings, caught instead of its log file;
 - `inerter.multibody.mjcf`: the MJCF built from the hardware with `mujoco.MjSpec`, and the
   solver settings;
 - `inerter.multibody.switching`: what a run switches (idle generators, ratchet pawls,

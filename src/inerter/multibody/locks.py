@@ -142,8 +142,8 @@ def check_lock_torques(predicted: np.ndarray, solved: np.ndarray, scale: float) 
     worst = float(np.max(np.abs(predicted - solved), initial=0.0))
     if worst > LOCK_MAP_TOLERANCE * scale:
         raise NumericalError(f"the clutch locks' torques departed from their affine map by {worst / scale:.2e} of "
-                             f"their scale (more than {LOCK_MAP_TOLERANCE:g}); report this as a bug, and use the "
-                             "viscous clutch (`clutch='viscous'`) meanwhile")
+                             f"their scale (more than {LOCK_MAP_TOLERANCE:g}); report this as a bug, and run with "
+                             "`clutch='viscous'` meanwhile")
 
 
 def project_impact(model: mujoco.MjModel, data: mujoco.MjData, row: int) -> float:

@@ -97,7 +97,7 @@ def check_model(hardware: Hardware, model: ReducedModel, zeta_d: float | None) -
         ):
             raise InputError(
                 f"chain '{chain.name}': generator_damping > 0, which the paper's eq 15 and eqs "
-                "38-43 leave out; set it to 0 for the reduced engine, or use --engine mujoco"
+                "38-43 leave out; set it to 0 for the reduced engine, or simulate with `engine='mujoco'`"
             )
 
 
