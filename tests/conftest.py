@@ -16,7 +16,8 @@ from inerter.constants import G
 from inerter.hardware.design import design
 from inerter.multibody.part_meshes import attach_meshes
 from inerter.multibody.mjcf import build_spec, choose_settings
-from inerter.motions.records import AntisymmetricRickerPulse, RickerPulse, SinePulse, load_at2
+from inerter.motions.records import load_at2
+from inerter.motions.pulses import AntisymmetricRickerPulse, RickerPulse, SinePulse
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
 DATA = ROOT / "tests" / "data"

@@ -84,7 +84,7 @@ def test_importing_the_package_does_not_switch_the_matplotlib_backend():
 DATA_FLOW = [
     "errors", "constants", "io", "io.tables", "io.toml_files", "io.paths",  # the shared ground: errors, units, files
     "hardware", "hardware.description", "hardware.files", "hardware.gearing", "hardware.design", "hardware.layout",
-    "motions", "motions.records",  # ground motions
+    "motions", "motions.base", "motions.pulses", "motions.records", "motions.specs",  # ground motions
     "sampling", "response",  # how long and how finely a run is sampled; the one result type
     "reduced", "reduced.maps", "reduced.equations", "reduced.kernels", "reduced.batch_kernels", "reduced.exact",
     "reduced.dop853",

@@ -11,7 +11,8 @@ import pytest
 
 import inerter
 from inerter import constants
-from inerter.motions.records import load_at2, parse_motion
+from inerter.motions.records import load_at2
+from inerter.motions.specs import parse_motion
 
 SRC = pathlib.Path(inerter.__file__).parent
 STANDARD_GRAVITY = 9.80665  # m/s^2: 980.665 cm/s^2, fixed by the 3rd CGPM (1901)

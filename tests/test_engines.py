@@ -9,7 +9,7 @@ from inerter.hardware.design import design
 from inerter.engines import ENGINE_OPTIONS, simulate
 from inerter.errors import InputError
 from inerter.hardware.files import to_toml
-from inerter.motions.records import parse_motion
+from inerter.motions.specs import parse_motion
 from inerter.multibody.engine import simulate_mujoco
 from inerter.reduced.simulate import Method, simulate_reduced
 from inerter.reduced.frequency import simulate_frequency_domain

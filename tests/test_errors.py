@@ -55,7 +55,7 @@ def _library_calls():
     from inerter.analysis.loads import simulate_loads
     from inerter.analysis.spectra import parse_design, parse_periods, response_spectrum, rotd_spectrum
     from inerter.hardware.design import design
-    from inerter.motions.records import parse_motion
+    from inerter.motions.specs import parse_motion
     from inerter.multibody.mjcf import GearMesh, timestep_rules
     from inerter.response import Engine
 

@@ -17,7 +17,8 @@ from hypothesis import strategies as st
 from inerter.hardware.design import design
 from inerter.errors import InputError
 from inerter.hardware.files import parse_hardware, to_toml
-from inerter.motions.records import RickerPulse, load_at2, load_csv
+from inerter.motions.records import load_at2, load_csv
+from inerter.motions.pulses import RickerPulse
 from inerter.multibody.engine import measured_sigma, simulate_mujoco
 from inerter.reduced.simulate import simulate_reduced
 

@@ -432,10 +432,11 @@ def test_a_mujoco_warning_is_in_the_one_line_and_not_in_a_log(folder, capsys, mo
 
 
 def test_a_diverging_mujoco_run_leaves_no_log(folder, capsys, monkeypatch):
-    import inerter.motions.records
+    import inerter.motions.specs
+    from inerter.motions.pulses import SinePulse
 
     # a ground acceleration of 1e11 g, beyond what a motion spec may give (100 g), diverges
-    monkeypatch.setattr(inerter.motions.records, "parse_motion", lambda spec: inerter.motions.records.SinePulse(1e12, 0.5))
+    monkeypatch.setattr(inerter.motions.specs, "parse_motion", lambda spec: SinePulse(1e12, 0.5))
     status, out, err = run(capsys, "simulate", "sys.toml", "--motion", "sine:ap=1e12,Tp=0.5", "--engine", "mujoco",
                            "--duration", "0.01")
     assert status == 1

@@ -9,7 +9,8 @@ import pytest
 
 from inerter.constants import G
 from inerter.hardware.design import design
-from inerter.motions.records import Record, RickerPulse
+from inerter.motions.records import Record
+from inerter.motions.pulses import RickerPulse
 from inerter.sampling import SAMPLES_PER_PERIOD, default_duration, default_step, multibody_output_step
 
 

@@ -12,7 +12,7 @@ from mujoco import rollout
 from inerter.constants import G
 from inerter.hardware.design import design
 from inerter.multibody.mjcf import Idealisation, choose_settings
-from inerter.motions.records import RickerPulse
+from inerter.motions.pulses import RickerPulse
 from inerter.multibody.engine import Multibody
 from inerter.sampling import SAMPLES_PER_PERIOD
 

@@ -44,7 +44,8 @@ import numpy as np
 from inerter.hardware.description import Hardware
 from inerter.analysis.loads import Loads, compute_loads
 from inerter.multibody.mjcf import ClutchModel, GearMesh, Idealisation, SolverSettings, choose_settings
-from inerter.motions.records import GroundMotion, SinePulse
+from inerter.motions.pulses import SinePulse
+from inerter.motions.base import GroundMotion
 from inerter.multibody.engine import IdleRule, Multibody
 from inerter.multibody.switching import STATE_SPEC
 from inerter.sampling import default_duration, multibody_steps

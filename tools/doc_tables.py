@@ -48,7 +48,9 @@ from inerter.io.tables import write_atomically
 from inerter.hardware.files import load_hardware, parse_hardware, to_toml
 from inerter.analysis.loads import compare_meshes, compute_loads, simulate_loads
 from inerter.multibody.mjcf import GearMesh, Idealisation, choose_settings
-from inerter.motions.records import AntisymmetricRickerPulse, RickerPulse, SinePulse, load_at2, parse_motion
+from inerter.motions.records import load_at2
+from inerter.motions.specs import parse_motion
+from inerter.motions.pulses import AntisymmetricRickerPulse, RickerPulse, SinePulse
 from inerter.multibody.engine import Multibody, measured_sigma, simulate_mujoco
 from inerter.paper import figures
 from inerter.paper.experiments import BRAKING_RATIOS, DEPARTURE_RATIOS, braking_approach, braking_motions, fig8_pulse

@@ -22,13 +22,13 @@ from inerter.errors import InputError as InputError
 from inerter.errors import NumericalError as NumericalError
 from inerter.hardware.description import Hardware as Hardware
 from inerter.hardware.files import load_hardware as load_hardware
-from inerter.motions.records import AntisymmetricRickerPulse as AntisymmetricRickerPulse
+from inerter.motions.pulses import AntisymmetricRickerPulse as AntisymmetricRickerPulse
 from inerter.motions.records import Record as Record
-from inerter.motions.records import RickerPulse as RickerPulse
-from inerter.motions.records import SinePulse as SinePulse
+from inerter.motions.pulses import RickerPulse as RickerPulse
+from inerter.motions.pulses import SinePulse as SinePulse
 from inerter.motions.records import bundled_record as bundled_record
 from inerter.motions.records import load_at2 as load_at2
-from inerter.motions.records import parse_motion as parse_motion
+from inerter.motions.specs import parse_motion as parse_motion
 from inerter.reduced.simulate import Method as Method
 from inerter.reduced.equations import ReducedModel as ReducedModel
 from inerter.reduced.frequency import frequency_response as frequency_response

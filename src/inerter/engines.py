@@ -25,7 +25,8 @@ from typing import Any
 from inerter.errors import InputError, check_positive
 from inerter.hardware.description import ClutchKind, FrameKind, Hardware
 from inerter.hardware.files import load_hardware
-from inerter.motions.records import GroundMotion, parse_motion
+from inerter.motions.specs import parse_motion
+from inerter.motions.base import GroundMotion
 from inerter.reduced.simulate import Method, simulate_reduced
 from inerter.reduced.frequency import simulate_frequency_domain
 from inerter.reduced.equations import ReducedModel

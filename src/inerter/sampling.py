@@ -16,7 +16,8 @@ import numpy as np
 
 from inerter.errors import InputError, check_positive
 from inerter.hardware.description import Configuration, Hardware
-from inerter.motions.records import GroundMotion, Record
+from inerter.motions.records import Record
+from inerter.motions.base import GroundMotion
 
 __all__ = ["MAX_SAMPLES", "SAMPLES_PER_PERIOD", "default_duration", "default_step", "first_motion_time",
            "last_motion_time", "multibody_output_step", "multibody_steps", "output_grid", "time_grid"]

@@ -18,7 +18,7 @@ from inerter.hardware.description import ClutchKind, GearMaterial, Hardware
 from inerter.hardware.files import load_hardware
 from inerter.analysis.loads import compute_loads, simulate_loads
 from inerter.multibody.mjcf import ClutchModel, GearMesh, Idealisation, choose_settings, mesh_modes
-from inerter.motions.records import RickerPulse, SinePulse
+from inerter.motions.pulses import RickerPulse, SinePulse
 from inerter.multibody.engine import Multibody
 from inerter.reduced.simulate import simulate_reduced
 

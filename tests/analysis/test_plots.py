@@ -6,7 +6,7 @@ import numpy as np
 
 from inerter.hardware.design import design
 from inerter.analysis.loads import simulate_loads
-from inerter.motions.records import RickerPulse
+from inerter.motions.pulses import RickerPulse
 from inerter.analysis.plots import record_spectrum, tooth_forces
 from inerter.analysis.spectra import parse_design, response_spectrum
 

@@ -21,7 +21,8 @@ import pytest
 from conftest import DATA
 from inerter.errors import InputError
 from inerter.constants import G
-from inerter.motions.records import AntisymmetricRickerPulse, Record, RickerPulse, load_at2
+from inerter.motions.records import Record, load_at2
+from inerter.motions.pulses import AntisymmetricRickerPulse, RickerPulse
 from inerter.analysis.pulsefit import (
     SAN_FERNANDO_1971_FAULT_NORMAL_DEG,
     PulseFit,

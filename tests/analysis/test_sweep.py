@@ -23,7 +23,7 @@ import pytest
 
 from conftest import DATA, ROOT
 from inerter.errors import InputError
-from inerter.motions.records import parse_motion
+from inerter.motions.specs import parse_motion
 from inerter.analysis.spectra import parse_design, response_spectrum
 from inerter.analysis.sweep import SCHEMA, load_study, local_cluster, read_sweep, run_from_cli, run_sweep
 

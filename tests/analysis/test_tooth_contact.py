@@ -16,7 +16,7 @@ from inerter.hardware.description import ClutchKind
 from inerter.hardware.files import load_hardware
 from inerter.multibody.part_meshes import flank_chord_error
 from inerter.analysis.tooth_contact import CHECK_POINTS_PER_FLANK, mesh_penetration, outline_overlap
-from inerter.motions.records import RickerPulse
+from inerter.motions.pulses import RickerPulse
 from inerter.multibody.engine import simulate_mujoco
 from inerter.response import Channel, Engine, Response
 

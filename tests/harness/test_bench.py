@@ -12,7 +12,8 @@ from tools import bench
 from inerter.constants import G
 from inerter.hardware.description import GeneratorMode
 from inerter.multibody.mjcf import Idealisation, choose_settings
-from inerter.motions.records import Record, RickerPulse
+from inerter.motions.records import Record
+from inerter.motions.pulses import RickerPulse
 from inerter.multibody.engine import Multibody
 from inerter.analysis.spectra import parse_design, response_spectrum
 

@@ -9,7 +9,7 @@ from tools.clutch_trial import QUIET, clutch_trial, simulate_clutch
 from inerter.constants import G
 from inerter.hardware.design import design
 from inerter.multibody.mjcf import ClutchModel
-from inerter.motions.records import SinePulse
+from inerter.motions.pulses import SinePulse
 
 FIG4 = SinePulse(0.5 * G, 0.5)
 

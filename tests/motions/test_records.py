@@ -1,69 +1,20 @@
-"""Tests of inerter.motions.records: pulses, records, readers and the command-line motion spec."""
+"""Tests of inerter.motions.records (and base): records, their readers, the bundled records."""
 
 from __future__ import annotations
 
-import math
-import re
 import shutil
-from pathlib import Path
 
 import numpy as np
 import pytest
 from scipy.integrate import quad
-from scipy.optimize import brentq
 
 from conftest import DATA
 from inerter.constants import G
 from inerter.errors import InputError
-from inerter.motions.records import (
-    bundled_record,
-    ANTISYMMETRIC_RICKER_BETA,
-    AntisymmetricRickerPulse,
-    GroundMotion,
-    Record,
-    RickerPulse,
-    SinePulse,
-    load_at2,
-    load_csv,
-    parse_motion,
-)
+from inerter.motions.records import bundled_record, Record, load_at2, load_csv
+from inerter.motions.pulses import SinePulse
 
-PACOIMA = DATA / "RSN77_SFERN_PUL164-hor1.AT2"
-CHINO_HILLS = DATA / "RSN8883_14383980_13849090.AT2"
-
-PULSES = [
-    RickerPulse(ap=0.5 * 9.80665, Tp=0.5, t0=1.5),
-    AntisymmetricRickerPulse(ap=0.3 * 9.80665, Tp=1.0, t0=3.0),
-]
-
-
-def raw_at2_values(path: Path) -> np.ndarray:
-    """The numbers after the 4 header lines of an .AT2 file, parsed independently of the code."""
-    lines = path.read_text().splitlines()
-    return np.array(" ".join(lines[4:]).split(), dtype=float)
-
-
-def raises_one_line(match: str):
-    """pytest.raises(InputError, match=match) whose message must also be a single line."""
-
-    class _Checker:
-        def __enter__(self):
-            self._ctx = pytest.raises(InputError, match=match)
-            self._info = self._ctx.__enter__()
-            return self._info
-
-        def __exit__(self, *exc):
-            result = self._ctx.__exit__(*exc)
-            assert "\n" not in str(self._info.value)
-            assert "\r" not in str(self._info.value)
-            return result
-
-    return _Checker()
-
-
-# --------------------------------------------------------------------------------------------
-# Pulses
-# --------------------------------------------------------------------------------------------
+from motions_support import PACOIMA, CHINO_HILLS, PULSES, raw_at2_values, raises_one_line, AT2_HEADER, write, assert_refused
 
 
 @pytest.mark.parametrize("pulse", PULSES, ids=lambda p: type(p).__name__)
@@ -76,18 +27,6 @@ def test_ricker_jerk_equals_central_difference_of_acceleration(pulse):
     np.testing.assert_allclose(jerk, fd, rtol=1e-6, atol=1e-6 * scale)
 
 
-def test_sine_jerk_equals_central_difference_inside_and_is_zero_outside():
-    pulse = SinePulse(ap=3.0, Tp=0.8, t0=0.4)
-    h = 1e-6
-    t = np.linspace(pulse.start_time + 2 * h, pulse.end_time - 2 * h, 1001)
-    fd = (pulse.acceleration(t + h) - pulse.acceleration(t - h)) / (2.0 * h)
-    np.testing.assert_allclose(pulse.jerk(t), fd, rtol=1e-6, atol=1e-6 * 3.0 * 2 * math.pi / 0.8)
-    outside = np.concatenate(
-        [np.linspace(-1.0, pulse.start_time, 50, endpoint=False), np.linspace(pulse.end_time, 3.0, 50)]
-    )
-    assert np.all(pulse.jerk(outside) == 0.0)
-
-
 def test_acceleration_returns_array_of_the_same_shape_as_t():
     for motion in [*PULSES, SinePulse(1.0, 1.0), Record("r", 0.1, [0.0, 1.0, 0.0])]:
         t = np.linspace(0.0, 2.0, 12).reshape(3, 4)
@@ -97,24 +36,6 @@ def test_acceleration_returns_array_of_the_same_shape_as_t():
         assert motion.acceleration(0.05).shape == () == motion.jerk(0.05).shape
         assert isinstance(motion.jerk(0.05), np.ndarray)
         assert motion.acceleration([0.0, 0.1]).shape == (2,)
-
-
-def test_symmetric_ricker_peak_is_ap_at_t0():
-    pulse = RickerPulse(ap=2.0, Tp=0.7, t0=2.0)
-    assert pulse.acceleration(2.0) == pytest.approx(2.0, rel=1e-15)
-    assert pulse.jerk(2.0) == 0.0
-    t = np.linspace(pulse.start_time, pulse.end_time, 100_001)
-    assert np.max(np.abs(pulse.acceleration(t))) == pytest.approx(2.0, rel=1e-12)
-    assert pulse.peak == 2.0
-
-
-def test_symmetric_ricker_first_zero_crossing_after_peak_is_at_Tp_over_sqrt2_pi():
-    ap, tp, t0 = 4.0, 0.5, 1.5
-    pulse = RickerPulse(ap, tp, t0)
-    root = brentq(lambda t: float(pulse.acceleration(t)), t0, t0 + 0.5 * tp, xtol=1e-15)
-    assert root - t0 == pytest.approx(tp / (math.sqrt(2.0) * math.pi), rel=1e-10)
-    between = np.linspace(t0, root, 1000)[:-1]
-    assert np.all(pulse.acceleration(between) > 0.0)
 
 
 @pytest.mark.parametrize("pulse", PULSES, ids=lambda p: type(p).__name__)
@@ -135,119 +56,6 @@ def test_ricker_tail_outside_window_is_below_1e_9_ap(pulse):
     after = np.linspace(pulse.end_time, pulse.end_time + 10 * tp, 2001)
     assert np.max(np.abs(pulse.acceleration(before))) < 1e-9 * pulse.ap
     assert np.max(np.abs(pulse.acceleration(after))) < 1e-9 * pulse.ap
-
-
-def test_ricker_windows_are_3_Tp_symmetric_and_3_5_Tp_antisymmetric():
-    sym = RickerPulse(1.0, 0.5, 2.0)
-    anti = AntisymmetricRickerPulse(1.0, 0.5, 2.0)
-    assert (sym.start_time, sym.end_time) == pytest.approx((0.5, 3.5))
-    assert (anti.start_time, anti.end_time) == pytest.approx((0.25, 3.75))
-    assert sym.breakpoints.shape == (0,) and anti.breakpoints.shape == (0,)
-
-
-def test_antisymmetric_ricker_beta_is_about_1_3801():
-    assert ANTISYMMETRIC_RICKER_BETA == pytest.approx(1.3801, abs=5e-5)
-    x = np.linspace(0.0, 6.0, 2_000_001)
-    shape_max = np.max(np.abs((x**2 - 3.0) * x * np.exp(-(x**2) / 2.0)))
-    assert ANTISYMMETRIC_RICKER_BETA == pytest.approx(shape_max, rel=1e-10)
-
-
-def test_antisymmetric_ricker_max_abs_acceleration_over_fine_grid_equals_ap():
-    ap, tp, t0 = 2.5, 0.8, 3.0
-    pulse = AntisymmetricRickerPulse(ap, tp, t0)
-    t = np.linspace(pulse.start_time, pulse.end_time, 2_000_001)
-    ag = pulse.acceleration(t)
-    assert np.max(np.abs(ag)) == pytest.approx(ap, rel=1e-6)
-    assert pulse.peak == ap
-    # eq 30: a positive lobe before t0, a negative one after, zero at t0
-    assert t[np.argmax(ag)] < t0 < t[np.argmin(ag)]
-    assert pulse.acceleration(t0) == 0.0
-
-
-def test_antisymmetric_ricker_matches_eq_30_of_the_paper():
-    ap, tp, t0 = 1.7, 0.6, 2.5
-    pulse = AntisymmetricRickerPulse(ap, tp, t0)
-    t = np.linspace(0.0, 5.0, 501)
-    s = t - t0
-    beta = ANTISYMMETRIC_RICKER_BETA
-    eq30 = (
-        (ap / beta)
-        * (4 * np.pi**2 * s**2 / (3 * tp**2) - 3)
-        * (2 * np.pi * s / (np.sqrt(3) * tp))
-        * np.exp(-2 * np.pi**2 * s**2 / (3 * tp**2))
-    )
-    np.testing.assert_allclose(pulse.acceleration(t), eq30, rtol=1e-12, atol=1e-15)
-
-
-def test_symmetric_ricker_matches_eq_29_of_the_paper():
-    ap, tp, t0 = 1.7, 0.6, 2.5
-    s = np.linspace(-2.0, 2.0, 401)
-    eq29 = ap * (1 - 2 * np.pi**2 * s**2 / tp**2) * np.exp(-np.pi**2 * s**2 / tp**2)
-    np.testing.assert_allclose(RickerPulse(ap, tp, t0).acceleration(s + t0), eq29, rtol=1e-12, atol=1e-15)
-
-
-def test_sine_pulse_integral_over_its_window_is_zero_and_it_is_zero_outside():
-    ap, tp, t0 = 3.0, 0.5, 0.25
-    pulse = SinePulse(ap, tp, t0)
-    velocity, _ = quad(lambda t: float(pulse.acceleration(t)), t0, t0 + tp, epsabs=1e-12, limit=200)
-    assert abs(velocity) < 1e-12 * ap * tp
-    outside = np.concatenate([np.linspace(-1.0, t0, 100, endpoint=False), np.linspace(t0 + tp, 5.0, 100)])
-    assert np.all(pulse.acceleration(outside) == 0.0)
-    assert pulse.acceleration(t0 + tp / 4) == pytest.approx(ap, rel=1e-14)
-    assert pulse.acceleration(t0 + 3 * tp / 4) == pytest.approx(-ap, rel=1e-14)
-
-
-def test_sine_pulse_window_breakpoints_and_default_start():
-    pulse = SinePulse(ap=1.0, Tp=0.5)
-    assert pulse.t0 == 0.0
-    assert (pulse.start_time, pulse.end_time) == (0.0, 0.5)
-    np.testing.assert_array_equal(pulse.breakpoints, [0.0, 0.5])
-
-
-def test_pulse_max_step_is_Tp_over_200():
-    for pulse in [*PULSES, SinePulse(1.0, 0.4)]:
-        assert pulse.max_step == pytest.approx(pulse.Tp / 200)
-
-
-def test_pulses_are_ground_motions_frozen_and_comparable():
-    pulse = RickerPulse(1.0, 0.5, 1.5)
-    assert isinstance(pulse, GroundMotion)
-    assert pulse == RickerPulse(1.0, 0.5, 1.5)
-    assert hash(pulse) == hash(RickerPulse(1.0, 0.5, 1.5))
-    with pytest.raises(AttributeError):
-        pulse.ap = 2.0  # type: ignore[misc]
-
-
-def test_pulse_labels_state_kind_and_parameters():
-    assert parse_motion("ricker:ap=0.5g,Tp=0.5,t0=1.5").label == (
-        "symmetric Ricker ap=4.903 m/s^2 Tp=0.5 s t0=1.5 s"
-    )
-    assert parse_motion("ricker-anti:ap=0.3g,Tp=1.0,t0=3").label.startswith("antisymmetric Ricker")
-    assert parse_motion("sine:ap=2,Tp=0.5").label == "sine pulse ap=2 m/s^2 Tp=0.5 s t0=0 s"
-
-
-@pytest.mark.parametrize(
-    "kwargs, field",
-    [
-        (dict(ap=0.0, Tp=1.0, t0=2.0), "ap"),
-        (dict(ap=1.0, Tp=-1.0, t0=2.0), "Tp"),
-        (dict(ap=1.0, Tp=1.0, t0=float("nan")), "t0"),
-        (dict(ap="1", Tp=1.0, t0=2.0), "ap"),
-    ],
-)
-def test_pulse_constructor_rejects_bad_parameters_naming_the_field(kwargs, field):
-    with raises_one_line(rf"^RickerPulse: {field} = "):
-        RickerPulse(**kwargs)
-
-
-def test_pulse_constructor_accepts_numpy_scalars():
-    pulse = RickerPulse(np.float32(1.5), np.int64(1), np.float64(2.0))
-    assert type(pulse.ap) is float and pulse.Tp == 1.0
-
-
-# --------------------------------------------------------------------------------------------
-# Records
-# --------------------------------------------------------------------------------------------
 
 
 def test_record_interpolation_reproduces_samples_and_midpoints():
@@ -335,28 +143,6 @@ def test_load_at2_chino_hills_with_other_header_style_has_npts_16396_dt_0_005():
     assert rec.max_step == 0.005
 
 
-AT2_HEADER = (
-    "PEER NGA STRONG MOTION DATABASE RECORD\n"
-    "Somewhere, 1/1/2000, Station, 90\n"
-    "ACCELERATION TIME SERIES IN UNITS OF G\n"
-)
-
-
-def write(tmp_path: Path, name: str, text: str) -> Path:
-    path = tmp_path / name
-    path.write_text(text)
-    return path
-
-
-def assert_refused(reader, tmp_path: Path, name: str, text: str, match: str) -> None:
-    """`reader` refuses a file `name` holding `text` with one line that names the record
-    and matches `match`."""
-    path = write(tmp_path, name, text)
-    with raises_one_line(rf"^record {re.escape(name)}: ") as info:
-        reader(path)
-    assert re.search(match, str(info.value)), str(info.value)
-
-
 @pytest.mark.parametrize(
     "text, match",
     [
@@ -389,11 +175,6 @@ def test_load_at2_accepts_both_dt_header_forms_and_fortran_d_exponents(tmp_path)
         rec = load_at2(path)
         assert rec.time_step == 0.01
         np.testing.assert_allclose(rec.samples, np.array([0.1, -0.2, 0.3]) * 9.80665)
-
-
-# --------------------------------------------------------------------------------------------
-# CSV
-# --------------------------------------------------------------------------------------------
 
 
 def test_csv_round_trip_in_g_and_in_m_per_s2(tmp_path):
@@ -449,102 +230,6 @@ def test_load_csv_missing_file_says_it_cannot_be_read(tmp_path):
         load_csv(tmp_path / "gone.csv")
 
 
-# --------------------------------------------------------------------------------------------
-# parse_motion
-# --------------------------------------------------------------------------------------------
-
-
-@pytest.mark.parametrize(
-    "ap_text, ap",
-    [("0.5g", 0.5 * 9.80665), ("4.9m/s2", 4.9), ("4.9 m/s^2", 4.9), ("4.9", 4.9), (".5G", 0.5 * 9.80665), ("1e1", 10.0)],
-)
-def test_parse_motion_ap_accepts_g_m_per_s2_and_bare_numbers(ap_text, ap):
-    motion = parse_motion(f"ricker:ap={ap_text},Tp=0.5,t0=1.5")
-    assert isinstance(motion, RickerPulse)
-    assert motion.ap == pytest.approx(ap, rel=1e-15)
-
-
-def test_parse_motion_builds_each_pulse_kind():
-    sym = parse_motion("ricker:ap=0.5g,Tp=0.5,t0=1.5")
-    assert sym == RickerPulse(0.5 * 9.80665, 0.5, 1.5)
-    anti = parse_motion(" ricker-anti: ap=0.3g, Tp=1.0s, t0=3 s ")
-    assert anti == AntisymmetricRickerPulse(0.3 * 9.80665, 1.0, 3.0)
-    sine = parse_motion("sine:ap=0.5g,Tp=0.5")
-    assert sine == SinePulse(0.5 * 9.80665, 0.5, 0.0)
-    assert parse_motion("sine:ap=1,tp=0.5,T0=0.2") == SinePulse(1.0, 0.5, 0.2)
-
-
-def test_parse_motion_reads_at2_and_csv_paths(tmp_path):
-    assert parse_motion(str(PACOIMA)).npts == 4172
-    lower = tmp_path / "pacoima.at2"
-    shutil.copy(PACOIMA, lower)
-    assert isinstance(parse_motion(str(lower)), Record)
-    csv = write(tmp_path, "m.csv", "time [s],acc [m/s^2]\n0,0\n0.01,1\n0.02,0\n")
-    rec = parse_motion(str(csv))
-    assert rec.peak == 1.0 and rec.time_step == pytest.approx(0.01)
-
-
-@pytest.mark.parametrize(
-    "spec, match",
-    [
-        ("quake:ap=1,Tp=1", r"unknown kind 'quake'; allowed: ricker, ricker-anti, sine, or a path ending in \.AT2 or \.csv"),
-        ("", r"empty spec"),
-        ("ricker", r"missing key\(s\) ap, Tp, t0; required for ricker: ap, Tp, t0"),
-        ("ricker:ap=1,Tp=1", r"missing key\(s\) t0; required for ricker"),
-        ("sine:Tp=1", r"missing key\(s\) ap; required for sine: ap, Tp \(optional: t0\)"),
-        ("ricker:ap=1,Tp=1,t0=2,width=3", r"unknown key\(s\) width; allowed for ricker: ap, Tp, t0"),
-        ("ricker:ap=1,Tp=1,t0=2,ap=2", r"key ap given more than once"),
-        ("ricker:ap=1,Tp=1,t0=2,TP=2", r"key Tp given more than once"),
-        ("ricker:ap=1,Tp,t0=2", r"expected key=value, got 'Tp'"),
-        ("ricker:ap=1,,Tp=1,t0=2", r"expected key=value, got ''"),
-        ("ricker:ap=half,Tp=1,t0=2", r"ap = 'half': expected a number with optional unit g or m/s\^2"),
-        ("ricker:ap=0.5gal,Tp=1,t0=2", r"ap = '0.5gal': expected a number"),
-        ("ricker:ap=nan,Tp=1,t0=2", r"ap = 'nan': expected a number"),
-        ("ricker:ap=1,Tp=1x,t0=2", r"Tp = '1x': expected a number of seconds"),
-        ("ricker:ap=1,Tp=1,t0=2ms", r"t0 = '2ms': expected a number of seconds"),
-        ("ricker:ap=0g,Tp=1,t0=2", r"ap = 0g: must be > 0"),
-        ("sine:ap=-0.5g,Tp=1", r"ap = -0.5g: must be > 0"),
-        ("ricker:ap=1,Tp=0,t0=2", r"Tp = 0: must be > 0"),
-        ("ricker-anti:ap=1,Tp=-1s,t0=2", r"Tp = -1s: must be > 0"),
-        ("sine:ap=1,Tp=1,t0=-0.1", r"t0 = -0.1: must be >= 0"),
-        ("ricker:ap=1,Tp=1,t0=1", r"t0 = 1 s is too small: the pulse is truncated at t = 0 .*; use t0 >= [0-9.]+ s"),
-        ("ricker-anti:ap=1,Tp=1,t0=1.5", r"t0 = 1.5 s is too small: the pulse is truncated at t = 0"),
-    ],
-)
-def test_parse_motion_rejects_bad_specs_with_one_line_message(spec, match):
-    prefix = re.escape(f"motion '{spec.strip()}': ")
-    with raises_one_line(rf"^{prefix}{match}"):
-        parse_motion(spec)
-
-
-def test_parse_motion_unreadable_path_names_the_record(tmp_path):
-    with raises_one_line(r"^record missing\.AT2: cannot read file"):
-        parse_motion(str(tmp_path / "missing.AT2"))
-    with raises_one_line(r"^record missing\.csv: cannot read file"):
-        parse_motion(str(tmp_path / "missing.csv"))
-
-
-@pytest.mark.parametrize("kind, cls", [("ricker", RickerPulse), ("ricker-anti", AntisymmetricRickerPulse)])
-def test_parse_motion_truncation_error_states_a_minimum_t0_that_works(kind, cls):
-    tp, ap = 0.8, 2.0
-    with pytest.raises(InputError) as info:
-        parse_motion(f"{kind}:ap={ap},Tp={tp},t0={0.5 * tp}")
-    t0_min = float(re.search(r"t0 >= ([0-9.]+) s", str(info.value)).group(1))
-    motion = parse_motion(f"{kind}:ap={ap},Tp={tp},t0={t0_min}")
-    assert abs(float(motion.acceleration(0.0))) <= 1e-6 * ap
-    # the stated minimum is tight: 2 % less and the pulse is truncated
-    assert abs(float(cls(ap, tp, 0.98 * t0_min).acceleration(0.0))) > 1e-6 * ap
-    # |ag| stays below the tolerance for all t <= 0
-    t = np.linspace(-5 * tp, 0.0, 5001)
-    assert np.max(np.abs(motion.acceleration(t))) <= 1e-6 * ap
-
-
-def test_symmetric_ricker_minimum_t0_is_between_1_and_1_5_Tp():
-    assert 1.0 < RickerPulse.min_t0(1.0) < 1.5
-    assert 1.5 < AntisymmetricRickerPulse.min_t0(1.0) < 2.0
-    assert RickerPulse.min_t0(2.0) == pytest.approx(2 * RickerPulse.min_t0(1.0))
-
-
 def test_load_csv_time_step_tolerance_is_relative_1e_6_of_the_mean_step(tmp_path):
     # steps 0.01, 0.01, 0.0100001: deviations 3.3e-6 and 6.7e-6 from the mean -> rejected
     uneven = write(tmp_path, "u.csv", "time [s],acc [g]\n0,1\n0.01,2\n0.02,2\n0.0300001,3\n")
@@ -572,15 +257,6 @@ def test_record_lookup_is_np_interp_to_the_bit_and_costs_the_same_on_a_long_reco
 
     # one lookup at a time, as the DOP853 path and the controls make them: O(1) in the length
     assert per_call(long) < 3.0 * per_call(short)
-
-
-def test_a_motion_spec_that_is_a_bundled_record_name_reads_the_shipped_record(tmp_path, monkeypatch):
-    monkeypatch.chdir(tmp_path)  # no file of that name here: the package's copy is read
-    record = parse_motion("RSN6_IMPVALL.I_I-ELC180-hor1.AT2")
-    np.testing.assert_array_equal(record.samples, bundled_record("RSN6_IMPVALL.I_I-ELC180-hor1.AT2").samples)
-    with pytest.raises(InputError, match=r"^motion 'elcentro.AT2': no such file here, and not a record shipped "
-                                         r"with inerter \(RSN6_IMPVALL"):
-        parse_motion("elcentro.AT2")
 
 
 def test_load_records_reads_the_at2_and_csv_files_of_a_folder_in_sorted_order(tmp_path):

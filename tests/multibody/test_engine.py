@@ -16,7 +16,7 @@ from inerter.hardware.design import design
 from inerter.errors import InputError, NumericalError
 from inerter.hardware.files import load_hardware
 from inerter.multibody.mjcf import ClutchModel, GearMesh, Idealisation, Integrator, SolverSettings, build_spec, choose_settings
-from inerter.motions.records import RickerPulse, SinePulse
+from inerter.motions.pulses import RickerPulse, SinePulse
 from inerter.multibody.engine import Multibody, measured_sigma, simulate_mujoco
 
 

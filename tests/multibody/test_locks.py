@@ -11,7 +11,7 @@ from inerter.constants import G
 from inerter.hardware.design import design
 from inerter.errors import NumericalError
 from inerter.multibody.mjcf import GearMesh, Idealisation, choose_settings
-from inerter.motions.records import RickerPulse, SinePulse
+from inerter.motions.pulses import RickerPulse, SinePulse
 from inerter.multibody.engine import Multibody
 from inerter.multibody.locks import LOCK_CHUNK_STEPS, LOCK_MAP_TOLERANCE, RELEASE_FLOOR, LockRules
 

@@ -107,7 +107,7 @@ def test_one_way_clutches_on_a_flexible_frame_need_lambda_over_80_only_when_visc
     # against 8.9e-2). The locks slip only by their softness (3e-5 at lambda / 20): 8.1e-3
     # off at both steps, the real masses' departure.
     from inerter.constants import G
-    from inerter.motions.records import RickerPulse
+    from inerter.motions.pulses import RickerPulse
     from inerter.multibody.engine import simulate_mujoco
     from inerter.reduced.simulate import simulate_reduced
 

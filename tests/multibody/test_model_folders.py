@@ -21,7 +21,7 @@ from inerter.hardware.description import GeneratorMode
 from inerter.hardware.files import load_hardware
 from inerter.multibody.mjcf import choose_settings
 from inerter.multibody.model_folders import load_model, model_folders
-from inerter.motions.records import RickerPulse
+from inerter.motions.pulses import RickerPulse
 from inerter.multibody.engine import Multibody, simulate_mujoco
 
 REPO = ROOT

@@ -12,7 +12,7 @@ from rerun.chunk import RrdReader
 from inerter.constants import G
 from inerter.hardware.design import design
 from inerter.multibody.mjcf import Idealisation
-from inerter.motions.records import SinePulse
+from inerter.motions.pulses import SinePulse
 from inerter.multibody.engine import simulate_mujoco
 from inerter.multibody.recording import record
 

@@ -4,7 +4,7 @@ import pytest
 
 from inerter.constants import G
 from inerter.hardware.design import design
-from inerter.motions.records import RickerPulse, SinePulse
+from inerter.motions.pulses import RickerPulse, SinePulse
 from inerter.multibody.engine import IdleRule
 from inerter.paper.experiments import braking_approach, departure, fig8_pulse
 from inerter.analysis.spectra import _pulse

@@ -6,7 +6,8 @@ import pytest
 from inerter.constants import G
 from inerter.errors import InputError
 from inerter.io.tables import read_table
-from inerter.motions.records import AntisymmetricRickerPulse, Record, RickerPulse, SinePulse
+from inerter.motions.records import Record
+from inerter.motions.pulses import AntisymmetricRickerPulse, RickerPulse, SinePulse
 from inerter.paper import figures
 from inerter.analysis.pulsefit import PulseKind
 from inerter.reduced.equations import ReducedModel

@@ -87,7 +87,7 @@ def test_the_flexible_pair_approaches_the_rigid_pair_as_its_frame_stiffens():
     # to eqs 26-27. The exact engine runs lambda/T0 = 1e-5 in about a second.
     from inerter.hardware.design import design
     from inerter.engines import simulate
-    from inerter.motions.records import RickerPulse
+    from inerter.motions.pulses import RickerPulse
 
     motion = RickerPulse(0.5 * 9.80665, 1.0, 1.5)
     rigid = simulate(design(1.0, 1.0, pair=True), motion, duration=3.0)

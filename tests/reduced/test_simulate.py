@@ -14,7 +14,8 @@ from inerter.constants import G
 from inerter.hardware.design import design
 from inerter.errors import InputError
 from inerter.hardware.description import Hardware
-from inerter.motions.records import AntisymmetricRickerPulse, RickerPulse, SinePulse, load_at2
+from inerter.motions.records import load_at2
+from inerter.motions.pulses import AntisymmetricRickerPulse, RickerPulse, SinePulse
 from inerter.reduced.simulate import simulate_reduced
 from inerter.reduced.frequency import frequency_response, simulate_frequency_domain
 from inerter.reduced.equations import ReducedModel, frame_transfer, maxwell_time_constant, maxwell_transfer

@@ -8,7 +8,7 @@ import numpy as np
 
 from inerter.hardware.description import Hardware
 from inerter.multibody.mjcf import Idealisation, SolverSettings, choose_settings
-from inerter.motions.records import GroundMotion
+from inerter.motions.base import GroundMotion
 from inerter.multibody.engine import simulate_mujoco
 from inerter.reduced.simulate import simulate_reduced
 

@@ -38,7 +38,7 @@ from inerter.hardware.gearing import RACK, bending_stress, contact_stress, elast
 from inerter.hardware.description import ClutchKind, FrameKind, Hardware
 from inerter.multibody.mjcf import GearMesh, Idealisation, SolverSettings, choose_settings
 from inerter.constants import G
-from inerter.motions.records import GroundMotion
+from inerter.motions.base import GroundMotion
 from inerter.multibody.engine import IdleRule, Multibody
 from inerter.io.tables import read_table, write_table
 from inerter.response import Channel, Response

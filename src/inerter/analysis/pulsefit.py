@@ -1,7 +1,7 @@
 """Pulse identification: a Ricker wavelet fitted to a recorded acceleration (paper's Fig. 5).
 
 Makris & Kampas (2016), Fig. 5, approximate the long-period acceleration pulse of a
-near-fault record by a symmetric Ricker wavelet (eq 29, `~inerter.motions.records.RickerPulse`) or an
+near-fault record by a symmetric Ricker wavelet (eq 29, `~inerter.motions.pulses.RickerPulse`) or an
 antisymmetric one (eq 30, `~inerter.motions.records.AntisymmetricRickerPulse`). `fit_pulse` finds the
 amplitude ``ap``, period ``Tp`` and centre ``t0`` by least squares on the record's samples:
 
@@ -39,7 +39,8 @@ from tqdm import tqdm
 
 from inerter.errors import InputError
 from inerter.constants import G
-from inerter.motions.records import AntisymmetricRickerPulse, Record, RickerPulse
+from inerter.motions.records import Record
+from inerter.motions.pulses import AntisymmetricRickerPulse, RickerPulse
 
 __all__ = [
     "PulseKind",

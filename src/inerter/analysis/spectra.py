@@ -34,7 +34,9 @@ from inerter.hardware.design import DEFAULT_BRAKING_RATIO, DEFAULT_MASS, at_peri
 from inerter.errors import InputError, check_finite, check_nonnegative, check_positive
 from inerter.hardware.description import MAX_PERIOD, MIN_PERIOD, GeneratorMode, Hardware
 from inerter.multibody.mjcf import choose_settings
-from inerter.motions.records import AntisymmetricRickerPulse, GroundMotion, Record, RickerPulse, SinePulse
+from inerter.motions.records import Record
+from inerter.motions.pulses import AntisymmetricRickerPulse, RickerPulse, SinePulse
+from inerter.motions.base import GroundMotion
 from inerter.multibody.engine import quiet_worker, simulate_mujoco
 from inerter.reduced.kernels import propagate_linear
 from inerter.reduced.maps import first_order_hold_many

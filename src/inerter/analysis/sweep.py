@@ -68,7 +68,8 @@ import pyarrow.parquet as pq
 from inerter.errors import InputError, NumericalError, check_nonnegative, check_positive
 from inerter.hardware.description import MAX_DAMPING_RATIO, MAX_MASS, MAX_PERIOD, MIN_PERIOD
 from inerter.hardware.design import DEFAULT_MASS
-from inerter.motions.records import GroundMotion, parse_motion
+from inerter.motions.specs import parse_motion
+from inerter.motions.base import GroundMotion
 from inerter.io.tables import write_atomically
 from inerter.response import Engine
 from inerter.analysis.spectra import DEFAULT_ZETA, MAX_PERIODS, parse_design, parse_periods, response_spectrum

@@ -153,7 +153,7 @@ def _check_output_step(args: argparse.Namespace, work, rule: str) -> None:
 def _cmd_simulate(args: argparse.Namespace) -> int:
     from inerter.engines import simulate
     from inerter.hardware.files import load_hardware
-    from inerter.motions.records import parse_motion
+    from inerter.motions.specs import parse_motion
     from inerter.response import Engine
 
     hardware = load_hardware(args.hardware)
@@ -232,7 +232,7 @@ def _cmd_verify(args: argparse.Namespace) -> int:
     from inerter.analysis.crosscheck import CHANNELS, convergence
     from inerter.hardware.files import load_hardware
     from inerter.multibody.mjcf import Idealisation
-    from inerter.motions.records import parse_motion
+    from inerter.motions.specs import parse_motion
     from inerter.response import Engine
 
     hardware = load_hardware(args.hardware)
@@ -279,7 +279,7 @@ def _cmd_loads(args: argparse.Namespace) -> int:
     from inerter.hardware.files import load_hardware
     from inerter.analysis.loads import compare_meshes, simulate_loads
     from inerter.multibody.mjcf import GearMesh, Idealisation
-    from inerter.motions.records import parse_motion
+    from inerter.motions.specs import parse_motion
     from inerter.io.tables import write_atomically
     from inerter.response import Engine
 
@@ -401,7 +401,8 @@ def _cmd_tables(args: argparse.Namespace) -> int:
 
 def _records(args: argparse.Namespace) -> list:
     """The motions of --motion (repeatable), then the records of the --records folder."""
-    from inerter.motions.records import load_records, parse_motion
+    from inerter.motions.records import load_records
+    from inerter.motions.specs import parse_motion
 
     motions = [parse_motion(m) for m in (args.motion or [])]
     if args.records is not None:
@@ -413,7 +414,7 @@ def _records(args: argparse.Namespace) -> list:
 
 def _cmd_spectrum(args: argparse.Namespace) -> int:
     from inerter.hardware.files import load_hardware
-    from inerter.motions.records import parse_motion
+    from inerter.motions.specs import parse_motion
     from inerter.analysis.spectra import Peaks, parse_design, parse_periods, response_spectrum, rotd_spectrum
 
     if not args.design and args.hardware is None:
@@ -460,7 +461,8 @@ def _cmd_spectrum(args: argparse.Namespace) -> int:
 
 
 def _cmd_fit_pulse(args: argparse.Namespace) -> int:
-    from inerter.motions.records import Record, parse_motion
+    from inerter.motions.records import Record
+    from inerter.motions.specs import parse_motion
     from inerter.analysis.pulsefit import PulseKind, fit_pulse, plot_fit
 
     record = parse_motion(str(args.record))

@@ -1,26 +1,6 @@
-"""Ground motions for the seismic analysis of a single-degree-of-freedom structure.
-
-Units are SI throughout: time in s, ground acceleration ``ag`` in m/s^2, jerk ``d ag/dt`` in
-m/s^3. The pulses are those of Makris & Kampas (2016): the symmetric Ricker wavelet (eq 29,
-second derivative of a Gaussian), the antisymmetric Ricker wavelet (eq 30, third derivative of
-a Gaussian) and a one-cycle sine pulse. Recorded motions are read from PEER NGA ``.AT2`` files
-or from two-column CSV files and interpolated linearly between samples.
-
-Every motion is a `GroundMotion`:
-
-- ``acceleration(t)``, ``jerk(t)``: vectorised, ``t`` array_like [s] -> ndarray of the same
-  shape ([m/s^2], [m/s^3]);
-- ``start_time``, ``end_time`` [s]: outside this window ``|ag|`` is negligible (< 1e-9 ap for
-  the Rickers) or exactly zero (sine pulse, records);
-- ``peak`` [m/s^2]: max ``|ag|``;
-- ``max_step`` [s]: the largest ODE step that resolves the motion;
-- ``breakpoints`` [s]: times where ``ag`` or its derivative is discontinuous;
-- ``label``: a short human-readable description.
-
-`parse_motion` turns a command-line spec such as ``ricker:ap=0.5g,Tp=0.5,t0=1.5`` or a record
-path into a `GroundMotion`; bad input raises `~inerter.errors.InputError` with a one-line
-message starting with ``motion '<spec>': `` or ``record <filename>: ``.
-"""
+"""Recorded ground motions: `Record`, interpolated linearly between its samples, and its
+readers (PEER NGA ``.AT2`` files, two-column CSV files, the records shipped with the
+package and a folder of records)."""
 
 from __future__ import annotations
 
@@ -28,396 +8,17 @@ import io
 import math
 import os
 import re
-from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable, ClassVar
 
 import numpy as np
 from numpy.typing import ArrayLike
 
 from inerter.constants import G
-from inerter.errors import InputError, check_finite, check_positive
+from inerter.errors import InputError, check_positive
+from inerter.motions.base import GroundMotion, MAX_ACCELERATION_G, NUMBER, as_float, short_text
 
-__all__ = [
-    "ANTISYMMETRIC_RICKER_BETA",
-    "RECORD_SUFFIXES",
-    "TRUNCATION_TOLERANCE",
-    "GroundMotion",
-    "RickerPulse",
-    "AntisymmetricRickerPulse",
-    "SinePulse",
-    "Record",
-    "bundled_record",
-    "bundled_record_names",
-    "load_at2",
-    "load_csv",
-    "load_records",
-    "parse_motion",
-]
-
-
-_X2_PEAK = 3.0 - math.sqrt(6.0)
-ANTISYMMETRIC_RICKER_BETA: float = (
-    (3.0 - _X2_PEAK) * math.sqrt(_X2_PEAK) * math.exp(-_X2_PEAK / 2.0)
-)
-"""max |(x^2 - 3) x exp(-x^2/2)|, reached at x^2 = 3 - sqrt(6) (about 1.3801)."""
-
-TRUNCATION_TOLERANCE: float = 1e-6
-"""A Ricker pulse with |ag(0)| > TRUNCATION_TOLERANCE * ap is rejected by `parse_motion`."""
-
-_PULSE_STEPS_PER_PERIOD = 200
-_SQRT3 = math.sqrt(3.0)
-
-
-def _as_float(value: object) -> object:
-    """Turns numpy scalars into Python numbers so that the `errors` checks accept them."""
-    if isinstance(value, np.generic):
-        return value.item()
-    return value
-
-
-def _bisect_decreasing(func: Callable[[float], float], lo: float, hi: float) -> float:
-    """Root of a function decreasing on [lo, hi] with func(lo) > 0 > func(hi)."""
-    for _ in range(200):
-        mid = 0.5 * (lo + hi)
-        if func(mid) > 0.0:
-            lo = mid
-        else:
-            hi = mid
-        if hi - lo <= 1e-15 * hi:
-            break
-    return hi
-
-
-# --------------------------------------------------------------------------------------------
-# Base class
-# --------------------------------------------------------------------------------------------
-
-
-@dataclass(frozen=True, eq=False)
-class GroundMotion(ABC):
-    """A horizontal ground acceleration history ag(t).
-
-    Subclasses implement the abstract methods; all arrays are float64.
-    """
-
-    @abstractmethod
-    def acceleration(self, t: ArrayLike) -> np.ndarray:
-        """Ground acceleration.
-
-        Parameters
-        ----------
-        t : array_like, any shape
-            Time [s].
-
-        Returns
-        -------
-        ndarray, same shape as `t`
-            Ground acceleration ag [m/s^2]; zero before the motion starts and after a record
-            ends.
-        """
-
-    @abstractmethod
-    def jerk(self, t: ArrayLike) -> np.ndarray:
-        """d ag/dt [m/s^3] at times `t` [s] (any shape; the result has it): analytic,
-        piecewise constant for records, the value on the right at a discontinuity."""
-
-    @property
-    @abstractmethod
-    def start_time(self) -> float:
-        """Time [s] before which |ag| is negligible (or zero)."""
-
-    @property
-    @abstractmethod
-    def end_time(self) -> float:
-        """Time [s] after which |ag| is negligible (or zero)."""
-
-    @property
-    @abstractmethod
-    def peak(self) -> float:
-        """Peak ground acceleration max |ag| [m/s^2]."""
-
-    @property
-    @abstractmethod
-    def max_step(self) -> float:
-        """Largest ODE time step [s] that resolves the motion."""
-
-    @property
-    @abstractmethod
-    def breakpoints(self) -> np.ndarray:
-        """Times [s], shape (k,), sorted, where ag or d ag/dt is discontinuous (k may be 0)."""
-
-    @property
-    @abstractmethod
-    def label(self) -> str:
-        """Short human-readable description, e.g. for plot legends."""
-
-    @property
-    def duration(self) -> float:
-        """Length of the window ``end_time - start_time`` [s]."""
-        return self.end_time - self.start_time
-
-    def __str__(self) -> str:
-        return self.label
-
-
-# --------------------------------------------------------------------------------------------
-# Pulses
-# --------------------------------------------------------------------------------------------
-
-
-@dataclass(frozen=True)
-class _Pulse(GroundMotion):
-    """Common part of the analytic pulses: amplitude `ap`, period `Tp` and time `t0`.
-
-    Parameters
-    ----------
-    ap : float
-        Acceleration amplitude [m/s^2], > 0; max |ag| = ap.
-    Tp : float
-        Pulse period [s], > 0.
-    t0 : float
-        Reference time [s] (centre of a Ricker pulse, start of the sine pulse), finite.
-    """
-
-    ap: float
-    Tp: float
-    t0: float
-
-    def __post_init__(self) -> None:
-        prefix = f"{type(self).__name__}: "
-        try:
-            object.__setattr__(self, "ap", check_positive("ap", _as_float(self.ap)))
-            object.__setattr__(self, "Tp", check_positive("Tp", _as_float(self.Tp)))
-            object.__setattr__(self, "t0", check_finite("t0", _as_float(self.t0)))
-        except InputError as exc:
-            raise InputError(prefix + str(exc)) from None
-
-    @property
-    def peak(self) -> float:
-        """Peak ground acceleration max |ag| = ap [m/s^2]."""
-        return self.ap
-
-    @property
-    def max_step(self) -> float:
-        """Largest ODE step Tp/200 [s]."""
-        return self.Tp / _PULSE_STEPS_PER_PERIOD
-
-    def _label(self, kind: str) -> str:
-        return f"{kind} ap={self.ap:.4g} m/s^2 Tp={self.Tp:g} s t0={self.t0:g} s"
-
-
-@dataclass(frozen=True)
-class _Ricker(_Pulse):
-    """Common part of the Ricker wavelets: a smooth pulse centred at t0."""
-
-    window_periods: ClassVar[float]
-    """Half-width of the window [start_time, end_time] in units of Tp."""
-    _min_t0_periods: ClassVar[float]
-
-    @abstractmethod
-    def _shape(self, s: np.ndarray) -> np.ndarray:
-        """ag / ap as a function of s = t - t0 [s]."""
-
-    @property
-    def start_time(self) -> float:
-        """t0 - window_periods * Tp [s] (may be negative if t0 is small)."""
-        return self.t0 - self.window_periods * self.Tp
-
-    @property
-    def end_time(self) -> float:
-        """t0 + window_periods * Tp [s]."""
-        return self.t0 + self.window_periods * self.Tp
-
-    @property
-    def breakpoints(self) -> np.ndarray:
-        """Empty array, shape (0,): the Ricker wavelets are smooth."""
-        return np.empty(0)
-
-    def acceleration(self, t: ArrayLike) -> np.ndarray:
-        s = np.asarray(t, dtype=float) - self.t0
-        return np.asarray(self.ap * self._shape(s))
-
-    @classmethod
-    def min_t0(cls, Tp: float) -> float:
-        """Smallest t0 [s] for which |ag(t)| <= TRUNCATION_TOLERANCE * ap for all t <= 0.
-
-        Parameters
-        ----------
-        Tp : float
-            Pulse period [s].
-
-        Returns
-        -------
-        float
-            Minimum centre time [s], proportional to `Tp`.
-        """
-        return cls._min_t0_periods * Tp
-
-    def truncation_at_zero(self) -> float:
-        """|ag(0)| / ap: how much of the pulse is cut off by starting a simulation at t = 0."""
-        return float(abs(self._shape(np.asarray(-self.t0))))
-
-
-@dataclass(frozen=True)
-class RickerPulse(_Ricker):
-    """Symmetric Ricker wavelet (Makris & Kampas 2016, eq 29).
-
-    ag(t) = ap (1 - 2 pi^2 s^2 / Tp^2) exp(-pi^2 s^2 / Tp^2),  s = t - t0,
-
-    the second derivative of a Gaussian: peak ag = ap at t = t0, zero ground velocity and
-    displacement at the end. The window is |t - t0| <= 3 Tp.
-
-    Parameters
-    ----------
-    ap : float
-        Peak acceleration [m/s^2], > 0.
-    Tp : float
-        Pulse period [s], > 0.
-    t0 : float
-        Time of the peak [s]. Use ``t0 >= RickerPulse.min_t0(Tp)`` (about 1.33 Tp) for a motion
-        that starts from rest at t = 0.
-    """
-
-    window_periods: ClassVar[float] = 3.0
-
-    def _shape(self, s: np.ndarray) -> np.ndarray:
-        u = (math.pi / self.Tp) ** 2 * s * s
-        return (1.0 - 2.0 * u) * np.exp(-u)
-
-    def jerk(self, t: ArrayLike) -> np.ndarray:
-        s = np.asarray(t, dtype=float) - self.t0
-        a = (math.pi / self.Tp) ** 2
-        u = a * s * s
-        return np.asarray(self.ap * (2.0 * u - 3.0) * np.exp(-u) * 2.0 * a * s)
-
-    @property
-    def label(self) -> str:
-        return self._label("symmetric Ricker")
-
-
-@dataclass(frozen=True)
-class AntisymmetricRickerPulse(_Ricker):
-    """Antisymmetric Ricker wavelet (Makris & Kampas 2016, eq 30).
-
-    ag(t) = (ap / beta) (x^2 - 3) x exp(-x^2 / 2),  x = 2 pi (t - t0) / (sqrt(3) Tp),
-
-    the third derivative of a Gaussian, with beta = `ANTISYMMETRIC_RICKER_BETA` so that
-    max |ag| = ap (ag = +ap shortly before t0 and -ap shortly after, at x^2 = 3 - sqrt(6)).
-    The window is |t - t0| <= 3.5 Tp.
-
-    Parameters
-    ----------
-    ap : float
-        Peak acceleration max |ag| [m/s^2], > 0.
-    Tp : float
-        Pulse period [s], > 0.
-    t0 : float
-        Centre (zero crossing) of the pulse [s]. Use
-        ``t0 >= AntisymmetricRickerPulse.min_t0(Tp)`` for a motion that starts from rest at
-        t = 0.
-    """
-
-    window_periods: ClassVar[float] = 3.5
-
-    def _shape(self, s: np.ndarray) -> np.ndarray:
-        x = (2.0 * math.pi / (_SQRT3 * self.Tp)) * s
-        x2 = x * x
-        return (x2 - 3.0) * x * np.exp(-0.5 * x2) / ANTISYMMETRIC_RICKER_BETA
-
-    def jerk(self, t: ArrayLike) -> np.ndarray:
-        k = 2.0 * math.pi / (_SQRT3 * self.Tp)
-        x = k * (np.asarray(t, dtype=float) - self.t0)
-        x2 = x * x
-        dshape = (-x2 * x2 + 6.0 * x2 - 3.0) * np.exp(-0.5 * x2)
-        return np.asarray(self.ap / ANTISYMMETRIC_RICKER_BETA * k * dshape)
-
-    @property
-    def label(self) -> str:
-        return self._label("antisymmetric Ricker")
-
-
-def _min_t0_periods(shape: Callable[[float], float], last_extremum: float, hi: float) -> float:
-    """s/Tp beyond which |shape| <= TRUNCATION_TOLERANCE (|shape| decreasing there)."""
-    return _bisect_decreasing(lambda q: abs(shape(q)) - TRUNCATION_TOLERANCE, last_extremum, hi)
-
-
-# Beyond their last extremum the tails decrease monotonically; the thresholds are found once.
-RickerPulse._min_t0_periods = _min_t0_periods(
-    lambda q: (1.0 - 2.0 * (math.pi * q) ** 2) * math.exp(-((math.pi * q) ** 2)),
-    math.sqrt(1.5) / math.pi,
-    RickerPulse.window_periods,
-)
-AntisymmetricRickerPulse._min_t0_periods = _min_t0_periods(
-    lambda q: (
-        ((2.0 * math.pi * q / _SQRT3) ** 2 - 3.0)
-        * (2.0 * math.pi * q / _SQRT3)
-        * math.exp(-0.5 * (2.0 * math.pi * q / _SQRT3) ** 2)
-        / ANTISYMMETRIC_RICKER_BETA
-    ),
-    math.sqrt(3.0 + math.sqrt(6.0)) * _SQRT3 / (2.0 * math.pi),
-    AntisymmetricRickerPulse.window_periods,
-)
-
-
-@dataclass(frozen=True)
-class SinePulse(_Pulse):
-    """One-cycle sine pulse.
-
-    ag(t) = ap sin(2 pi (t - t0) / Tp) for t0 <= t < t0 + Tp, 0 elsewhere.
-
-    The jerk jumps at t0 and t0 + Tp (the `breakpoints`). Zero ground velocity at the end, but
-    a residual ground displacement ap Tp^2 / (2 pi).
-
-    Parameters
-    ----------
-    ap : float
-        Peak acceleration [m/s^2], > 0.
-    Tp : float
-        Pulse period (duration) [s], > 0.
-    t0 : float, default 0.0
-        Start time [s].
-    """
-
-    t0: float = 0.0
-
-    @property
-    def start_time(self) -> float:
-        """t0 [s]."""
-        return self.t0
-
-    @property
-    def end_time(self) -> float:
-        """t0 + Tp [s]."""
-        return self.t0 + self.Tp
-
-    @property
-    def breakpoints(self) -> np.ndarray:
-        """[t0, t0 + Tp] [s], shape (2,)."""
-        return np.array([self.start_time, self.end_time])
-
-    def _inside(self, t: np.ndarray) -> np.ndarray:
-        return (t >= self.start_time) & (t < self.end_time)
-
-    def acceleration(self, t: ArrayLike) -> np.ndarray:
-        t = np.asarray(t, dtype=float)
-        phase = (2.0 * math.pi / self.Tp) * (t - self.t0)
-        return np.where(self._inside(t), self.ap * np.sin(phase), 0.0)
-
-    def jerk(self, t: ArrayLike) -> np.ndarray:
-        t = np.asarray(t, dtype=float)
-        omega = 2.0 * math.pi / self.Tp
-        return np.where(self._inside(t), self.ap * omega * np.cos(omega * (t - self.t0)), 0.0)
-
-    @property
-    def label(self) -> str:
-        return self._label("sine pulse")
-
-
-# --------------------------------------------------------------------------------------------
-# Records
-# --------------------------------------------------------------------------------------------
+__all__ = ['MAX_RECORD_FILE_SIZE', 'RECORD_SUFFIXES', 'Record', 'bundled_record', 'bundled_record_names', 'load_at2', 'load_csv', 'load_records']
 
 
 @dataclass(frozen=True, eq=False)
@@ -449,7 +50,7 @@ class Record(GroundMotion):
     def __post_init__(self) -> None:
         prefix = f"record {self.name}: "
         try:
-            dt = check_positive("time_step", _as_float(self.time_step))
+            dt = check_positive("time_step", as_float(self.time_step))
         except InputError as exc:
             raise InputError(prefix + str(exc)) from None
         try:
@@ -545,20 +146,9 @@ class Record(GroundMotion):
         )
 
 
-# --------------------------------------------------------------------------------------------
-# Readers
-# --------------------------------------------------------------------------------------------
-
-_NUMBER = r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?"
 _AT2_LINE4 = re.compile(
-    rf"^\s*NPTS\s*=\s*(\d+)\s*,\s*DT\s*=\s*({_NUMBER})\s*(?:SEC)?\s*,?\s*$", re.IGNORECASE
+    rf"^\s*NPTS\s*=\s*(\d+)\s*,\s*DT\s*=\s*({NUMBER})\s*(?:SEC)?\s*,?\s*$", re.IGNORECASE
 )
-
-
-def _short(text: str, limit: int = 60) -> str:
-    """`text` on one line, cut to `limit` characters, for error messages."""
-    text = text.strip().replace("\r", " ").replace("\n", " ")
-    return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
 # The largest record file read [bytes]. Ten million CSV rows (a 1 kHz record of almost three
@@ -583,21 +173,10 @@ def _read_text(path: str | os.PathLike[str], prefix: str) -> str:
     return data.decode("utf-8-sig", errors="replace").replace("\r\n", "\n").replace("\r", "\n")
 
 
-# The largest ground acceleration a record or pulse may have, in g: the strongest recorded
-# are about 4 g, shaking tables reach 10 g; beyond this is a typing error (or a unit slip),
-# which the engines would turn into overflows and a wrong "lower the timestep".
-MAX_ACCELERATION_G = 100.0
-# The pulse periods a motion spec may give [s]: MuJoCo resolves a pulse with Tp/1000 steps,
-# so a shorter pulse needs a step below the 1e-7 s the command allows; a longer one than
-# the longest storey period (1000 s) takes hours of simulated time to pass.
-MIN_PULSE_PERIOD = 1e-4
-MAX_PULSE_PERIOD = 1e3
-
-
 def _check_acceleration(value: float, g_per_unit: float, token: str, prefix: str, lineno: int) -> float:
     """`value` [in units of g_per_unit g] if within MAX_ACCELERATION_G, else InputError naming the line."""
     if abs(value) * g_per_unit > MAX_ACCELERATION_G:
-        raise InputError(f"{prefix}line {lineno}: acceleration '{_short(token)}' is {abs(value) * g_per_unit:.3g} g; "
+        raise InputError(f"{prefix}line {lineno}: acceleration '{short_text(token)}' is {abs(value) * g_per_unit:.3g} g; "
                          f"allowed up to {MAX_ACCELERATION_G:g} g (is the unit right?)")
     return value
 
@@ -607,10 +186,10 @@ def _parse_value(token: str, prefix: str, lineno: int, what: str = "value") -> f
         value = float(token.replace("D", "E").replace("d", "e"))
     except ValueError:
         raise InputError(
-            f"{prefix}line {lineno}: {what} '{_short(token)}' is not a number"
+            f"{prefix}line {lineno}: {what} '{short_text(token)}' is not a number"
         ) from None
     if not math.isfinite(value):
-        raise InputError(f"{prefix}line {lineno}: {what} '{_short(token)}' is not finite")
+        raise InputError(f"{prefix}line {lineno}: {what} '{short_text(token)}' is not finite")
     return value
 
 
@@ -668,12 +247,12 @@ def load_at2(path: str | os.PathLike[str]) -> Record:
     if "UNITS OF G" not in lines[2].upper():
         raise InputError(
             f"{prefix}line 3: expected acceleration 'IN UNITS OF G' (only g is supported), "
-            f"got '{_short(lines[2])}'"
+            f"got '{short_text(lines[2])}'"
         )
     match = _AT2_LINE4.match(lines[3])
     if match is None:
         raise InputError(
-            f"{prefix}line 4: expected 'NPTS=<int>, DT=<seconds>', got '{_short(lines[3])}'"
+            f"{prefix}line 4: expected 'NPTS=<int>, DT=<seconds>', got '{short_text(lines[3])}'"
         )
     npts = int(match.group(1))
     dt = float(match.group(2))
@@ -694,6 +273,8 @@ def load_at2(path: str | os.PathLike[str]) -> Record:
 
 
 _ACCELERATION_UNITS = {"g": G, "m/s^2": 1.0, "m/s2": 1.0}
+
+
 _UNIT = re.compile(r"\[([^\]]*)\]")
 
 
@@ -803,13 +384,13 @@ def load_csv(path: str | os.PathLike[str]) -> Record:
             if time_unit is None or time_unit.group(1).strip() != "s":
                 got = "no unit" if time_unit is None else f"unit '[{time_unit.group(1)}]'"
                 raise InputError(
-                    f"{prefix}line {lineno}: time column '{_short(cells[0])}' has {got}; "
+                    f"{prefix}line {lineno}: time column '{short_text(cells[0])}' has {got}; "
                     f"expected [s], e.g. 'time [s],acceleration [g]'"
                 )
             acc_unit = _UNIT.search(cells[1])
             if acc_unit is None:
                 raise InputError(
-                    f"{prefix}line {lineno}: acceleration column '{_short(cells[1])}' has no "
+                    f"{prefix}line {lineno}: acceleration column '{short_text(cells[1])}' has no "
                     f"unit in square brackets; allowed units: {allowed}"
                 )
             unit_key = acc_unit.group(1).replace(" ", "").lower()
@@ -863,160 +444,6 @@ def load_csv(path: str | os.PathLike[str]) -> Record:
     return Record(name, float(mean_step), accs * scale, os.fspath(path))
 
 
-# --------------------------------------------------------------------------------------------
-# Command-line spec
-# --------------------------------------------------------------------------------------------
-
-_PULSE_KINDS: dict[str, tuple[type[_Pulse], tuple[str, ...], tuple[str, ...]]] = {
-    # kind: (class, required keys, optional keys)
-    "ricker": (RickerPulse, ("ap", "Tp", "t0"), ()),
-    "ricker-anti": (AntisymmetricRickerPulse, ("ap", "Tp", "t0"), ()),
-    "sine": (SinePulse, ("ap", "Tp"), ("t0",)),
-}
-_ALLOWED_KINDS = "ricker, ricker-anti, sine, or a path ending in .AT2 or .csv"
-_AP = re.compile(rf"^({_NUMBER})\s*(g|m/s\^?2)?$", re.IGNORECASE)
-_SECONDS = re.compile(rf"^({_NUMBER})\s*(s)?$", re.IGNORECASE)
-
-
-def _parse_ap(text: str, prefix: str) -> float:
-    match = _AP.match(text)
-    if match is None:
-        raise InputError(
-            f"{prefix}ap = '{_short(text)}': expected a number with optional unit g or m/s^2 "
-            f"(e.g. 0.5g, 4.9m/s2, 4.9)"
-        )
-    value = float(match.group(1))
-    unit = (match.group(2) or "").lower()
-    return value * G if unit == "g" else value
-
-
-def _parse_seconds(key: str, text: str, prefix: str) -> float:
-    match = _SECONDS.match(text)
-    if match is None:
-        raise InputError(
-            f"{prefix}{key} = '{_short(text)}': expected a number of seconds, optional unit s "
-            f"(e.g. 0.5 or 0.5s)"
-        )
-    return float(match.group(1))
-
-
-def parse_motion(spec: str) -> GroundMotion:
-    """Builds a ground motion from a command-line spec.
-
-    Forms:
-
-    - ``ricker:ap=0.5g,Tp=0.5,t0=1.5``: symmetric Ricker pulse (`RickerPulse`);
-    - ``ricker-anti:ap=0.3g,Tp=1.0,t0=3``: antisymmetric Ricker pulse
-      (`AntisymmetricRickerPulse`);
-    - ``sine:ap=0.5g,Tp=0.5`` (optional ``t0``, default 0): one-cycle `SinePulse`;
-    - a path ending in ``.AT2`` (any case, `load_at2`) or ``.csv`` (`load_csv`); a bare
-      file name that is not a file here but one of `bundled_record_names` reads the record
-      shipped with the package (``RSN6_IMPVALL.I_I-ELC180-hor1.AT2``, El Centro 1940).
-
-    ``ap`` is a number with unit ``g``, ``m/s2`` or ``m/s^2`` (bare number: m/s^2); ``Tp``
-    and ``t0`` are seconds with an optional ``s``. Key names are matched case-insensitively.
-    ``ap`` and ``Tp`` must be > 0 and ``t0`` >= 0; a Ricker pulse must not be truncated at
-    t = 0: |ag(0)| <= `TRUNCATION_TOLERANCE` * ap, i.e. ``t0 >= cls.min_t0(Tp)`` (about
-    1.33 Tp for the symmetric, 1.69 Tp for the antisymmetric pulse).
-
-    Parameters
-    ----------
-    spec : str
-        The motion spec.
-
-    Returns
-    -------
-    GroundMotion
-        The pulse or record.
-
-    Raises
-    ------
-    InputError
-        One-line message starting with ``motion '<spec>': `` (or ``record <filename>: `` for
-        a file that cannot be read or parsed).
-    """
-    spec = str(spec).strip()
-    prefix = f"motion '{_short(spec, 80)}': "
-    lowered = spec.lower()
-    if lowered.endswith(".at2"):
-        if not os.path.exists(spec) and os.path.basename(spec) == spec:  # a bare name: a shipped record?
-            if spec in bundled_record_names():
-                return bundled_record(spec)
-            raise InputError(f"{prefix}no such file here, and not a record shipped with inerter "
-                             f"({', '.join(bundled_record_names())})")
-        return load_at2(spec)
-    if lowered.endswith(".csv"):
-        return load_csv(spec)
-    if not spec:
-        raise InputError(f"{prefix}empty spec; expected {_ALLOWED_KINDS}")
-    kind, _, params = spec.partition(":")
-    kind = kind.strip().lower()
-    if kind not in _PULSE_KINDS:
-        raise InputError(f"{prefix}unknown kind '{_short(kind)}'; allowed: {_ALLOWED_KINDS}")
-    cls, required, optional = _PULSE_KINDS[kind]
-    allowed_keys = required + optional
-    canonical = {key.lower(): key for key in allowed_keys}
-    values: dict[str, str] = {}
-    unknown: list[str] = []
-    items = [item.strip() for item in params.split(",")] if params.strip() else []
-    for item in items:
-        key, eq, value = item.partition("=")
-        key = key.strip()
-        if not eq or not key:
-            raise InputError(
-                f"{prefix}expected key=value, got '{_short(item)}'; keys for {kind}: "
-                f"{', '.join(allowed_keys)}"
-            )
-        if key.lower() not in canonical:
-            unknown.append(key)
-            continue
-        key = canonical[key.lower()]
-        if key in values:
-            raise InputError(f"{prefix}key {key} given more than once")
-        values[key] = value.strip()
-    if unknown:
-        raise InputError(
-            f"{prefix}unknown key(s) {', '.join(unknown)}; allowed for {kind}: "
-            f"{', '.join(allowed_keys)}"
-        )
-    missing = [key for key in required if key not in values]
-    if missing:
-        raise InputError(
-            f"{prefix}missing key(s) {', '.join(missing)}; required for {kind}: "
-            f"{', '.join(required)}"
-            + (f" (optional: {', '.join(optional)})" if optional else "")
-        )
-    ap = _parse_ap(values["ap"], prefix)
-    tp = _parse_seconds("Tp", values["Tp"], prefix)
-    t0 = _parse_seconds("t0", values["t0"], prefix) if "t0" in values else 0.0
-    if not ap > 0.0:
-        raise InputError(f"{prefix}ap = {values['ap']}: must be > 0")
-    if ap > MAX_ACCELERATION_G * G:
-        raise InputError(f"{prefix}ap = {values['ap']}: allowed up to {MAX_ACCELERATION_G:g} g "
-                         f"({MAX_ACCELERATION_G * G:g} m/s^2)")
-    if not tp > 0.0:
-        raise InputError(f"{prefix}Tp = {values['Tp']}: must be > 0 s")
-    if not MIN_PULSE_PERIOD <= tp <= MAX_PULSE_PERIOD:
-        raise InputError(f"{prefix}Tp = {values['Tp']}: allowed {MIN_PULSE_PERIOD:g} to {MAX_PULSE_PERIOD:g} s")
-    if t0 < 0.0:
-        raise InputError(f"{prefix}t0 = {values['t0']}: must be >= 0 s")
-    try:
-        motion = cls(ap, tp, t0)
-    except InputError as exc:  # e.g. an overflow to inf in a huge number
-        raise InputError(prefix + str(exc)) from None
-    if isinstance(motion, _Ricker):
-        truncation = motion.truncation_at_zero()
-        if truncation > TRUNCATION_TOLERANCE:
-            t0_min = motion.min_t0(tp)
-            t0_min_up = math.ceil(t0_min * 1000.0) / 1000.0
-            raise InputError(
-                f"{prefix}t0 = {t0:g} s is too small: the pulse is truncated at t = 0 "
-                f"(|ag(0)| = {truncation:.3g} ap > {TRUNCATION_TOLERANCE:g} ap); use "
-                f"t0 >= {t0_min_up:g} s ({t0_min / tp:.3f} Tp)"
-            )
-    return motion
-
-
 RECORD_SUFFIXES = (".at2", ".csv")
 """The file endings `load_records` reads (any case): PEER's AT2 files and CSV records."""
 
@@ -1024,13 +451,13 @@ RECORD_SUFFIXES = (".at2", ".csv")
 def load_records(folder: str | os.PathLike[str]) -> list[Record]:
     """Every record in `folder`: the entries of the folder itself (not of its subfolders)
     whose names end in ``.AT2`` or ``.csv`` (any case; `RECORD_SUFFIXES`), each read by
-    `parse_motion` (`load_at2`, `load_csv`: accelerations [m/s^2] at a time step [s]), in
+    `load_at2` or `load_csv` (accelerations [m/s^2] at a time step [s]), in
     the order of their paths sorted (by name, as Python compares text: ``A.AT2`` before
     ``B.csv`` before ``a.AT2``). Other files are left out.
 
     Raises:
         InputError: `folder` is not a folder, or holds no record (its `option` is "folder");
-            or a record that does not read (as `parse_motion` says).
+            or a record that does not read (as its reader says).
     """
     path = Path(folder)
     if not path.is_dir():
@@ -1038,4 +465,4 @@ def load_records(folder: str | os.PathLike[str]) -> list[Record]:
     files = sorted(p for p in path.iterdir() if p.suffix.lower() in RECORD_SUFFIXES)
     if not files:
         raise InputError(f"folder {path}: holds no records (*.AT2, *.csv)", option="folder")
-    return [parse_motion(str(p)) for p in files]
+    return [load_at2(p) if p.suffix.lower() == ".at2" else load_csv(p) for p in files]

@@ -23,7 +23,8 @@ from inerter.errors import InputError, NumericalError
 from inerter.hardware.description import ClutchKind, FrameKind, GeneratorMode, Hardware
 from inerter.multibody.mjcf import (SAMPLES_PER_MESH_PERIOD, GearMesh, Idealisation, SolverSettings, choose_settings,
                           compile_model, locked_clutches, mesh_modes)
-from inerter.motions.records import GroundMotion, Record
+from inerter.motions.records import Record
+from inerter.motions.base import GroundMotion
 from inerter.multibody.locks import SLIP_FLOOR, LockStepper
 from inerter.multibody.switching import (STATE_SPEC, IdleGenerator, IdleRule, Lock, Ratchet, SwitchedModel, SwitchedParts,
                                          SwitchLog, constraint_jacobian, step_plain, step_switched)

@@ -17,7 +17,7 @@ import numpy as np
 from mujoco import rollout
 
 from inerter.errors import NumericalError
-from inerter.motions.records import GroundMotion
+from inerter.motions.base import GroundMotion
 from inerter.multibody.switching import (STATE_SPEC, IdleRule, Pawl, SwitchedModel, SwitchLog, constraint_jacobian,
                                          pawl_track)
 

@@ -23,7 +23,7 @@ import numpy as np
 from mujoco import rollout
 
 from inerter.errors import InputError
-from inerter.motions.records import GroundMotion
+from inerter.motions.base import GroundMotion
 
 __all__ = ["CHUNK_STEPS", "STATE_SPEC", "IdleGenerator", "IdleRule", "Lock", "Mechanism", "Pawl", "Ratchet", "SwitchLog",
            "SwitchedModel", "SwitchedParts", "constraint_jacobian", "next_pawl_chunk", "next_reversal_chunk", "pawl_changes",

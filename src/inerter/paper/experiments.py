@@ -11,7 +11,8 @@ from inerter.analysis.crosscheck import CHANNELS
 from inerter.hardware.design import design
 from inerter.hardware.description import Hardware
 from inerter.multibody.mjcf import Idealisation, choose_settings
-from inerter.motions.records import GroundMotion, RickerPulse, SinePulse
+from inerter.motions.pulses import RickerPulse, SinePulse
+from inerter.motions.base import GroundMotion
 from inerter.multibody.engine import IdleRule, simulate_mujoco
 from inerter.reduced.simulate import simulate_reduced
 

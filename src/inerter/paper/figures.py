@@ -18,7 +18,8 @@ from inerter.hardware.design import DEFAULT_BRAKING_RATIO, DEFAULT_MASS, design
 from inerter.errors import InputError
 from inerter.hardware.description import GeneratorMode
 from inerter.io.tables import write_table
-from inerter.motions.records import Record, SinePulse
+from inerter.motions.records import Record
+from inerter.motions.pulses import SinePulse
 from inerter.analysis.plots import new_figure, save_png
 from inerter.analysis.pulsefit import PulseFit, PulseKind, draw_fit, fit_pulse
 from inerter.reduced.simulate import simulate_reduced

@@ -16,7 +16,8 @@ from inerter.constants import G
 from inerter.hardware.design import design
 from inerter.errors import InputError
 from inerter.io.tables import write_atomically
-from inerter.motions.records import SinePulse, load_at2
+from inerter.motions.records import load_at2
+from inerter.motions.pulses import SinePulse
 from inerter.multibody.engine import simulate_mujoco
 from inerter.paper import figures
 from inerter.paper.experiments import REPRODUCE_JOBS, REPRODUCE_POINTS

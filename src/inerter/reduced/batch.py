@@ -9,7 +9,7 @@ import numpy as np
 
 from inerter.errors import NumericalError
 from inerter.hardware.description import Hardware
-from inerter.motions.records import GroundMotion
+from inerter.motions.base import GroundMotion
 from inerter.reduced.batch_kernels import SegmentPlan, linear_case_peaks, switched_case_peaks
 from inerter.reduced.kernels import SwitchedModes, start_switched
 from inerter.reduced.maps import fastest_rate, first_order_hold_many, modal, peak_substeps, substeps

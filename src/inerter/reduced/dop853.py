@@ -12,7 +12,8 @@ from tqdm import tqdm
 
 from inerter.errors import NumericalError
 from inerter.hardware.description import FrameKind, Hardware
-from inerter.motions.records import GroundMotion, Record
+from inerter.motions.records import Record
+from inerter.motions.base import GroundMotion
 from inerter.response import Engine, Response
 from inerter.reduced.equations import ReducedModel, extra_channels, maxwell_time_constant, state_space
 from inerter.sampling import first_motion_time

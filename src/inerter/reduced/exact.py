@@ -10,7 +10,8 @@ import numpy as np
 
 from inerter.errors import InputError, NumericalError
 from inerter.hardware.description import Hardware
-from inerter.motions.records import GroundMotion, Record
+from inerter.motions.records import Record
+from inerter.motions.base import GroundMotion
 from inerter.response import Engine, Response
 from inerter.reduced.kernels import propagate_linear, propagate_switched, start_switched
 from inerter.reduced.maps import first_order_hold_many

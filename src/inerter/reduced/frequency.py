@@ -9,7 +9,7 @@ import numpy as np
 
 from inerter.errors import InputError, NumericalError
 from inerter.hardware.description import Hardware
-from inerter.motions.records import GroundMotion
+from inerter.motions.base import GroundMotion
 from inerter.response import Engine, Response
 from inerter.reduced.equations import ReducedModel, check_model, default_model, frame_transfer, maxwell_transfer
 from inerter.sampling import time_grid

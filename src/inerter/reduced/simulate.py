@@ -7,7 +7,7 @@ import enum
 
 
 from inerter.hardware.description import Hardware
-from inerter.motions.records import GroundMotion
+from inerter.motions.base import GroundMotion
 from inerter.response import Response
 from inerter.reduced.dop853 import simulate_dop853
 from inerter.reduced.equations import ReducedModel, check_model, default_model
