@@ -36,7 +36,7 @@ from inerter.hardware.description import MAX_PERIOD, MIN_PERIOD, GeneratorMode, 
 from inerter.multibody.mjcf import choose_settings
 from inerter.motions.records import Record
 from inerter.motions.pulses import AntisymmetricRickerPulse, RickerPulse, SinePulse
-from inerter.motions.base import GroundMotion
+from inerter.motions.base import GroundMotion, short_text
 from inerter.multibody.engine import quiet_worker, simulate_mujoco
 from inerter.reduced.kernels import propagate_linear
 from inerter.reduced.maps import first_order_hold_many
@@ -394,10 +394,6 @@ def parse_design(spec: str, *, zeta: float = DEFAULT_ZETA) -> DesignFamily:
 MAX_PERIODS = 10_000
 
 
-def _short_text(text: str, limit: int = 60) -> str:
-    return text if len(text) <= limit else text[: limit - 3] + "..."
-
-
 def parse_periods(text: str) -> np.ndarray:
     """'a:b:n' gives n log-spaced periods from a to b; 'T1,T2,...' gives them as listed [s]."""
     text = text.strip()
@@ -429,7 +425,7 @@ def parse_periods(text: str) -> np.ndarray:
         raise InputError(f"periods: {periods.size} periods given: allowed 1 to {MAX_PERIODS}", option="periods")
     bad = periods[(periods < MIN_PERIOD) | (periods > MAX_PERIOD)]
     if bad.size:
-        raise InputError(f"periods {_short_text(text)!r}: period {bad[0]:g} s: allowed {MIN_PERIOD:g} to "
+        raise InputError(f"periods {short_text(text)!r}: period {bad[0]:g} s: allowed {MIN_PERIOD:g} to "
                          f"{MAX_PERIOD:g} s (the storey periods a hardware file may have)", option="periods")
     return periods
 

@@ -69,7 +69,7 @@ from inerter.errors import InputError, NumericalError, check_nonnegative, check_
 from inerter.hardware.description import MAX_DAMPING_RATIO, MAX_MASS, MAX_PERIOD, MIN_PERIOD
 from inerter.hardware.design import DEFAULT_MASS
 from inerter.motions.specs import parse_motion
-from inerter.motions.base import GroundMotion
+from inerter.motions.base import GroundMotion, short_text
 from inerter.io.tables import write_atomically
 from inerter.response import Engine
 from inerter.analysis.spectra import DEFAULT_ZETA, MAX_PERIODS, parse_design, parse_periods, response_spectrum
@@ -209,7 +209,7 @@ def _file_digest(path: Path, label: str) -> str:
 
 def _strings(where: str, field: str, value: object, example: str) -> list[str]:
     if not isinstance(value, list) or not all(isinstance(v, str) for v in value):
-        raise InputError(f"{where}: {field} = {_short(value)}: expected a list of strings, e.g. {example}")
+        raise InputError(f"{where}: {field} = {short_text(repr(value))}: expected a list of strings, e.g. {example}")
     items = [v.strip() for v in value]
     if not items:
         raise InputError(f"{where}: {field} = []: give at least one, e.g. {example}")
@@ -219,11 +219,6 @@ def _strings(where: str, field: str, value: object, example: str) -> list[str]:
         if item in items[:i]:
             raise InputError(f"{where}: {field}[{i}] = {item!r}: listed twice")
     return items
-
-
-def _short(value: object, limit: int = 60) -> str:
-    text = repr(value).replace("\n", " ")
-    return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
 def _as_field(where: str, field: str, error: InputError) -> InputError:
@@ -257,7 +252,7 @@ def _periods(where: str, value: object) -> np.ndarray:
                 raise InputError(f"{where}: periods[{i}] = {v:g} s: allowed {MIN_PERIOD:g} to {MAX_PERIOD:g} s "
                                  "(the storey periods a hardware file may have)")
     else:
-        raise InputError(f"{where}: periods = {_short(value)}: expected 'a:b:n' (n log-spaced periods), "
+        raise InputError(f"{where}: periods = {short_text(repr(value))}: expected 'a:b:n' (n log-spaced periods), "
                          "'T1,T2,...' or a list of numbers [s]")
     periods = np.array(periods, dtype=float)
     periods.setflags(write=False)
@@ -307,7 +302,7 @@ def load_study(path: str | os.PathLike[str]) -> Study:
         raise InputError(f"{where}: missing {', '.join(missing)} (required: records, periods, designs)")
     name = data.get("name", path.stem)
     if not isinstance(name, str) or not name.strip():
-        raise InputError(f"{where}: name = {_short(name)}: expected a non-empty string")
+        raise InputError(f"{where}: name = {short_text(repr(name))}: expected a non-empty string")
     zeta = check_nonnegative(f"{where}: zeta", data.get("zeta", DEFAULT_ZETA))
     if zeta > MAX_DAMPING_RATIO:
         raise InputError(f"{where}: zeta = {zeta:g}: allowed 0 to {MAX_DAMPING_RATIO:g}")
