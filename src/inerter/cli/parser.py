@@ -38,7 +38,7 @@ def _positive_int(text: str) -> int:
     return value
 
 
-def _e(value: float) -> str:
+def _as_power_of_ten(value: float) -> str:
     """`value` in a help text as 1e5 (not 100000 or 1e+05)."""
     mantissa, _, exponent = f"{value:e}".partition("e")
     return f"{float(mantissa):g}e{int(exponent)}"
@@ -97,7 +97,8 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("design", help="hardware file from the paper's nondimensional parameters")
     p.add_argument("--period", type=_number, required=True, help="T0 [s]")
     p.add_argument("--sigma", type=_number, required=True, help="sigma = M_R / m [-]")
-    p.add_argument("--mass", type=_number, default=DEFAULT_MASS, help=f"storey mass [kg] (default {_e(DEFAULT_MASS)})")
+    p.add_argument("--mass", type=_number, default=DEFAULT_MASS,
+                   help=f"storey mass [kg] (default {_as_power_of_ten(DEFAULT_MASS)})")
     p.add_argument("--zeta", type=_number, default=DEFAULT_ZETA,
                    help=f"storey damping ratio [-] (default {DEFAULT_ZETA:g})")
     p.add_argument("--stages", type=_positive_int, default=DEFAULT_STAGES,
