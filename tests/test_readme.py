@@ -136,6 +136,18 @@ def test_paper_command_runs_as_written(tmp_path):
     for claim in shared:
         assert table[claim] == computed[claim], claim
 
+    # and its data is the paper's data as stored before the house was redesigned, to the bit
+    from tools import output_hashes
+
+    stored = output_hashes.stored()
+    if stored["versions"] != output_hashes.versions():  # the bits belong to those versions
+        pytest.skip(f"the paper's data is not compared to its hashes: they were stored with {stored['versions']}, "
+                    f"installed are {output_hashes.versions()} (compare by hand, then store them again)")
+    paper = {k: v for k, v in stored["hashes"].items() if k.startswith("paper/")}
+    computed = output_hashes.paper_hashes(out)
+    assert sorted(computed) == sorted(paper)
+    assert {k: v for k, v in computed.items() if paper[k] != v} == {}
+
 
 def _slug(heading: str) -> str:
     """GitHub's anchor for a Markdown heading."""

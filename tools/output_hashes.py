@@ -2,9 +2,10 @@
 
 Three families, each a SHA-256 of the float64 bytes of every array in a fixed order:
 
-- ``paper/<file>``: every CSV of `inerter.paper.reproduce` on 7 values of T0/Tp (Figs. 4,
-  5, 6 with its multibody twin, and 8), the file's comment lines left out (they say when
-  and with what it ran);
+- ``paper/<file>``: every CSV that `inerter paper` writes (Figs. 4, 5, 6 with its multibody
+  twin, and 8, and the findings), the file's comment lines left out (they say when and with
+  what it ran); the README's paper command is run once by `tests/test_readme.py`, which
+  compares them;
 - ``simulate/<model>/<engine>``: `inerter.simulate` of every hardware file in ``models/``
   under the Fig. 6 Ricker pulse with each engine, every channel;
 - ``spectrum/elcentro``: `inerter.response_spectrum` of the bundled El Centro record for five
@@ -31,7 +32,6 @@ STORED = ROOT / "tests" / "data" / "output_hashes.json"
 # the libraries whose versions decide the bits
 LIBRARIES = ("numpy", "scipy", "numba", "mujoco")
 MOTION = "ricker:ap=0.5g,Tp=0.5,t0=1.5"
-PAPER_POINTS = 7
 
 
 def versions() -> dict[str, str]:
@@ -54,14 +54,17 @@ def _csv_digest(path: pathlib.Path) -> str:
     return hashlib.sha256("\n".join(lines).encode()).hexdigest()
 
 
-def paper_hashes() -> dict[str, str]:
-    """`paper/<file>` -> hash, of `inerter.paper.reproduce` on `PAPER_POINTS` values."""
+def paper_hashes(folder: pathlib.Path | None = None) -> dict[str, str]:
+    """`paper/<file>` -> hash, of every CSV in `folder`, as `inerter paper` wrote it (by
+    default: `inerter paper` run now, as the README's command runs it)."""
+    if folder is not None:
+        folder = pathlib.Path(folder)
+        return {f"paper/{p.relative_to(folder).as_posix()}": _csv_digest(p) for p in sorted(folder.rglob("*.csv"))}
     from inerter.paper.reproduce import reproduce
 
-    with tempfile.TemporaryDirectory() as folder:
-        out = pathlib.Path(folder)
-        reproduce(out, points=PAPER_POINTS, jobs=1, log=lambda line: None)
-        return {f"paper/{p.relative_to(out).as_posix()}": _csv_digest(p) for p in sorted(out.rglob("*.csv"))}
+    with tempfile.TemporaryDirectory() as out:
+        reproduce(pathlib.Path(out), log=lambda line: None)
+        return paper_hashes(pathlib.Path(out))
 
 
 def simulate_hashes() -> dict[str, str]:

@@ -1,6 +1,7 @@
 """What the package computes is the same to the bit as when `tests/data/output_hashes.json`
-was stored (`python -m tools.output_hashes --write`, before the redesign of the house): the
-paper's data, `simulate` of every model with both engines, one record spectrum."""
+was stored (`python -m tools.output_hashes --write`, before the redesign of the house):
+`simulate` of every model with both engines and one record spectrum here; the paper's data
+in `tests/test_readme.py`, which runs the README's `inerter paper` once."""
 
 from __future__ import annotations
 
@@ -26,10 +27,3 @@ def test_simulate_of_every_model_with_both_engines_is_unchanged_to_the_bit(store
 
 def test_the_record_spectrum_of_five_designs_is_unchanged_to_the_bit(stored):
     assert output_hashes.spectrum_hashes() == {"spectrum/elcentro": stored["spectrum/elcentro"]}
-
-
-@pytest.mark.slow
-def test_the_papers_data_on_seven_ratios_is_unchanged_to_the_bit(stored):
-    computed = output_hashes.paper_hashes()
-    assert sorted(computed) == sorted(k for k in stored if k.startswith("paper/"))
-    assert {k: v for k, v in computed.items() if stored[k] != v} == {}
