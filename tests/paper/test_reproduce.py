@@ -92,6 +92,7 @@ def test_reproduce_runs_each_spectrum_on_points_ratios_in_the_range_and_every_ot
 
 @pytest.mark.slow
 def test_an_interrupted_paper_run_is_marked_incomplete_and_a_rerun_redoes_only_what_is_missing(tmp_path, monkeypatch):
+    # 4 points, the fewest the findings accept: what is checked is the resumption, not the spectra
     calls = []
     real_fig6 = figures.fig6
 
@@ -101,7 +102,7 @@ def test_an_interrupted_paper_run_is_marked_incomplete_and_a_rerun_redoes_only_w
 
     monkeypatch.setattr(paper.figures, "fig6", interrupted)
     with pytest.raises(KeyboardInterrupt):
-        paper.reproduce(tmp_path, points=8, jobs=1, fig8=False, log=lambda line: None)
+        paper.reproduce(tmp_path, points=4, jobs=1, fig8=False, log=lambda line: None)
     manifest = json.loads((tmp_path / paper.MANIFEST).read_text())
     assert manifest["complete"] is False and list(manifest["steps"]) == ["fig4", "fig5"]
 
@@ -115,7 +116,7 @@ def test_an_interrupted_paper_run_is_marked_incomplete_and_a_rerun_redoes_only_w
     monkeypatch.setattr(paper.figures, "fig4", counted("fig4", figures.fig4))
     monkeypatch.setattr(paper, "fig5_pacoima", counted("fig5", paper.fig5_pacoima))
     lines = []
-    rows = paper.reproduce(tmp_path, points=8, jobs=1, fig8=False, log=lines.append)
+    rows = paper.reproduce(tmp_path, points=4, jobs=1, fig8=False, log=lines.append)
     assert calls == ["fig6", "fig6"]  # fig4 and fig5 were not redone
     assert any("Resuming" in line for line in lines)
     assert any("rest on Fig. 6 alone" in line for line in lines)
@@ -123,7 +124,7 @@ def test_an_interrupted_paper_run_is_marked_incomplete_and_a_rerun_redoes_only_w
     assert manifest["complete"] is True and {"fig4", "fig5", "fig6", "fig6_hardware"} <= set(manifest["steps"])
     assert rows and (tmp_path / "findings.csv").is_file()
     calls.clear()
-    paper.reproduce(tmp_path, points=8, jobs=1, fig8=False, log=lambda line: None)
+    paper.reproduce(tmp_path, points=4, jobs=1, fig8=False, log=lambda line: None)
     assert calls == ["fig4", "fig5", "fig6"]  # after a complete run, a rerun computes everything again
 
 
