@@ -97,9 +97,17 @@ def test_a_fast_table_regenerates_to_the_text_on_its_page(name):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("name", SLOW)
-def test_a_slow_table_regenerates_to_the_text_on_its_page(name):
-    _regenerates_as_on_its_page(name)
+def test_every_slow_table_regenerates_to_the_text_on_its_page():
+    # in one process: they share their measurements (validation, verification and the loads'
+    # checks the same runs, which take 25 s more each on their own)
+    stale = []
+    for name in SLOW:
+        table = TABLES[name]
+        assert not table.timing
+        page = blocks((ROOT / table.path).read_text(encoding="utf-8"))[name]
+        if table.generate(ROOT).rstrip("\n") + "\n" != page:
+            stale.append(f"{name} ({table.path})")
+    assert stale == [], f"run `inerter tables` for: {', '.join(stale)}"
 
 
 def test_a_round_off_residual_is_printed_by_its_decade_with_a_margin_and_a_floor():

@@ -549,7 +549,7 @@ def test_ctrl_c_stops_a_long_multibody_run_within_a_second():
     # with SIGINT ignored, and the child would inherit that)
     code = ("import signal; signal.signal(signal.SIGINT, signal.default_int_handler); "
             "from inerter.hardware.design import design; from inerter.multibody.mjcf import Idealisation, choose_settings; "
-            "from inerter.motions.records import SinePulse; from inerter.multibody.engine import Multibody; "
+            "from inerter.motions.pulses import SinePulse; from inerter.multibody.engine import Multibody; "
             "hw = design(1.0, 1.0); body = Multibody.build(hw, choose_settings(hw), Idealisation.HARDWARE); "
             "print('stepping', flush=True); body.simulate(SinePulse(3.0, 0.5), duration=3000.0, dt=0.1)")
     process = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, stderr=subprocess.PIPE)

@@ -456,12 +456,16 @@ def test_exact_engine_matches_dop853_to_1e9_of_peak_on_pulses(name, motion):
 @pytest.mark.slow
 @pytest.mark.parametrize("name", ["bare", "single", "damper", "pair"])
 def test_exact_engine_matches_dop853_to_1e9_of_peak_on_el_centro(name):
+    # its strong motion, the first 15 s (the peak is at 2.2 s; DOP853 steps on each of the
+    # 1500 samples, where the whole record's 5372 took 8-14 s a model)
     make, model, zeta_d = MODELS[name]
     hw = make()
-    exact = simulate_reduced(hw, ELCENTRO, model=model, zeta_d=zeta_d)
-    check = simulate_reduced(hw, ELCENTRO, model=model, zeta_d=zeta_d, method=Method.DOP853)
-    assert max(_departure(exact, check).values()) < 1e-9  # measured <= 1.3e-13
-    assert exact.switches == check.switches  # (measured: 395 for the pair)
+    strong = Record("ELC180-15s", ELCENTRO.time_step, ELCENTRO.samples[:1501])
+    assert strong.peak == ELCENTRO.peak
+    exact = simulate_reduced(hw, strong, model=model, zeta_d=zeta_d)
+    check = simulate_reduced(hw, strong, model=model, zeta_d=zeta_d, method=Method.DOP853)
+    assert max(_departure(exact, check).values()) < 1e-9
+    assert exact.switches == check.switches  # (measured: 131 for the pair)
 
 
 @pytest.mark.slow
