@@ -474,11 +474,11 @@ def test_exact_engine_matches_dop853_on_a_record_that_starts_and_ends_away_from_
     make, model, zeta_d = MODELS[name]
     hw = make()
     # DOP853 on the stiff frame steps on every sample, about 0.04 s of work each on a quiet
-    # machine: 1.6 s of record (8 s took a minute) and 2.4 s of free vibration
+    # machine: 1.6 s of record (8 s took a minute) and 0.9 s of free vibration, past a period
     samples = ELCENTRO_START.samples
     assert abs(samples[0]) > 0.01 * ELCENTRO_START.peak and abs(samples[-1]) > 0.5 * ELCENTRO_START.peak
-    exact = simulate_reduced(hw, ELCENTRO_START, model=model, zeta_d=zeta_d, duration=4.0)
-    check = simulate_reduced(hw, ELCENTRO_START, model=model, zeta_d=zeta_d, duration=4.0, method=Method.DOP853)
+    exact = simulate_reduced(hw, ELCENTRO_START, model=model, zeta_d=zeta_d, duration=2.5)
+    check = simulate_reduced(hw, ELCENTRO_START, model=model, zeta_d=zeta_d, duration=2.5, method=Method.DOP853)
     assert max(_departure(exact, check).values()) < 1e-9
 
 
