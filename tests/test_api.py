@@ -122,3 +122,15 @@ def test_every_module_imports_only_modules_before_it_in_the_data_flow():
     upstream = [f"{name} imports {other}" for name, path in modules.items() for other in sorted(_imports(path))
                 if other != name and (other not in DATA_FLOW or DATA_FLOW.index(other) > DATA_FLOW.index(name))]
     assert upstream == []
+
+
+def test_no_module_imports_a_private_name_of_another():
+    import ast
+    import pathlib
+
+    src = pathlib.Path(inerter.__file__).parent
+    private = [f"{path.relative_to(src)}: from {node.module} import {alias.name}"
+               for path in sorted(src.rglob("*.py")) for node in ast.walk(ast.parse(path.read_text()))
+               if isinstance(node, ast.ImportFrom) and (node.module or "").startswith("inerter")
+               for alias in node.names if alias.name.startswith("_")]
+    assert private == []

@@ -443,8 +443,9 @@ def _departure(a, b) -> dict[str, float]:
 def test_exact_engine_matches_dop853_to_1e9_of_peak_on_pulses(name, motion):
     make, model, zeta_d = MODELS[name]
     hw = make()
-    exact = simulate_reduced(hw, motion, model=model, zeta_d=zeta_d)
-    check = simulate_reduced(hw, motion, model=model, zeta_d=zeta_d, method=Method.DOP853)
+    duration = motion.end_time + hw.T0  # the pulse and a period of free vibration after it
+    exact = simulate_reduced(hw, motion, model=model, zeta_d=zeta_d, duration=duration)
+    check = simulate_reduced(hw, motion, model=model, zeta_d=zeta_d, method=Method.DOP853, duration=duration)
     departure = _departure(exact, check)
     # measured: <= 1.0e-9 in u, u', F; total acceleration <= 2.2e-9 of its peak, which is
     # below the ground's (the pulse's interpolation, 1e-9 of ap, is the larger part of it)
