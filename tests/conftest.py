@@ -97,3 +97,9 @@ def rest(model):
     data = mujoco.MjData(model)
     mujoco.mj_kinematics(model, data)
     return data
+
+
+def pytest_collection_modifyitems(config, items):
+    """The slow tests first (a stable sort: each group keeps its order), so that on several
+    workers (`pytest -n auto`) none of the long ones starts last and holds up the run."""
+    items.sort(key=lambda item: item.get_closest_marker("slow") is None)
