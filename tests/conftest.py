@@ -99,7 +99,15 @@ def rest(model):
     return data
 
 
+# The longest tests (a minute or more on a loaded 2-core machine, measured with --durations):
+# they start first.
+LONGEST = ("test_every_slow_table_regenerates_to_the_text_on_its_page", "test_paper_command_runs_as_written",
+           "test_client_memory_stays_flat_from_200_to_1000_cases",
+           "test_an_interrupted_paper_run_is_marked_incomplete_and_a_rerun_redoes_only_what_is_missing")
+
+
 def pytest_collection_modifyitems(config, items):
-    """The slow tests first (a stable sort: each group keeps its order), so that on several
-    workers (`pytest -n auto`) none of the long ones starts last and holds up the run."""
-    items.sort(key=lambda item: item.get_closest_marker("slow") is None)
+    """The longest tests first, then the other slow ones, then the rest (a stable sort: each
+    group keeps its order), so that on several workers (`pytest -n auto --maxschedchunk 1`,
+    each worker taking the next test when it is free) none of the long ones starts last."""
+    items.sort(key=lambda item: (item.originalname not in LONGEST, item.get_closest_marker("slow") is None))
