@@ -345,3 +345,29 @@ def test_client_memory_stays_flat_from_200_to_1000_cases(scheduler, tmp_path):
     assert large < small + 1.0 * 2**20
     assert report["maxrss"] < 2**30
     assert len(list((tmp_path / "large" / "out").glob("part-*.parquet"))) == 1000
+
+
+def test_a_local_cluster_leaves_this_processs_environment_as_it_was_and_its_kernels_running():
+    # dask's nanny writes the workers' environment (NUMBA_NUM_THREADS = cores / workers)
+    # into the calling process's own: a RotD spectrum after a sweep then failed with
+    # "Cannot set NUMBA_NUM_THREADS to a different value once the threads have been launched"
+    import dask
+
+    keys = sorted({"NUMBA_NUM_THREADS", *dask.config.get("distributed.nanny.pre-spawn-environ", {})})
+    before = {key: os.environ.get(key) for key in keys}
+    cluster = local_cluster(workers=2)
+    try:
+        assert {key: os.environ.get(key) for key in keys} == before, keys
+    finally:
+        cluster.close()
+    code = ("import os; from inerter.analysis.sweep import local_cluster; "
+            "c = local_cluster(workers=2); c.close(); "
+            "import numpy as np, inerter; "
+            "r = inerter.bundled_record('RSN6_IMPVALL.I_I-ELC180-hor1.AT2'); "
+            "s = inerter.rotd_spectrum(r, r, np.array([0.5, 1.0]), designs=[inerter.parse_design('bare')]); "
+            "print(os.environ.get('NUMBA_NUM_THREADS'), s.psa.shape)")
+    env = {**os.environ, "PYTHONPATH": f"{SRC}{os.pathsep}{os.environ.get('PYTHONPATH', '')}"}
+    env.pop("NUMBA_NUM_THREADS", None)
+    done = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert done.stdout.split()[0] == "None"

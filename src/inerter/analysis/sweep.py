@@ -503,9 +503,21 @@ def local_cluster(*, workers: int | None = None, processes: bool = True):
     # dask's MALLOC_TRIM_THRESHOLD_=65536 hands freed memory back to the OS at once: it slows
     # the kernels' many small numpy temporaries by half, and the workers hold little anyway
     environ.pop("MALLOC_TRIM_THRESHOLD_", None)
-    with dask.config.set({"distributed.nanny.pre-spawn-environ": environ}):
-        return LocalCluster(n_workers=n, threads_per_worker=1, processes=processes,
-                            dashboard_address="127.0.0.1:0")  # a free port: 8787 may be taken
+    # the nanny writes these into this process's own environment before it spawns, and
+    # leaves them there: NUMBA_NUM_THREADS = 1 would then stop this process's next compiled
+    # kernel ("Cannot set NUMBA_NUM_THREADS to a different value once the threads have been
+    # launched"), so they are put back once the workers run
+    before = {key: os.environ.get(key) for key in environ}
+    try:
+        with dask.config.set({"distributed.nanny.pre-spawn-environ": environ}):
+            return LocalCluster(n_workers=n, threads_per_worker=1, processes=processes,
+                                dashboard_address="127.0.0.1:0")  # a free port: 8787 may be taken
+    finally:
+        for key, value in before.items():
+            if value is None:
+                os.environ.pop(key, None)
+            else:
+                os.environ[key] = value
 
 
 def _connect(scheduler: str | None, workers: int | None):
