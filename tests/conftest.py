@@ -99,15 +99,17 @@ def rest(model):
     return data
 
 
-# The longest tests (a minute or more on a loaded 2-core machine, measured with --durations):
-# they start first.
-LONGEST = ("test_every_slow_table_regenerates_to_the_text_on_its_page", "test_paper_command_runs_as_written",
-           "test_client_memory_stays_flat_from_200_to_1000_cases",
-           "test_an_interrupted_paper_run_is_marked_incomplete_and_a_rerun_redoes_only_what_is_missing")
+# The longest tests (half a minute or more on a loaded 2-core machine, measured with
+# --durations) start first, in this order: those that compile the kernels in their own
+# process before those whose subprocesses would otherwise each compile them again.
+LONGEST = ("test_every_slow_table_regenerates_to_the_text_on_its_page",
+           "test_an_interrupted_paper_run_is_marked_incomplete_and_a_rerun_redoes_only_what_is_missing",
+           "test_paper_command_runs_as_written", "test_client_memory_stays_flat_from_200_to_1000_cases")
 
 
 def pytest_collection_modifyitems(config, items):
     """The longest tests first, then the other slow ones, then the rest (a stable sort: each
     group keeps its order), so that on several workers (`pytest -n auto --maxschedchunk 1`,
     each worker taking the next test when it is free) none of the long ones starts last."""
-    items.sort(key=lambda item: (item.originalname not in LONGEST, item.get_closest_marker("slow") is None))
+    items.sort(key=lambda item: (LONGEST.index(item.originalname) if item.originalname in LONGEST else len(LONGEST),
+                                 item.get_closest_marker("slow") is None))

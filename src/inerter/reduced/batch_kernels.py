@@ -14,6 +14,12 @@ from inerter.reduced.kernels import SampledInput, SwitchedCarry, SwitchedHistory
 
 __all__ = ["SegmentPlan", "linear_case_peaks", "switched_case_peaks"]
 
+# The switched kernel's constant arguments as int64, not literals: a call with literal ints
+# compiles a second specialization of `advance_switched` (7 s on a cold cache) beside the one
+# `propagate_switched` uses.
+ROW_V, ROW_A = np.int64(1), np.int64(2)  # the output rows of u' and u''
+EVENT_LIMIT = np.int64(100_000_000)
+
 
 @numba.njit(cache=True, inline="always")
 def _map(n, P, u, v):
@@ -237,8 +243,8 @@ def _switched_cases(phi, g0m, g1m, lam, V, W, wb, A, bvec, C, D, Q, R, restart, 
                                            D[i], Q[i], R[i]),
                              SampledInput(ag_all[off:off + seg_len[s]], seg_h[s], seg_t0[s], seg_first[s], seg_step[s],
                                           0.0, seg_stride[s], seg_skip[s]),
-                             SwitchedCarry(X, state, pk), SwitchedHistory(hist, eh, hh, events, cnt), 1, 2, restart[i],
-                             n_sub[s], t_close, 100_000_000, peak_substeps)
+                             SwitchedCarry(X, state, pk), SwitchedHistory(hist, eh, hh, events, cnt), ROW_V, ROW_A,
+                             restart[i], n_sub[s], t_close, EVENT_LIMIT, peak_substeps)
             if cnt[2] != 0:
                 break
         for q in range(pk.shape[0]):

@@ -579,7 +579,7 @@ def propagate_switched(system: Switched, run: SwitchedRun, ag: np.ndarray, h: fl
                            float(step_to), int(stride), bool(skip_first))
     advance_switched(modes_arrays, samples, SwitchedCarry(run.X, run.state, run.peaks),
                      SwitchedHistory(hist, engaged, harvest, events, counters), 1, 2, bool(system.restart_on_release),
-                     int(n_sub), float(t_close), int(event_limit))
+                     int(n_sub), float(t_close), int(event_limit), False)
     run.events.extend(map(tuple, events[: min(int(counters[1]), max_events)]))
     if counters[2] == 1:
         raise NumericalError(f"{system.what}: switching accumulates at t = {t_start + counters[3] * h:.9g} s "
