@@ -53,23 +53,8 @@ def test_an_output_folder_may_be_new_or_a_folder_but_not_a_file_nor_an_input(tmp
         f"output {tmp_path / 'f' / 'sub'}: {tmp_path / 'f'} is not a folder")
 
 
-@pytest.mark.skipif(os.geteuid() == 0, reason="root writes to any folder")
-def test_an_output_in_a_read_only_folder_is_refused(tmp_path):
-    from inerter.io.paths import check_output_file, check_output_folder
-
-    (tmp_path / "ro").mkdir()
-    (tmp_path / "ro").chmod(0o500)
-    try:
-        assert _refused(check_output_file, "output", tmp_path / "ro" / "x.csv").endswith(
-            f"folder {tmp_path / 'ro'} is not writable")
-        assert _refused(check_output_folder, "output", tmp_path / "ro" / "out").endswith(
-            f"folder {tmp_path / 'ro'} is not writable")
-    finally:
-        (tmp_path / "ro").chmod(0o700)
-
-
 def test_a_read_only_folder_is_refused_even_for_root(tmp_path, monkeypatch):
-    from inerter.io.paths import check_output_file
+    from inerter.io.paths import check_output_file, check_output_folder
 
     real_access = os.access
     monkeypatch.setattr(os, "access", lambda p, mode, **kw: False if os.path.basename(p) == "ro" else
@@ -77,3 +62,5 @@ def test_a_read_only_folder_is_refused_even_for_root(tmp_path, monkeypatch):
     (tmp_path / "ro").mkdir()
     assert _refused(check_output_file, "csv", tmp_path / "ro" / "x.csv") == (
         f"csv {tmp_path / 'ro' / 'x.csv'}: folder {tmp_path / 'ro'} is not writable")
+    assert _refused(check_output_folder, "output", tmp_path / "ro" / "out").endswith(
+        f"folder {tmp_path / 'ro'} is not writable")
