@@ -97,10 +97,11 @@ def parse_motion(spec: str) -> GroundMotion:
     lowered = spec.lower()
     if lowered.endswith(".at2"):
         if not os.path.exists(spec) and os.path.basename(spec) == spec:  # a bare name: a shipped record?
-            if spec in bundled_record_names():
+            names = bundled_record_names()
+            if spec in names:
                 return bundled_record(spec)
             raise InputError(f"{prefix}no such file here, and not a record shipped with inerter "
-                             f"({', '.join(bundled_record_names())})")
+                             f"({', '.join(names)})")
         return load_at2(spec)
     if lowered.endswith(".csv"):
         return load_csv(spec)

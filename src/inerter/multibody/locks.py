@@ -303,9 +303,6 @@ class LockStepper:
                 out.append(bool(g.sense * (qvel[g.pinion_dof] - qvel[g.gear_dof]) <= 0.0))
         return out
 
-    def _switch_generators(self) -> None:
-        self.run.set_generators(self.on)
-
     def decide(self, k: int, predicted: np.ndarray | None = None) -> bool:
         """The decisions at the end of step k (k = 0: the start) on `data`, which holds the
         state after step k, recorded; `predicted`: the active locks' torques [N m] the
@@ -325,7 +322,7 @@ class LockStepper:
         wanted = self.wanted_generators()
         if wanted != self.on:
             self.on = wanted
-            self._switch_generators()
+            self.run.set_generators(self.on)
             switched = True
         forward(model, data)
         if predicted is not None and not switched:
@@ -343,13 +340,13 @@ class LockStepper:
             g = self.brake[which]
             if g >= 0 and not self.on[g]:  # CLUTCH_FREE: the brake, fully on, may hold the chain back
                 self.on[g] = 1.0
-                self._switch_generators()
+                self.run.set_generators(self.on)
                 forward(model, data)
                 braked = self.lock_torques()[which]
                 if braked >= 0.0:  # it does: the share of it that leaves the clutch no torque
                     self.on[g] = worst / (worst - braked)
                     held[which] = True
-                    self._switch_generators()
+                    self.run.set_generators(self.on)
                     forward(model, data)
                 continue
             active[which] = False  # nothing holds the chain back: the lock lets go
@@ -366,7 +363,7 @@ class LockStepper:
                 data.eq_active[lock.equality] = 1
                 if self.brake[i] >= 0:  # CLUTCH_FREE: the clutch is no longer free
                     self.on[self.brake[i]] = 0.0
-            self._switch_generators()
+            self.run.set_generators(self.on)
             forward(model, data)
             for i in engaged:
                 self.losses[k, i] = project_impact(model, data, self.first_row + sum(active[:i]))
@@ -375,7 +372,7 @@ class LockStepper:
                 wanted = self.wanted_generators()
                 if wanted != self.on:
                     self.on = wanted
-                    self._switch_generators()
+                    self.run.set_generators(self.on)
                     forward(model, data)
         self.locks_on[k] = active
         self.offsets[k] = model.eq_data[self.eq, 0]
