@@ -37,12 +37,29 @@ A hardware file looks like this (the `[[chain]]` table repeats for a ratcheted p
     generator_damping = 0.0  # N m s/rad on this shaft, optional
     mesh_stiffness = 2.0e10  # N/m per m of face width, of this pinion's mesh, optional
     mesh_damping_ratio = 0.05  # -, of that mesh, optional
+    backlash = 0.0           # m, play of that mesh at the pitch circle, optional
+    mesh_friction = 0.0      # -, Coulomb coefficient of its tooth sliding, optional
+    bearing_drag = 0.0       # N m, constant drag torque of this shaft's bearings, optional
+    bearing_damping = 0.0    # N m s/rad, viscous torque of those bearings, optional
     [gear_material]          # optional: what the teeth are made of (loads, stresses)
     name = "steel"
     youngs_modulus = 207e9   # Pa
     poisson_ratio = 0.292    # -
     allowable_bending_stress = 200e6   # Pa, optional (safety factors need it)
     allowable_contact_stress = 866e6   # Pa, optional
+
+A one-way chain may also give its clutch's imperfections (all optional; left out, the
+clutch is rigid, engages with no lost motion and overruns without drag)::
+
+    clutch_stiffness = 2.0e5      # N m/rad, torsional stiffness of the engaged clutch
+    clutch_damping_ratio = 0.05   # -, of the engaged clutch's own vibration
+    clutch_free_angle = 0.0       # rad, lost motion before a sprag or pawl takes load
+    clutch_drag = 0.0             # N m, drag torque while it overruns
+
+The imperfections of a real gear train (`backlash`, `mesh_friction`, `bearing_drag`,
+`bearing_damping`, and the clutch's) are all zero by default: the ideal device of the paper.
+How each one enters the models, and what it amounts to at the rack (`Chain.reflected_drag`,
+`Chain.reflected_backlash`, `Chain.mesh_efficiencies`), is in docs/real-gear-train.md.
 
 The mesh stiffness is used only when a model is built with compliant meshes
 (`inerter.multibody.mjcf.GearMesh.COMPLIANT`); its default, 20 N/(mm um), is the mesh stiffness
@@ -58,7 +75,7 @@ import math
 
 import numpy as np
 
-from inerter.errors import InputError, check_bounded, check_finite, check_positive
+from inerter.errors import InputError, check_bounded, check_finite, check_nonnegative, check_positive
 
 __all__ = [
     "MATERIALS",
@@ -137,6 +154,21 @@ MAX_YOUNGS_MODULUS = 1e13
 MAX_STRESS = 1e11
 # Teeth of a ratchet: a finer ratchet is a sprag (leave ratchet_teeth out).
 MAX_RATCHET_TEETH = 100_000
+# Tooth friction [-]: dry steel on steel has about 0.6; lubricated teeth 0.03 to 0.1. A
+# coefficient of 1 already wastes a third of the power of a 12-tooth pinion's mesh.
+MAX_MESH_FRICTION = 1.0
+# Bearing and clutch drag torques [N m]: the largest slewing bearings of cranes and wind
+# turbines drag with 1e5 N m; this is ten thousand of those.
+MAX_DRAG_TORQUE = 1e9
+# Torsional stiffness of an engaged one-way clutch [N m/rad]: large sprag clutches have 1e5
+# to 1e7; a stiffer clutch is a rigid one (leave clutch_stiffness out).
+MAX_CLUTCH_STIFFNESS = 1e12
+# Lost motion of a one-way clutch [rad]: sprags take up well under a degree, a coarse ratchet
+# a tooth pitch; more than half a turn is no clutch.
+MAX_FREE_ANGLE = math.pi
+# The lowest mesh efficiency accepted [-]: below it the friction model (one tooth pair, constant
+# mu) is far outside where it holds.
+MIN_MESH_EFFICIENCY = 0.5
 
 
 def _length(field: str, value: object) -> float:
@@ -291,6 +323,12 @@ class Stage:
         mesh_stiffness: stiffness of the pinion's mesh along its line of action per unit
             face width [N/m per m] (used by compliant-mesh models only).
         mesh_damping_ratio: damping ratio of that mesh's own vibration [-].
+        backlash: circumferential play of the pinion's mesh at the pitch circle [m]
+            (0: none; at rest the mesh sits centred in its play).
+        mesh_friction: Coulomb coefficient mu of that mesh's tooth sliding [-] (0: none); it
+            sets the mesh's efficiency (`Chain.mesh_efficiencies`).
+        bearing_drag: constant drag torque of this shaft's bearings [N m] (0: none).
+        bearing_damping: viscous torque per speed of those bearings [N m s/rad] (0: none).
     """
 
     pinion_radius: float
@@ -306,6 +344,10 @@ class Stage:
     generator_damping: float = 0.0
     mesh_stiffness: float = DEFAULT_MESH_STIFFNESS
     mesh_damping_ratio: float = DEFAULT_MESH_DAMPING_RATIO
+    backlash: float = 0.0
+    mesh_friction: float = 0.0
+    bearing_drag: float = 0.0
+    bearing_damping: float = 0.0
 
     def __post_init__(self) -> None:
         self._validate("stage")
@@ -344,6 +386,20 @@ class Stage:
         check_bounded(f"{where}.generator_damping", self.generator_damping, MAX_GENERATOR_DAMPING, "N m s/rad", zero=True)
         check_bounded(f"{where}.mesh_stiffness", self.mesh_stiffness, MAX_MESH_STIFFNESS, "N/m per m")
         check_bounded(f"{where}.mesh_damping_ratio", self.mesh_damping_ratio, MAX_DAMPING_RATIO, "", zero=True)
+        pitch = math.pi * self.module
+        backlash = check_nonnegative(f"{where}.backlash", self.backlash)
+        if backlash >= pitch:
+            raise InputError(f"{where}.backlash = {backlash:g} m: allowed 0 up to the circular pitch pi * module = "
+                             f"{pitch:g} m (at that the teeth have no thickness left)")
+        check_bounded(f"{where}.mesh_friction", self.mesh_friction, MAX_MESH_FRICTION, "", zero=True)
+        check_bounded(f"{where}.bearing_drag", self.bearing_drag, MAX_DRAG_TORQUE, "N m", zero=True)
+        check_bounded(f"{where}.bearing_damping", self.bearing_damping, MAX_GENERATOR_DAMPING, "N m s/rad", zero=True)
+
+    @property
+    def is_ideal(self) -> bool:
+        """True when the stage has no play, no tooth or bearing friction: the paper's stage."""
+        return self.backlash == 0.0 and self.mesh_friction == 0.0 and self.bearing_drag == 0.0 \
+            and self.bearing_damping == 0.0
 
     @property
     def wheel_thickness(self) -> float:
@@ -391,14 +447,32 @@ class Stage:
 
 @dataclasses.dataclass(frozen=True)
 class Chain:
-    """A rack-driven chain of stages, with its clutch and generator mode."""
+    """A rack-driven chain of stages, with its clutch and generator mode.
+
+    Attributes:
+        stages: the stages from the rack on.
+        name: a label.
+        clutch, sense: the one-way clutch between pinion 1 and gearwheel 1 (or none), and
+            the sense of u' in which it drives.
+        generator: when the generators on the shafts brake.
+        ratchet_teeth: a ratchet of that many teeth; None: a sprag (continuous).
+        clutch_stiffness: torsional stiffness of the engaged clutch [N m/rad]; None: rigid.
+        clutch_damping_ratio: damping ratio of the engaged clutch's own vibration [-]
+            (needs clutch_stiffness).
+        clutch_free_angle: lost motion of the clutch before it takes load [rad] (0: none).
+        clutch_drag: drag torque of the clutch while it overruns [N m] (0: none).
+    """
 
     stages: tuple[Stage, ...]
     name: str = "chain"
     clutch: ClutchKind = ClutchKind.NONE
     sense: Sense | None = None
     generator: GeneratorMode = GeneratorMode.NONE
-    ratchet_teeth: int | None = None  # a ratchet of that many teeth; None: a sprag (continuous)
+    ratchet_teeth: int | None = None
+    clutch_stiffness: float | None = None
+    clutch_damping_ratio: float = 0.0
+    clutch_free_angle: float = 0.0
+    clutch_drag: float = 0.0
 
     def __post_init__(self) -> None:
         self._validate(f"chain '{self.name}'")
@@ -418,6 +492,7 @@ class Chain:
             if self.ratchet_teeth > MAX_RATCHET_TEETH:
                 raise InputError(f"{where}.ratchet_teeth = {self.ratchet_teeth:.3g}: allowed up to {MAX_RATCHET_TEETH} "
                                  "(a finer ratchet is a sprag: leave ratchet_teeth out)")
+        self._validate_clutch(where)
         for j, stage in enumerate(self.stages):
             stage._validate(f"{where}.stage[{j}]")
             _check_teeth(f"{where}.stage[{j}].pinion_radius", stage.pinion_radius, stage.module)
@@ -431,6 +506,72 @@ class Chain:
         if not math.isfinite(self.rotational_mass):
             raise InputError(f"{where}.stage: {len(self.stages)} stages give a rotational mass M_R that overflows; "
                              "use fewer stages or smaller gear ratios")
+        for j, eta in enumerate(self.mesh_efficiencies):
+            if eta < MIN_MESH_EFFICIENCY:
+                raise InputError(f"{where}.stage[{j}].mesh_friction = {self.stages[j].mesh_friction:g}: gives a mesh "
+                                 f"efficiency of {eta:.3g} with these teeth; allowed: an efficiency of at least "
+                                 f"{MIN_MESH_EFFICIENCY:g} (lubricated steel teeth have mu = 0.03 to 0.1)")
+
+    def _validate_clutch(self, where: str) -> None:
+        given = [key for key, ideal in (("clutch_stiffness", None), ("clutch_damping_ratio", 0.0),
+                                         ("clutch_free_angle", 0.0), ("clutch_drag", 0.0))
+                 if getattr(self, key) != ideal]
+        if given and self.clutch is not ClutchKind.ONE_WAY:
+            raise InputError(f"{where}.{given[0]} = {getattr(self, given[0])!r}: only a one-way clutch has it "
+                             "(clutch = 'one-way')")
+        if self.clutch_stiffness is not None:
+            check_bounded(f"{where}.clutch_stiffness", self.clutch_stiffness, MAX_CLUTCH_STIFFNESS, "N m/rad")
+        check_bounded(f"{where}.clutch_damping_ratio", self.clutch_damping_ratio, MAX_DAMPING_RATIO, "", zero=True)
+        if self.clutch_damping_ratio > 0.0 and self.clutch_stiffness is None:
+            raise InputError(f"{where}.clutch_damping_ratio = {self.clutch_damping_ratio:g}: a rigid clutch has no "
+                             "damping ratio; give clutch_stiffness [N m/rad] too")
+        check_bounded(f"{where}.clutch_free_angle", self.clutch_free_angle, MAX_FREE_ANGLE, "rad", zero=True)
+        check_bounded(f"{where}.clutch_drag", self.clutch_drag, MAX_DRAG_TORQUE, "N m", zero=True)
+
+    @property
+    def is_ideal(self) -> bool:
+        """True when no stage and not the clutch has play, friction, drag or compliance: the
+        paper's chain."""
+        return all(s.is_ideal for s in self.stages) and self.clutch_stiffness is None \
+            and self.clutch_free_angle == 0.0 and self.clutch_drag == 0.0
+
+    @property
+    def mesh_efficiencies(self) -> np.ndarray:
+        """eta_j, the efficiency of the mesh that drives stage j's pinion, (n_stages,) [-].
+
+        The sliding of involute teeth grows with the distance s of the contact from the
+        pitch point, v_s = s (w1 + w2); a friction mu on the normal force wastes
+        mu |s| (1/r1 + 1/r2) / cos(phi) of the power. Averaged over a path of contact of one
+        base pitch, equally split between approach and recess (contact ratio 1), that is
+        1 - eta = (pi mu / 2) (1/z1 + 1/z2), Buckingham's classic result (Analytical
+        Mechanics of Gears, 1949, ch. 17); a rack has 1/z = 0. The efficiency is the
+        ratio of the power out to the power in, in either direction of flow.
+        """
+        wheels = (None,) + self.wheel_teeth[:-1]  # the driver of each stage's pinion: the rack, then gearwheel j-1
+        out = np.empty(len(self.stages))
+        for j, (stage, driver) in enumerate(zip(self.stages, wheels)):
+            inverse = 1.0 / stage.pinion_teeth + (0.0 if driver is None else 1.0 / driver)
+            out[j] = 1.0 - 0.5 * math.pi * stage.mesh_friction * inverse
+        return out
+
+    @property
+    def reflected_drag(self) -> float:
+        """F_c = sum_j tau_j |d theta_j / du| [N]: the bearings' drag torques seen at the rack
+        as one Coulomb force."""
+        drags = np.array([s.bearing_drag for s in self.stages])
+        return float(np.sum(drags * self.shaft_speed_ratios))
+
+    @property
+    def reflected_bearing_damping(self) -> float:
+        """sum_j c_j (d theta_j / du)^2 [N s/m]: the bearings' viscous torques seen at the rack."""
+        damping = np.array([s.bearing_damping for s in self.stages])
+        return float(np.sum(damping * self.shaft_speed_ratios**2))
+
+    @property
+    def reflected_backlash(self) -> float:
+        """The play of every mesh reflected to the rack [m]: mesh j's backlash b_j turns
+        shaft j freely by b_j / rho_j, which the rack takes up over b_j / (rho_j |d theta_j / du|)."""
+        return float(sum(s.backlash / (s.pinion_radius * r) for s, r in zip(self.stages, self.shaft_speed_ratios)))
 
     @property
     def shaft_speed_ratios(self) -> np.ndarray:
@@ -546,6 +687,11 @@ class Hardware:
         ):
             return Configuration.PAIR
         return Configuration.OTHER
+
+    @property
+    def is_ideal(self) -> bool:
+        """True when no chain has play, friction, drag or a compliant clutch: the paper's device."""
+        return all(c.is_ideal for c in self.chains)
 
     @property
     def mass_on_frame(self) -> float:

@@ -25,7 +25,10 @@ _TOP_KEYS = {"name", "storey", "frame", "chain", "gear_material"}
 _MATERIAL_KEYS = {f.name for f in dataclasses.fields(GearMaterial)}
 _STOREY_KEYS = {"mass", "stiffness", "period", "damping_ratio"}
 _FRAME_KEYS = {"kind", "stiffness", "damping", "mass"}
-_CHAIN_KEYS = {"name", "clutch", "sense", "generator", "stage", "ratchet_teeth"}
+_CLUTCH_KEYS = ("clutch_stiffness", "clutch_damping_ratio", "clutch_free_angle", "clutch_drag")
+_CHAIN_KEYS = {"name", "clutch", "sense", "generator", "stage", "ratchet_teeth", *_CLUTCH_KEYS}
+# The stage's imperfections, written by `to_toml` only where they are not the ideal 0.
+_IMPERFECTIONS = {"backlash", "mesh_friction", "bearing_drag", "bearing_damping"}
 _STAGE_KEYS = {f.name for f in dataclasses.fields(Stage)} | {"material"}
 
 
@@ -110,6 +113,7 @@ def hardware_from_dict(data: dict[str, Any], default_name: str) -> Hardware:
         for j, stage_t in enumerate(stages_t):
             stages.append(_stage_from_dict(stage_t, f"{where}.stage[{j}]"))
         clutch = _enum(ClutchKind, f"{where}.clutch", chain_t.get("clutch", "none"))
+        imperfect = {key: float(check_finite(f"{where}.{key}", chain_t[key])) for key in _CLUTCH_KEYS if key in chain_t}
         sense = _enum(Sense, f"{where}.sense", chain_t["sense"]) if "sense" in chain_t else None
         chain = _construct(
             Chain,
@@ -120,6 +124,8 @@ def hardware_from_dict(data: dict[str, Any], default_name: str) -> Hardware:
             sense=sense,
             generator=_enum(GeneratorMode, f"{where}.generator", chain_t.get("generator", "none")),
             ratchet_teeth=chain_t.get("ratchet_teeth"),
+            **{**{"clutch_stiffness": None, "clutch_damping_ratio": 0.0, "clutch_free_angle": 0.0,
+                  "clutch_drag": 0.0}, **imperfect},
         )
         chains.append(chain)
     names = [c.name for c in chains]
@@ -216,11 +222,15 @@ def to_toml(hardware: Hardware, *, header: str = "") -> str:
         lines.append(f'generator = "{chain.generator.value}"')
         if chain.ratchet_teeth is not None:
             lines.append(f"ratchet_teeth = {chain.ratchet_teeth}")
+        for key, unit in zip(_CLUTCH_KEYS, ("N m/rad", "-", "rad", "N m")):
+            value = getattr(chain, key)
+            if value is not None and value != 0.0:
+                lines.append(f"{key} = {_number(value)}  # {unit}")
         for stage in chain.stages:
             lines += ["", "[[chain.stage]]"]
             for field in dataclasses.fields(Stage):
                 value = getattr(stage, field.name)
-                if value is None:
+                if value is None or (field.name in _IMPERFECTIONS and value == 0.0):
                     continue
                 lines.append(f"{field.name} = {_number(value)}")
     material = hardware.gear_material

@@ -296,7 +296,8 @@ class Multibody:
         for i, g in enumerate(self.idle_generators):
             damping[:, g.dofs] = switching.generators_on[:, i, None] * g.damping
         power = np.sum(damping * v[:-1] ** 2, axis=1), np.sum(damping * v[1:] ** 2, axis=1)
-        power = [p + (speeds[sl] ** 2) @ model.tendon_damping for p, sl in zip(power, (slice(0, -1), slice(1, None)))]
+        power = [p + (speeds[sl] ** 2) @ model.tendon_damping + np.abs(v[sl]) @ model.dof_frictionloss
+                 for p, sl in zip(power, (slice(0, -1), slice(1, None)))]  # with the bearings' drag (frictionloss)
         dissipated = 0.5 * h * (power[0] + power[1])  # per step
         for a in range(1, model.nu):  # the clutches (actuator 0 is the shaker, on the base)
             rate = np.full(n, model.actuator_biasprm[a, 2])

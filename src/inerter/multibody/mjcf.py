@@ -48,7 +48,7 @@ import mujoco
 import numpy as np
 
 from inerter.errors import InputError, NumericalError
-from inerter.hardware.description import ClutchKind, FrameKind, GeneratorMode, Hardware, Sense
+from inerter.hardware.description import ClutchKind, Frame, FrameKind, GeneratorMode, Hardware, Sense
 from inerter.hardware.layout import ChainPlaces, Layout, layout
 
 __all__ = ["DEFAULT_INTEGRATOR", "ClutchModel", "GearMesh", "Idealisation", "Integrator", "MeshMode", "SolverSettings", "build_spec", "choose_settings",
@@ -56,6 +56,10 @@ __all__ = ["DEFAULT_INTEGRATOR", "ClutchModel", "GearMesh", "Idealisation", "Int
 
 # Translational mass of frame and shafts in the paper's idealisation, per storey mass.
 PAPER_MASS_RATIO = 1e-6
+# The test rig's rack carriage, per the rotational and translational mass it drives: its
+# actuator's force is this mass times x'', so the device's reaction F moves it off the
+# stroke by F / mass, 1e-6 of the chain's own acceleration.
+RIG_MASS_RATIO = 1e6
 # Largest frame mass, per M_R, that a timestep may force onto a flexible frame (see build_spec).
 FRAME_FLOOR_LIMIT = 0.01
 # One-way clutch: relaxation rate of its relative motion per step, and an unreachable torque cap.
@@ -466,12 +470,16 @@ def _box(body, name: str, half_size, pos, rgba, info: str) -> None:
     geom.info = info
 
 
-def _add_base(spec: mujoco.MjSpec, places: Layout):
-    """The shaker's table: a slider on the world, carrying storey and frame."""
+def _add_base(spec: mujoco.MjSpec, places: Layout, rig: bool = False):
+    """The shaker's table: a slider on the world, carrying storey and frame (on a test rig,
+    `rig`, the ground itself: no joint, no shaker)."""
     base = spec.worldbody.add_body(name="base", pos=[0, 0, 0])
+    _box(base, "ground", places.ground_half_size, places.ground_centre, [0.5, 0.5, 0.5, 1], "picture only")
+    if rig:
+        base.info = "the test rig's bed, fixed to the ground"
+        return base, None
     base.info = "the shaking table (settings.base_mass_ratio)"
     base.add_joint(name="base", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[1, 0, 0]).info = "ground motion ag"
-    _box(base, "ground", places.ground_half_size, places.ground_centre, [0.5, 0.5, 0.5, 1], "picture only")
     shaker = spec.add_actuator(name="shaker", target="base", trntype=mujoco.mjtTrn.mjTRN_JOINT)
     shaker.set_to_motor()
     shaker.ctrllimited = False
@@ -479,15 +487,26 @@ def _add_base(spec: mujoco.MjSpec, places: Layout):
     return base, shaker
 
 
-def _add_storey(base, hardware: Hardware, places: Layout):
-    """The storey: mass m on the spring k and dashpot c of its columns (eq 15's m, k, c)."""
-    m = hardware.storey.mass
+def _add_storey(spec: mujoco.MjSpec, base, hardware: Hardware, places: Layout, rig_mass: float = 0.0):
+    """The storey: mass m on the spring k and dashpot c of its columns (eq 15's m, k, c).
+    On a test rig (`rig_mass` > 0 [kg]) the rack's carriage instead: that mass, free of
+    springs, driven through the stroke by the actuator `stroke`."""
+    m = rig_mass if rig_mass > 0.0 else hardware.storey.mass
     storey = base.add_body(name="storey", pos=list(places.storey_pos))
-    storey.info = "storey.mass"
+    storey.info = "the test rig's rack carriage (RIG_MASS_RATIO)" if rig_mass > 0.0 else "storey.mass"
     _set_inertial(storey, m, [m, m, m])
-    u = storey.add_joint(name="u", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[1, 0, 0],
-                         stiffness=hardware.storey.stiffness, damping=hardware.storey.damping)
-    u.info = "storey.stiffness, storey.damping_ratio"
+    if rig_mass > 0.0:
+        u = storey.add_joint(name="u", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[1, 0, 0])
+        u.info = "the rack's stroke x on the test rig"
+        stroke = spec.add_actuator(name="stroke", target="u", trntype=mujoco.mjtTrn.mjTRN_JOINT)
+        stroke.set_to_motor()
+        stroke.ctrllimited = False
+        stroke.gear = [m, 0, 0, 0, 0, 0]
+        stroke.info = "ctrl = x'' [m/s^2] of the prescribed stroke: gear = the carriage's mass"
+    else:
+        u = storey.add_joint(name="u", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[1, 0, 0],
+                             stiffness=hardware.storey.stiffness, damping=hardware.storey.damping)
+        u.info = "storey.stiffness, storey.damping_ratio"
     _box(storey, "storey", places.storey_half_size, [0, 0, 0], [0.7, 0.7, 0.8, 1], "picture only")
     for chain, place in zip(hardware.chains, places.chains):  # the racks, their pitch lines on the storey's underside
         _box(storey, f"{chain.name}_rack", place.rack_half_size, place.rack_centre, [0.6, 0.5, 0.3, 1],
@@ -530,10 +549,12 @@ def _cylinder(body, name: str, radius: float, half_length: float, offset: float,
     geom.info = info
 
 
-def _add_shafts(frame, chain, place: ChainPlaces, paper: bool, tiny: float) -> float:
+def _add_shafts(frame, chain, place: ChainPlaces, paper: bool, tiny: float, settings: SolverSettings) -> float:
     """The chain's shafts on hinges in the frame, each with its pinion and gearwheel or
     flywheel (eq 20's inertias); a one-way clutch's pinion 1 on a hinge of its own.
-    Returns the mass they add [kg]."""
+    A shaft's bearings are its hinge's `frictionloss` (bearing_drag, a Coulomb torque, with
+    the meshes' solref and solimp as its softness) and `damping` (bearing_damping, plus an
+    `always` generator's). Returns the mass they add [kg]."""
     one_way = chain.clutch is ClutchKind.ONE_WAY
     generator = chain.generator is GeneratorMode.ALWAYS
     added = 0.0
@@ -560,8 +581,16 @@ def _add_shafts(frame, chain, place: ChainPlaces, paper: bool, tiny: float) -> f
         _set_inertial(body, tiny if paper else mass, inertia)
         added += body.mass
         hinge = body.add_joint(name=f"{chain.name}_theta{j + 1}", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0, 1, 0],
-                               armature=stage.shaft_inertia, damping=stage.generator_damping if generator else 0.0)
+                               armature=stage.shaft_inertia,
+                               damping=stage.bearing_damping + (stage.generator_damping if generator else 0.0))
         hinge.info = f"{where}.shaft_inertia, generator_damping (chain generator '{chain.generator.value}')"
+        if stage.bearing_damping > 0.0:
+            hinge.info += ", bearing_damping"
+        if stage.bearing_drag > 0.0:
+            hinge.frictionloss = stage.bearing_drag
+            hinge.solref_friction = list(settings.solref)
+            hinge.solimp_friction = list(settings.solimp)
+            hinge.info += ", bearing_drag (frictionloss)"
         _cylinder(pinion if j == 0 and one_way else body, f"{chain.name}_pinion{j + 1}", stage.pinion_radius,
                   0.5 * stage.face_width, shaft.pinion_offset, [0.8, 0.6, 0.2, 1], f"{where}.pinion_radius")
         _cylinder(body, f"{chain.name}_wheel{j + 1}", stage.gear_radius, 0.5 * wheel_t, shaft.wheel_offset,
@@ -604,11 +633,21 @@ def _add_meshes(spec: mujoco.MjSpec, chain, settings: SolverSettings, flexible: 
 
 
 def build_spec(hardware: Hardware, settings: SolverSettings, *, idealisation: Idealisation = Idealisation.HARDWARE,
-               gear_mesh: GearMesh = GearMesh.RIGID) -> mujoco.MjSpec:
+               gear_mesh: GearMesh = GearMesh.RIGID, rig: bool = False) -> mujoco.MjSpec:
     """The MjSpec of `hardware` (see the module docstring for its bodies and joints), from
     the named builders: the table (`_add_base`), the storey, the frame, each chain's
     shafts, meshes and clutch (`settings.clutch`; the clutch locks are the last
-    equalities). Every element's `info` names the hardware field it came from."""
+    equalities). Every element's `info` names the hardware field it came from.
+
+    With `rig`, the test rig of `inerter.rig`: the frame is rigid and stands still on the
+    ground (the table's control stays 0), and instead of the storey a carriage of
+    RIG_MASS_RATIO times what it drives carries the rack through the stroke x(t), its
+    actuator `stroke` taking x'' [m/s^2] as control."""
+    if rig:
+        if any(c.clutch is ClutchKind.ONE_WAY for c in hardware.chains) or not hardware.chains:
+            raise InputError("chains: the test rig takes chains without one-way clutches (clutch = 'none'), "
+                             "and at least one")
+        hardware = dataclasses.replace(hardware, frame=Frame(FrameKind.RIGID, mass=hardware.frame.mass))
     modes = _check_buildable(hardware, settings, idealisation, gear_mesh)
     places = layout(hardware)
     spec = _new_spec(hardware, settings)
@@ -616,8 +655,11 @@ def build_spec(hardware: Hardware, settings: SolverSettings, *, idealisation: Id
     tiny = PAPER_MASS_RATIO * m
     paper = idealisation is Idealisation.PAPER
     flexible = hardware.frame.kind is FrameKind.FLEXIBLE
-    base, shaker = _add_base(spec, places)
-    _add_storey(base, hardware, places)
+    base, shaker = _add_base(spec, places, rig)
+    rig_mass = RIG_MASS_RATIO * (hardware.rotational_mass + hardware.mass_on_frame) if rig else 0.0
+    _add_storey(spec, base, hardware, places, rig_mass)
+    if rig:
+        m = 0.0  # the carriage is not carried by the table: the rig's frame never moves
     frame, frame_mass = _add_frame(base, hardware, settings, places, paper, tiny)
     carried = m + frame_mass
     # What rides on the frame as modelled (`Hardware.mass_on_frame`, with the frame's mass
@@ -627,7 +669,7 @@ def build_spec(hardware: Hardware, settings: SolverSettings, *, idealisation: Id
     riding = frame_mass + shafts
     viscous = viscous_clutches(hardware, settings.clutch)
     for chain, place in zip(hardware.chains, places.chains):
-        carried += _add_shafts(frame, chain, place, paper, tiny)
+        carried += _add_shafts(frame, chain, place, paper, tiny, settings)
         _add_meshes(spec, chain, settings, flexible, modes)
         if any(chain is c for c in viscous):
             _add_clutch(spec, hardware, chain, settings.timestep, riding if flexible else math.inf, bool(modes))
@@ -635,7 +677,8 @@ def build_spec(hardware: Hardware, settings: SolverSettings, *, idealisation: Id
         _add_clutch_lock(spec, chain, settings)
     base_mass = settings.base_mass_ratio * carried
     _set_inertial(base, base_mass, [base_mass] * 3)
-    shaker.gear = [base_mass + carried, 0, 0, 0, 0, 0]
+    if shaker is not None:
+        shaker.gear = [base_mass + carried, 0, 0, 0, 0, 0]
     return spec
 
 
@@ -662,9 +705,9 @@ def _add_mesh_springs(spec: mujoco.MjSpec, chain, input_joint: str, flexible: bo
 
 
 def compile_model(hardware: Hardware, settings: SolverSettings, *, idealisation: Idealisation = Idealisation.HARDWARE,
-                  gear_mesh: GearMesh = GearMesh.RIGID):
-    """The compiled MjModel of `hardware`."""
-    return build_spec(hardware, settings, idealisation=idealisation, gear_mesh=gear_mesh).compile()
+                  gear_mesh: GearMesh = GearMesh.RIGID, rig: bool = False):
+    """The compiled MjModel of `hardware` (`build_spec`)."""
+    return build_spec(hardware, settings, idealisation=idealisation, gear_mesh=gear_mesh, rig=rig).compile()
 
 
 # Which MjSpec list holds the elements of each MJCF tag, by the section they sit in.
