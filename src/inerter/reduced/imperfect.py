@@ -1,0 +1,344 @@
+"""The paper's inerter made imperfect: the storey and the chain's rotational mass M_R joined
+through the reflected play of its meshes, with the bearings' Coulomb drag and viscous
+torque reflected to the rack, solved event by event.
+
+The lumped model (`ImperfectInerter.from_hardware`), a single chain without a clutch on a
+rigid frame, in the coordinates of the rack (u the storey's drift, y the chain's rack
+travel, delta = u - y):
+
+    m (u'' + ag) = -k u - c u' - f,                       (the storey, eq 15 with f for M_R u'')
+    M_R y''      =  f - c_b y' - F_c sign(y'),            (the chain)
+    f = k_c (delta - g/2) + c_c delta'   for delta >  g/2,
+    f = k_c (delta + g/2) + c_c delta'   for delta < -g/2, and 0 in between,
+
+with g the play of every mesh reflected to the rack (`Chain.reflected_backlash`), F_c and
+c_b the bearings' drag and damping reflected (`Chain.reflected_drag`,
+`Chain.reflected_bearing_damping`, with an `always` generator's damping), and k_c, c_c the
+contact law: the meshes with play, whose `mesh_stiffness` and `mesh_damping_ratio`
+(`inerter.hardware.meshes.mesh_modes`) reflected to the rack, k (rho_j n_j)^2, act in
+series. Where the chain sticks (y' = 0 and |f| <= F_c) it holds still. Without play the
+meshes are rigid, y = u, and the storey and chain move as one mass m + M_R against
+k, c + c_b and the drag.
+
+Between events every mode is linear with ag linear in time, so the state over any part of
+a step is exact (the matrix exponential of the system augmented with ag, its slope and a
+constant); a gap closing or opening, a stick and a slip are located as the roots of their
+switching functions, which are watched at substeps of 1/16 of the fastest mode's period.
+
+Where the lumping holds: play in one mesh (or in several with rigid shafts between, whose
+gaps then close together). Play in two meshes with an inertia between them lets the gaps
+open at different times; the lumped gap is then their sum and the inertias between are
+lumped into M_R, so the model is an approximation there (the multibody engine is not).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+from scipy.linalg import expm
+from scipy.optimize import brentq
+
+from inerter.errors import InputError, NumericalError
+from inerter.hardware.description import ClutchKind, Configuration, FrameKind, GeneratorMode, Hardware
+from inerter.hardware.meshes import mesh_modes
+from inerter.motions.base import GroundMotion
+from inerter.motions.records import Record
+from inerter.reduced.exact import interpolation_step
+from inerter.response import Channel, Engine, Response
+from inerter.sampling import time_grid
+
+__all__ = ["ImperfectInerter", "MAX_EVENTS", "simulate_imperfect"]
+
+# Substeps per period of the fastest oscillatory mode, where switching functions are watched.
+SUBSTEPS_PER_PERIOD = 16
+# How closely an analytic pulse joined by straight lines follows itself, per its peak.
+INPUT_TOLERANCE = 1e-8
+# The most events a run may locate before it is refused (stick-slip chatter, Zeno).
+MAX_EVENTS = 1_000_000
+
+
+@dataclasses.dataclass(frozen=True)
+class ImperfectInerter:
+    """The lumped imperfect inerter of the module docstring, every number from the hardware.
+
+    Attributes:
+        m, k, c: the storey's mass [kg], stiffness [N/m], damping [N s/m].
+        M: M_R, the chain's rotational mass at the rack [kg].
+        c_b: the bearings' (and always-on generators') damping at the rack [N s/m].
+        F_c: the bearings' drag at the rack [N].
+        gap: g, the play reflected to the rack [m] (0: rigid meshes, y = u).
+        k_c, c_c: the contact's stiffness [N/m] and damping [N s/m] at the rack.
+    """
+
+    m: float
+    k: float
+    c: float
+    M: float
+    c_b: float
+    F_c: float
+    gap: float
+    k_c: float
+    c_c: float
+
+    @classmethod
+    def from_hardware(cls, hardware: Hardware) -> "ImperfectInerter":
+        """The lumped model of `hardware`: one chain without a clutch on a rigid frame."""
+        if hardware.configuration is not Configuration.SINGLE or len(hardware.chains) != 1:
+            raise InputError("chains: the imperfect reduced model takes one chain without a clutch "
+                             f"(this hardware's configuration is '{hardware.configuration.value}' with "
+                             f"{len(hardware.chains)} chains)")
+        if hardware.frame.kind is not FrameKind.RIGID:
+            raise InputError("frame.kind = 'flexible': the imperfect reduced model takes a rigid frame")
+        chain = hardware.chains[0]
+        if chain.clutch is not ClutchKind.NONE:
+            raise InputError(f"chain '{chain.name}'.clutch: the imperfect reduced model takes no clutch")
+        if any(s.mesh_friction > 0.0 for s in chain.stages):
+            raise InputError(f"chain '{chain.name}'.stage.mesh_friction: the imperfect reduced model does not "
+                             "take tooth friction in time yet (the test rig does: inerter.rig)")
+        storey = hardware.storey
+        damping = chain.reflected_bearing_damping
+        if chain.generator is GeneratorMode.ALWAYS:
+            damping += chain.generator_damping_equivalent
+        gap = chain.reflected_backlash
+        k_c = c_c = 0.0
+        if gap > 0.0:
+            modes = {mode.name: mode for mode in mesh_modes(hardware, only_backlash=True)}
+            compliance = damping_compliance = 0.0
+            for j, (stage, n) in enumerate(zip(chain.stages, chain.shaft_speed_ratios)):
+                mode = modes.get(f"{chain.name}_mesh{j + 1}")
+                if mode is None:
+                    continue
+                reflect = (stage.pinion_radius * n) ** 2  # pitch travel of mesh j per rack travel, squared
+                compliance += 1.0 / (mode.stiffness * reflect)
+                if mode.damping > 0.0:
+                    damping_compliance += 1.0 / (mode.damping * reflect)
+            k_c = 1.0 / compliance
+            c_c = 1.0 / damping_compliance if damping_compliance > 0.0 else 0.0
+        return cls(storey.mass, storey.stiffness, storey.damping, chain.rotational_mass, damping,
+                   chain.reflected_drag, gap, k_c, c_c)
+
+    @property
+    def rigid(self) -> bool:
+        """No play: the chain moves with the storey (two states)."""
+        return self.gap == 0.0
+
+
+@dataclasses.dataclass(frozen=True)
+class _Mode:
+    contact: int  # -1, 0, +1: which flank is in contact (0: in the gap)
+    slip: int  # -1, +1: the sense the chain slides in; 0: it sticks (or no drag)
+
+
+class _Solver:
+    """The modes' augmented matrices and switching functions, z = [x, ag, ag', 1]."""
+
+    def __init__(self, model: ImperfectInerter) -> None:
+        self.p = model
+        self.n = 2 if model.rigid else 4
+        self.cache: dict[tuple[_Mode, float], np.ndarray] = {}
+        self.matrices: dict[_Mode, np.ndarray] = {}
+
+    def matrix(self, mode: _Mode) -> np.ndarray:
+        """M of z' = M z in `mode`."""
+        if mode in self.matrices:
+            return self.matrices[mode]
+        p, n = self.p, self.n
+        M = np.zeros((n + 3, n + 3))
+        ag, slope, one = n, n + 1, n + 2
+        M[ag, slope] = 1.0
+        if self.p.rigid:  # x = [u, u']
+            if mode.slip != 0 or p.F_c == 0.0:
+                mass = p.m + p.M
+                M[0, 1] = 1.0
+                M[1, 0] = -p.k / mass
+                M[1, 1] = -(p.c + p.c_b) / mass
+                M[1, ag] = -p.m / mass
+                M[1, one] = -mode.slip * p.F_c / mass
+            # stuck: u and u' = 0 stay
+        else:  # x = [u, u', y, y']
+            M[0, 1] = 1.0
+            M[1, ag] = -1.0
+            M[1, 0] = -p.k / p.m
+            M[1, 1] = -p.c / p.m
+            if mode.contact != 0:  # f = k_c (u - y - s g/2) + c_c (u' - y')
+                f = np.zeros(n + 3)
+                f[0], f[2], f[1], f[3] = p.k_c, -p.k_c, p.c_c, -p.c_c
+                f[one] = -mode.contact * p.k_c * 0.5 * p.gap
+                M[1] -= f / p.m
+            else:
+                f = np.zeros(n + 3)
+            if mode.slip != 0 or p.F_c == 0.0:
+                M[2, 3] = 1.0
+                M[3] = f / p.M
+                M[3, 3] -= p.c_b / p.M
+                M[3, one] -= mode.slip * p.F_c / p.M
+        self.matrices[mode] = M
+        return M
+
+    def propagator(self, mode: _Mode, tau: float) -> np.ndarray:
+        key = (mode, tau)
+        out = self.cache.get(key)
+        if out is None:
+            out = expm(self.matrix(mode) * tau)
+            if len(self.cache) < 64:
+                self.cache[key] = out
+        return out
+
+    def contact_force(self, mode: _Mode, z: np.ndarray) -> float:
+        """f [N] at z in `mode` (rigid: the chain's force on the storey, M_R y'' + c_b y' + drag)."""
+        p = self.p
+        if p.rigid:
+            acc = self.matrix(mode)[1] @ z
+            if mode.slip == 0 and p.F_c > 0.0:  # stuck: the drag holds what the storey's spring and the ground ask
+                return -(p.k * z[0] + p.m * z[2])
+            return p.M * acc + p.c_b * z[1] + mode.slip * p.F_c
+        if mode.contact == 0:
+            return 0.0
+        return p.k_c * (z[0] - z[2] - mode.contact * 0.5 * p.gap) + p.c_c * (z[1] - z[3])
+
+    def switching(self, mode: _Mode, z: np.ndarray) -> np.ndarray:
+        """The switching functions of `mode` at z, each positive while the mode holds."""
+        p = self.p
+        out = []
+        if not p.rigid:
+            delta = z[0] - z[2]
+            half = 0.5 * p.gap
+            if mode.contact == 0:
+                out += [half - delta, delta + half]  # inside the gap
+            else:
+                out.append(mode.contact * delta - half)  # still pressed
+        if p.F_c > 0.0:
+            if mode.slip != 0:
+                speed = z[1] if p.rigid else z[3]
+                out.append(mode.slip * speed)
+            else:
+                f = self.contact_force(mode, z)
+                out += [p.F_c - f, p.F_c + f]
+        return np.array(out)
+
+    def next_mode(self, mode: _Mode, z: np.ndarray) -> _Mode:
+        """The mode that holds just after an event at z, from `mode`."""
+        p = self.p
+        contact = mode.contact
+        if not p.rigid:
+            delta = z[0] - z[2]
+            rate = z[1] - z[3]
+            half = 0.5 * p.gap
+            if mode.contact == 0:
+                if delta >= half * (1.0 - 1e-12) and rate > 0.0:
+                    contact = 1
+                elif delta <= -half * (1.0 - 1e-12) and rate < 0.0:
+                    contact = -1
+            elif mode.contact * rate <= 0.0 and abs(abs(delta) - half) <= 1e-9 * max(half, 1e-300):
+                contact = 0
+        slip = mode.slip
+        if p.F_c > 0.0:
+            trial = _Mode(contact, 0)
+            f = self.contact_force(trial, z)
+            speed = z[1] if p.rigid else z[3]
+            if mode.slip != 0:
+                if mode.slip * speed <= 0.0:  # came to rest: stick, or slide back
+                    slip = 0 if abs(f) <= p.F_c else int(np.sign(f))
+            elif abs(f) > p.F_c:
+                slip = int(np.sign(f))
+        return _Mode(contact, slip)
+
+
+def simulate_imperfect(hardware: Hardware, motion: GroundMotion, *, duration: float | None = None,
+                       dt: float | None = None) -> Response:
+    """The imperfect inerter's response to `motion` from rest, at t = 0, dt, 2 dt, ... (the
+    default grid of `inerter.sampling.time_grid`), with ag linear between input samples of
+    at most the motion's own step (`max_step`).
+
+    Channels beside u, u', u'', ag and F1 (the contact force, what the rack pushes into the
+    chain): `chain_travel` y [m], `gap` delta = u - y [m], `contact` (-1, 0, +1), `stuck`
+    (1 where the chain sticks).
+    """
+    model = ImperfectInerter.from_hardware(hardware)
+    solver = _Solver(model)
+    t_out = time_grid(hardware, motion, duration, dt)
+    step = t_out[1] - t_out[0]
+    if isinstance(motion, Record):  # exact between the record's samples
+        fine = motion.time_step
+    else:  # a pulse joined by straight lines within INPUT_TOLERANCE of its peak, while it lasts
+        fine = interpolation_step(motion, tolerance=INPUT_TOLERANCE)
+    pieces = max(1, int(math.ceil(step / fine - 1e-9)))
+    h = step / pieces
+    rates = []
+    for contact in ((0,) if model.rigid else (-1, 0, 1)):
+        for slip in ((-1, 0, 1) if model.F_c > 0.0 else (0,)):
+            lam = np.linalg.eigvals(solver.matrix(_Mode(contact, slip))[:solver.n, :solver.n])
+            rates.append(np.max(np.abs(lam)) if lam.size else 0.0)
+    fastest = max(rates)
+    sub = max(1, int(math.ceil(h * fastest / (2.0 * math.pi) * SUBSTEPS_PER_PERIOD)))
+    n = solver.n
+    z = np.zeros(n + 3)
+    z[n + 2] = 1.0
+    mode = _Mode(0, 0)
+    out = np.zeros((len(t_out), 8))
+    events = 0
+
+    def record(k: int, z: np.ndarray, mode: _Mode) -> None:
+        acc = solver.matrix(mode)[1] @ z
+        y = z[0] if model.rigid else z[2]
+        out[k] = [z[0], z[1], acc, z[n], solver.contact_force(mode, z), y, mode.contact,
+                  1.0 if (mode.slip == 0 and model.F_c > 0.0) else 0.0]
+
+    quiet_before, quiet_after = motion.start_time, motion.end_time
+    z[n] = float(motion.acceleration(0.0))
+    record(0, z, mode)
+    for k in range(len(t_out) - 1):
+        inside = t_out[k + 1] > quiet_before and t_out[k] < quiet_after
+        count = pieces if inside else 1
+        ag_in = np.asarray(motion.acceleration(t_out[k] + np.arange(count + 1) * (step / count)), dtype=float)
+        piece_sub = max(1, int(math.ceil(sub * pieces / count))) if not inside else sub
+        hs = step / count / piece_sub
+        for piece in range(count):
+            z[n] = ag_in[piece]
+            z[n + 1] = (ag_in[piece + 1] - ag_in[piece]) / (step / count)
+            for _ in range(piece_sub):
+                left = hs
+                while left > 0.0:
+                    nxt = solver.propagator(mode, left) @ z
+                    g_end = solver.switching(mode, nxt)
+                    if g_end.size == 0 or np.all(g_end > 0.0):
+                        z = nxt
+                        break
+                    # the first root of a switching function inside the substep
+                    g0 = solver.switching(mode, z)
+                    tau = left
+                    for i in np.flatnonzero(g_end <= 0.0):
+                        def fun(s, i=i):
+                            return solver.switching(mode, expm(solver.matrix(mode) * s) @ z)[i]
+                        if g0[i] <= 0.0:
+                            tau = 0.0
+                            break
+                        tau = min(tau, brentq(fun, 0.0, left, xtol=1e-15 * max(left, 1e-300), rtol=1e-15))
+                    z = expm(solver.matrix(mode) * tau) @ z if tau > 0.0 else z
+                    left -= tau
+                    new = solver.next_mode(mode, z)
+                    events += 1
+                    if events > MAX_EVENTS:
+                        raise NumericalError(f"the imperfect inerter located more than {MAX_EVENTS} events by "
+                                             f"t = {t_out[k]:g} s (stick-slip chatter); lower the drag or raise dt")
+                    if new == mode:  # a root on the boundary that changes nothing: step past it
+                        z = solver.propagator(mode, left) @ z
+                        break
+                    mode = new
+                    if mode.slip == 0 and model.F_c > 0.0:  # a sticking chain holds still exactly
+                        z[1 if model.rigid else 3] = 0.0
+        z[n] = ag_in[-1]
+        record(k + 1, z, mode)
+    if not np.all(np.isfinite(out)):
+        raise NumericalError("the imperfect inerter's response is not finite; check the hardware and motion")
+    channels = (
+        Channel("chain_travel", "m", "y, the chain's travel at the rack (its flywheels' turn times the rack's "
+                "radius ratio)", out[:, 5]),
+        Channel("gap", "m", "delta = u - y, the rack's travel within the reflected play", out[:, 0] - out[:, 5]),
+        Channel("contact", "-", "which flank carries the rack's force: +1, -1, or 0 in the gap", out[:, 6]),
+        Channel("stuck", "-", "1 where the bearings' drag holds the chain still", out[:, 7]),
+    )
+    return Response(t_out, out[:, 0], out[:, 1], out[:, 2], out[:, 3], out[:, 4], "imperfect inerter (lumped)",
+                    Engine.REDUCED, hardware, motion.label, switches=events, extra=channels)
