@@ -84,14 +84,15 @@ def test_importing_the_package_does_not_switch_the_matplotlib_backend():
 DATA_FLOW = [
     "errors", "constants", "io", "io.tables", "io.toml_files", "io.paths",  # the shared ground: errors, units, files
     "hardware", "hardware.description", "hardware.files", "hardware.gearing", "hardware.design", "hardware.layout",
-    "motions", "motions.base", "motions.pulses", "motions.records", "motions.specs",  # ground motions
+    "hardware.meshes",
+    "motions", "motions.base", "motions.pulses", "motions.records", "motions.specs", "motions.strokes",  # the inputs
     "sampling", "response",  # how long and how finely a run is sampled; the one result type
     "reduced", "reduced.maps", "reduced.equations", "reduced.kernels", "reduced.batch_kernels", "reduced.exact",
     "reduced.dop853",
-    "reduced.simulate", "reduced.batch", "reduced.frequency",  # the reduced engine
+    "reduced.simulate", "reduced.batch", "reduced.frequency", "reduced.imperfect",  # the reduced engine
     "multibody", "multibody.logs", "multibody.mjcf", "multibody.switching", "multibody.locks", "multibody.engine", "multibody.model_folders",
     "multibody.part_meshes", "multibody.recording",  # the multibody engine
-    "engines",  # one entry point to both
+    "engines", "rig",  # one entry point to both; the test rig in both
     "analysis", "analysis.crosscheck", "analysis.loads", "analysis.spectra", "analysis.plots", "analysis.pulsefit",
     "analysis.tooth_contact", "analysis.sweep",  # the analyses of their results
     "paper", "paper.figures", "paper.findings", "paper.experiments", "paper.reproduce",  # the paper

@@ -129,6 +129,14 @@ def simulate(
                                idealisation=_choice(Idealisation, idealisation or Idealisation.HARDWARE,
                                                     "idealisation"), gear_mesh=mesh, progress=progress)
     model = None if model is None else _choice(ReducedModel, model, "model")
+    if model is None and not hardware.is_ideal:  # a real gear train: the imperfect inerter, event by event
+        from inerter.reduced.imperfect import simulate_imperfect
+
+        for name, value in (("method", method), ("domain", domain)):
+            if value is not None:
+                raise InputError(f"{name} = {getattr(value, 'value', value)!r}: the imperfect reduced model (this "
+                                 "hardware has play, friction or drag) is solved event by event only", option=name)
+        return simulate_imperfect(hardware, motion, duration=duration, dt=dt)
     domain = _choice(Domain, domain or Domain.TIME, "domain")
     if domain is Domain.FREQUENCY:
         if method is not None:

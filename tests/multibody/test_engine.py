@@ -571,3 +571,88 @@ def test_sigma_measured_on_a_model_with_a_sparse_constraint_jacobian_equals_eq20
     model = Multibody.build(many, choose_settings(many), Idealisation.HARDWARE).model
     assert model.nv >= 60 and mujoco.mj_isSparse(model)
     assert measured_sigma(many) == pytest.approx(many.sigma, rel=1e-9)
+
+
+# --- the real gear train (issue 19): bearings and backlash -------------------------------
+
+SINGLE = "models/fig4-single/fig4-single.toml"
+PULSE = RickerPulse(0.3 * G, 0.5, 1.0)
+
+
+def _real(*changes, storey=None):
+    hardware = load_hardware(SINGLE)
+    chain = hardware.chains[0]
+    stages = tuple(dataclasses.replace(s, **c) for s, c in zip(chain.stages, changes))
+    hardware = dataclasses.replace(hardware, chains=(dataclasses.replace(chain, stages=stages),))
+    return hardware if storey is None else dataclasses.replace(hardware, storey=storey)
+
+
+def test_bearing_drag_as_hinge_frictionloss_takes_four_reflected_drags_over_k_per_cycle_converging_with_the_step():
+    hardware = _real(dict(bearing_drag=600.0), dict(bearing_drag=100.0))
+    fc, k = hardware.chains[0].reflected_drag, hardware.storey.stiffness
+    period = 2 * math.pi * math.sqrt((hardware.storey.mass + hardware.rotational_mass) / k)
+    errors = []
+    settings = choose_settings(hardware, max_step=PULSE.max_step)
+    for s in (settings, settings.halved()):
+        r = simulate_mujoco(hardware, PULSE, duration=8.0, settings=s)
+        t, u = r.t, r.u
+        i = np.flatnonzero((u[1:-1] > u[:-2]) & (u[1:-1] >= u[2:]) & (t[1:-1] > 2.5)) + 1
+        shift = 0.5 * (u[i - 1] - u[i + 1]) / (u[i - 1] - 2 * u[i] + u[i + 1])
+        peaks, times = u[i] - 0.25 * (u[i - 1] - u[i + 1]) * shift, t[i] + shift * (t[1] - t[0])
+        assert np.diff(peaks) == pytest.approx(-4 * fc / k, rel=1e-3)
+        errors.append(abs(np.mean(np.diff(times)) / period - 1))
+    assert errors[0] < 1e-3 and errors[1] < errors[0] / 1.5  # the friction rows' softness, O(h)
+
+
+def test_the_multibody_model_with_rack_backlash_converges_with_the_step_to_the_event_exact_lumped_model():
+    from inerter.reduced.imperfect import simulate_imperfect
+
+    hardware = _real(dict(backlash=1e-3), dict())
+    settings = choose_settings(hardware, max_step=PULSE.max_step)
+    runs = [simulate_mujoco(hardware, PULSE, duration=1.5, settings=s, dt=4 * settings.timestep)
+            for s in (settings, settings.halved())]
+    lumped = simulate_imperfect(hardware, PULSE, duration=float(runs[0].t[-1]), dt=4 * settings.timestep)
+    assert np.any(lumped["contact"] != 0) and np.any(lumped["contact"] == 0)  # the gap opens and closes
+    n = min(len(lumped.t), len(runs[0].t))
+    peak = np.max(np.abs(lumped.u))
+    differences = [np.max(np.abs(r.u[:n] - lumped.u[:n])) / peak for r in runs]
+    assert differences[0] < 2e-5 and differences[1] < differences[0]
+    force = np.max(np.abs(lumped.frame_force))
+    assert np.max(np.abs(runs[1].frame_force)) == pytest.approx(force, rel=1e-4)
+
+
+def test_a_closing_gap_in_the_multibody_model_peaks_at_dv_sqrt_of_the_mesh_stiffness_times_the_reduced_mass():
+    from inerter.motions.records import Record
+
+    storey_hw = load_hardware(SINGLE).storey
+    storey = dataclasses.replace(storey_hw, stiffness=storey_hw.mass * (2 * math.pi / 1000.0) ** 2)
+    hardware = _real(dict(backlash=4e-3, mesh_damping_ratio=0.0), dict(), storey=storey)
+    samples = np.zeros(400)
+    samples[1:21] = 2.0
+    record = Record("push", 1e-3, samples)
+    dv = 1e-3 * samples.sum()
+    settings = choose_settings(hardware, max_step=record.time_step)
+    r = simulate_mujoco(hardware, record, duration=0.3, settings=settings, dt=settings.timestep)
+    chain = hardware.chains[0]
+    k = chain.stages[0].mesh_stiffness_total
+    m, M = hardware.storey.mass, hardware.rotational_mass
+    assert np.max(np.abs(r["chain_mesh1_force"])) == pytest.approx(dv * math.sqrt(k * m * M / (m + M)), rel=1e-3)
+
+
+def test_bearings_and_backlash_keep_the_multibody_energy_balance_to_a_part_in_ten_thousand():
+    for hardware in (_real(dict(bearing_drag=600.0, bearing_damping=40.0), dict(bearing_drag=100.0)),
+                     _real(dict(backlash=1e-3), dict())):
+        body = Multibody.build(hardware, choose_settings(hardware, max_step=PULSE.max_step), Idealisation.HARDWARE)
+        states, switching = body.step_with_harvest(PULSE, int(3.0 / body.model.opt.timestep))
+        balance = body.energy_balance(PULSE, states, switching)
+        assert balance.dissipated[-1] > 10.0  # J: the imperfections take their share
+        assert balance.relative < 1e-4
+
+
+def test_a_one_way_chain_with_backlash_is_refused_by_the_multibody_model_so_far():
+    hardware = load_hardware("models/fig4-pair/fig4-pair.toml")
+    chain = hardware.chains[0]
+    stages = (dataclasses.replace(chain.stages[0], backlash=1e-4),) + chain.stages[1:]
+    hardware = dataclasses.replace(hardware, chains=(dataclasses.replace(chain, stages=stages), hardware.chains[1]))
+    with pytest.raises(InputError, match="takes backlash on chains without one-way clutches only, so far"):
+        simulate_mujoco(hardware, PULSE, duration=1.0)

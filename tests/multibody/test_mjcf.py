@@ -150,3 +150,25 @@ def test_solver_settings_default_to_the_integrator_choose_settings_picks():
     chosen = choose_settings(design(1.0, 1.0))
     assert chosen.integrator is DEFAULT_INTEGRATOR is Integrator.RK4
     assert SolverSettings(timestep=chosen.timestep, clutch=chosen.clutch) == chosen
+
+
+def test_a_mesh_with_backlash_is_a_dead_band_spring_and_a_bearing_a_hinge_frictionloss_each_named_in_its_comment():
+    import dataclasses as _dc
+
+    from inerter.hardware.files import load_hardware as _load
+    from inerter.multibody.mjcf import build_spec as _build, choose_settings as _choose, to_xml as _to_xml
+
+    hardware = _load("models/fig4-single/fig4-single.toml")
+    chain = hardware.chains[0]
+    stages = (_dc.replace(chain.stages[0], backlash=2e-4, bearing_drag=7.0, bearing_damping=3.0),) + chain.stages[1:]
+    hardware = _dc.replace(hardware, chains=(_dc.replace(chain, stages=stages),))
+    spec = _build(hardware, _choose(hardware))
+    model = spec.compile()
+    mesh = model.tendon("chain_mesh1").id
+    assert list(model.tendon_lengthspring[mesh]) == pytest.approx([-1e-4, 1e-4])
+    assert model.tendon_stiffness[mesh] == chain.stages[0].mesh_stiffness_total
+    hinge = model.joint("chain_theta1")
+    assert hinge.frictionloss[0] == 7.0 and hinge.damping[0] == 3.0
+    xml = _to_xml(spec)
+    assert "stage[0].backlash: the spring's dead band" in xml and "bearing_drag (frictionloss)" in xml
+    assert "chain_mesh2" in [model.equality(i).name for i in range(model.neq)]  # the mesh without play stays rigid

@@ -52,3 +52,13 @@ def test_a_chunk_runs_to_just_past_the_next_pinion_reversal():
     assert next_reversal_chunk(np.array([[2.0, 1.0], [3.0, 2.0]])) == 512  # no pinion slows towards zero
     assert next_reversal_chunk(np.array([[100.0, 5.0], [99.0, 5.0]])) == int(99.0 * 1.1 + 4)  # 99 steps away
     assert next_reversal_chunk(np.array([[1.0, 5.0], [0.9, 5.0]])) == 16  # 9 steps away: at least 16
+
+
+def test_a_backlash_meshs_damper_takes_the_share_of_the_step_its_teeth_touch():
+    from inerter.multibody.switching import Contact, contact_share
+
+    contact = Contact(0, np.array([1.0, -1.0]), 0.5e-3, 100.0)  # delta = q0 - q1, gap 1 mm
+    q = np.array([[0.0, 0.0], [0.7e-3, 0.0], [0.4e-3, 0.0], [0.0, 0.7e-3], [0.6e-3, 0.0]])
+    v = np.array([[0.0, 0.0], [0.0, 0.0], [0.2, 0.0], [0.0, 0.0], [-0.2, 0.0]])
+    share = contact_share(contact, q, v, 1e-3)  # the step moves delta by 0.2 mm where v = 0.2
+    assert share == pytest.approx([0.0, 1.0, 0.5, 1.0, 0.5])

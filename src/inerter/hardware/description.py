@@ -154,8 +154,9 @@ MAX_YOUNGS_MODULUS = 1e13
 MAX_STRESS = 1e11
 # Teeth of a ratchet: a finer ratchet is a sprag (leave ratchet_teeth out).
 MAX_RATCHET_TEETH = 100_000
-# Tooth friction [-]: dry steel on steel has about 0.6; lubricated teeth 0.03 to 0.1. A
-# coefficient of 1 already wastes a third of the power of a 12-tooth pinion's mesh.
+# Tooth friction [-]: dry steel on steel has about 0.6; lubricated teeth 0.03 to 0.1. At 1, a
+# 12-tooth pinion on a 12-tooth wheel (MIN_TEETH) loses (pi / 2)(2 / 12) = 26 % of the power
+# (`Chain.mesh_efficiencies`), so every accepted mesh passes at least 74 %.
 MAX_MESH_FRICTION = 1.0
 # Bearing and clutch drag torques [N m]: the largest slewing bearings of cranes and wind
 # turbines drag with 1e5 N m; this is ten thousand of those.
@@ -166,9 +167,6 @@ MAX_CLUTCH_STIFFNESS = 1e12
 # Lost motion of a one-way clutch [rad]: sprags take up well under a degree, a coarse ratchet
 # a tooth pitch; more than half a turn is no clutch.
 MAX_FREE_ANGLE = math.pi
-# The lowest mesh efficiency accepted [-]: below it the friction model (one tooth pair, constant
-# mu) is far outside where it holds.
-MIN_MESH_EFFICIENCY = 0.5
 
 
 def _length(field: str, value: object) -> float:
@@ -506,11 +504,6 @@ class Chain:
         if not math.isfinite(self.rotational_mass):
             raise InputError(f"{where}.stage: {len(self.stages)} stages give a rotational mass M_R that overflows; "
                              "use fewer stages or smaller gear ratios")
-        for j, eta in enumerate(self.mesh_efficiencies):
-            if eta < MIN_MESH_EFFICIENCY:
-                raise InputError(f"{where}.stage[{j}].mesh_friction = {self.stages[j].mesh_friction:g}: gives a mesh "
-                                 f"efficiency of {eta:.3g} with these teeth; allowed: an efficiency of at least "
-                                 f"{MIN_MESH_EFFICIENCY:g} (lubricated steel teeth have mu = 0.03 to 0.1)")
 
     def _validate_clutch(self, where: str) -> None:
         given = [key for key, ideal in (("clutch_stiffness", None), ("clutch_damping_ratio", 0.0),

@@ -26,7 +26,7 @@ from inerter.multibody.mjcf import (SAMPLES_PER_MESH_PERIOD, GearMesh, Idealisat
 from inerter.motions.records import Record
 from inerter.motions.base import GroundMotion
 from inerter.multibody.locks import SLIP_FLOOR, LockStepper
-from inerter.multibody.switching import (STATE_SPEC, IdleGenerator, IdleRule, Lock, Ratchet, SwitchedModel, SwitchedParts,
+from inerter.multibody.switching import (STATE_SPEC, Contact, IdleGenerator, IdleRule, Lock, Ratchet, SwitchedModel, SwitchedParts,
                                          SwitchLog, constraint_jacobian, step_plain, step_switched)
 from inerter.sampling import default_duration, multibody_output_step, multibody_steps
 from inerter.response import Channel, Engine, Response
@@ -112,8 +112,9 @@ class Multibody:
         """The default output step [s]: about T0/200 (with compliant meshes, a tenth of the
         fastest mesh period, so the peaks of their ringing are sampled), in whole timesteps."""
         h = self.model.opt.timestep
-        if self.gear_mesh is GearMesh.COMPLIANT:  # sample the meshes' ringing, not just the storey
-            fastest = min(m.period for m in mesh_modes(self.hardware)) / SAMPLES_PER_MESH_PERIOD
+        springs = mesh_modes(self.hardware, only_backlash=self.gear_mesh is not GearMesh.COMPLIANT)
+        if springs:  # sample the meshes' ringing, not just the storey
+            fastest = min(m.period for m in springs) / SAMPLES_PER_MESH_PERIOD
             return multibody_output_step(self.hardware, h, shortest=fastest)
         return multibody_output_step(self.hardware, h)
 
@@ -178,9 +179,25 @@ class Multibody:
         return out
 
     @functools.cached_property
+    def contacts(self) -> list[Contact]:
+        """The meshes with backlash (a spring tendon with a dead band), in chain order."""
+        out = []
+        model = self.model
+        for t in range(model.ntendon):
+            low, high = model.tendon_lengthspring[t]
+            if high > low:
+                coefficients = np.zeros(model.nq)
+                for w in range(model.tendon_adr[t], model.tendon_adr[t] + model.tendon_num[t]):
+                    coefficients[model.jnt_qposadr[model.wrap_objid[w]]] += model.wrap_prm[w]
+                out.append(Contact(t, coefficients, 0.5 * float(high - low), float(model.tendon_damping[t])))
+        return out
+
+    @functools.cached_property
     def parts(self) -> SwitchedParts:
-        """What a run switches, indexed in the model once: idle generators, ratchets, locks."""
-        return SwitchedParts(tuple(self.idle_generators), tuple(self.ratchets), tuple(self.locks), self.idle_rule)
+        """What a run switches, indexed in the model once: idle generators, ratchets, locks,
+        the dampers of meshes with backlash."""
+        return SwitchedParts(tuple(self.idle_generators), tuple(self.ratchets), tuple(self.locks), self.idle_rule,
+                             tuple(self.contacts))
 
     def gating(self, qvel: np.ndarray, locked: np.ndarray | None = None) -> np.ndarray:
         """Whether each idle generator is on for velocities `qvel`, (..., nv) -> (..., n_idle)
@@ -208,7 +225,7 @@ class Multibody:
             run = SwitchedModel(self)
             if self.locks:
                 states, switching = LockStepper(run, motion, n_steps, data).step(bar)
-            elif self.idle_generators or self.ratchets:
+            elif self.idle_generators or self.ratchets or self.contacts:
                 states, switching = step_switched(run, motion, n_steps, data, bar)
             else:
                 states = step_plain(run, motion, n_steps, data, bar)
@@ -296,8 +313,16 @@ class Multibody:
         for i, g in enumerate(self.idle_generators):
             damping[:, g.dofs] = switching.generators_on[:, i, None] * g.damping
         power = np.sum(damping * v[:-1] ** 2, axis=1), np.sum(damping * v[1:] ** 2, axis=1)
-        power = [p + (speeds[sl] ** 2) @ model.tendon_damping + np.abs(v[sl]) @ model.dof_frictionloss
-                 for p, sl in zip(power, (slice(0, -1), slice(1, None)))]  # with the bearings' drag (frictionloss)
+        if self.contacts:  # a backlash mesh's damper, as switched in the run
+            tendon_damping = np.broadcast_to(model.tendon_damping, (n, model.ntendon)).copy()
+            for i, c in enumerate(self.contacts):
+                tendon_damping[:, c.tendon] = switching.contacts_on[:, i] * c.damping
+            power = [p + np.sum(speeds[sl] ** 2 * tendon_damping, axis=1)
+                     for p, sl in zip(power, (slice(0, -1), slice(1, None)))]
+        else:
+            power = [p + (speeds[sl] ** 2) @ model.tendon_damping for p, sl in zip(power, (slice(0, -1), slice(1, None)))]
+        if np.any(model.dof_frictionloss):  # the bearings' drag
+            power = [p + np.abs(v[sl]) @ model.dof_frictionloss for p, sl in zip(power, (slice(0, -1), slice(1, None)))]
         dissipated = 0.5 * h * (power[0] + power[1])  # per step
         for a in range(1, model.nu):  # the clutches (actuator 0 is the shaker, on the base)
             rate = np.full(n, model.actuator_biasprm[a, 2])
@@ -464,7 +489,9 @@ def _outputs(body: Multibody, motion: GroundMotion, states: np.ndarray, stride: 
     eq_force = np.zeros((n, n_eq))
     ten_length = np.zeros((n, model.ntendon))
     ten_velocity = np.zeros((n, model.ntendon))
-    switched = [gates] + ([seated] if body.ratchets else []) + ([locks_on, offsets] if body.locks else [])
+    touching = body.parts.contact_shares(qpos, qvel, 0.0)  # 1 where a backlash mesh's teeth touch at the sample
+    switched = ([gates] + ([seated] if body.ratchets else []) + ([locks_on, offsets] if body.locks else [])
+                + ([touching] if body.contacts else []))
     change = np.zeros(n, dtype=bool)  # where what is switched differs from the sample before
     change[0] = True
     for column in switched:
@@ -480,6 +507,8 @@ def _outputs(body: Multibody, motion: GroundMotion, states: np.ndarray, stride: 
             if body.locks:
                 data.eq_active[lock_ids] = locks_on[k]
                 model.eq_data[lock_ids, 0] = offsets[k]
+            if body.contacts:
+                run.set_contacts(touching[k])
             damping = model.dof_damping.copy()
         damping_used[k] = damping
         mujoco.mj_forward(model, data)
@@ -496,9 +525,13 @@ def _outputs(body: Multibody, motion: GroundMotion, states: np.ndarray, stride: 
         eq_force[k, ids] = data.efc_force[:ne]
         ten_length[k] = data.ten_length
         ten_velocity[k] = data.ten_velocity
-    teeth = _tooth_forces(body, eq_force, ten_length, ten_velocity)
+    teeth = _tooth_forces(body, eq_force, ten_length, ten_velocity, touching)
+    springs = {mode.name for mode in mesh_modes(body.hardware, only_backlash=body.gear_mesh is not GearMesh.COMPLIANT)}
+    rack_springs = [chain.name for chain in body.hardware.chains if f"{chain.name}_mesh1" in springs]
     if body.gear_mesh is GearMesh.COMPLIANT:  # the rack meshes' springs push the storey back
         f1 = sum(teeth[f"{chain.name}_mesh1_force"] for chain in body.hardware.chains) + np.zeros(n)
+    elif rack_springs:  # some rack meshes rigid (their constraint force on u), the others with backlash
+        f1 = -qfrc[:, u] + sum(teeth[f"{name}_mesh1_force"] for name in rack_springs)
     else:
         f1 = -qfrc[:, u]  # eq 24/35: the mesh force the storey pushes into the chains
     meshes = np.setdiff1d(np.arange(n_eq), lock_ids)  # a lock's violation is its slip, not a mesh's
@@ -580,11 +613,13 @@ def _outputs(body: Multibody, motion: GroundMotion, states: np.ndarray, stride: 
 
 
 def _tooth_forces(body: Multibody, eq_force: np.ndarray, ten_length: np.ndarray,
-                  ten_velocity: np.ndarray) -> dict[str, np.ndarray]:
+                  ten_velocity: np.ndarray, touching: np.ndarray) -> dict[str, np.ndarray]:
     """`<chain>_mesh<j>_force` [N] per mesh: the tangential tooth force W_t at the pitch
     point, positive when the driver (the rack, or gearwheel j-1) pushes the driven pinion j
     the way it turns for u' > 0, from the mesh's constraint force f (rigid) or its spring
-    (compliant: W_t = k delta + c delta', delta the tendon `<chain>_mesh<j>`).
+    (compliant: W_t = k delta + c delta', delta the tendon `<chain>_mesh<j>`; with backlash
+    b, W_t = k (delta -+ b/2) + c delta' while the teeth touch, `touching` (n, n_contact),
+    and 0 in the gap).
 
     Rigid, per equality row (MuJoCo's generalised force on a joint is J^T f):
     theta_in = u / rho_1 puts f on theta_in, so W_t = f / rho_1; the tendon
@@ -593,11 +628,20 @@ def _tooth_forces(body: Multibody, eq_force: np.ndarray, ten_length: np.ndarray,
     """
     model = body.model
     out = {}
+    contact_of = {c.tendon: i for i, c in enumerate(body.contacts)}
+    contact_of.update({model.tendon(c.tendon).name: i for i, c in enumerate(body.contacts)})
     for chain in body.hardware.chains:
         for j, (stage, sense) in enumerate(zip(chain.stages, chain.shaft_senses)):
             name = f"{chain.name}_mesh{j + 1}"
-            if body.gear_mesh is GearMesh.COMPLIANT:
-                tendon = model.tendon(name).id
+            tendon = model.tendon(name).id if name in contact_of or body.gear_mesh is GearMesh.COMPLIANT else -1
+            if tendon in contact_of:
+                low, high = model.tendon_lengthspring[tendon]
+                length = ten_length[:, tendon]
+                stretch = length - np.clip(length, low, high)
+                force = (model.tendon_stiffness[tendon] * stretch
+                         + touching[:, contact_of[tendon]] * body.contacts[contact_of[tendon]].damping
+                         * ten_velocity[:, tendon])
+            elif body.gear_mesh is GearMesh.COMPLIANT:
                 force = (model.tendon_stiffness[tendon] * ten_length[:, tendon]
                          + model.tendon_damping[tendon] * ten_velocity[:, tendon])
             else:

@@ -107,6 +107,11 @@ class ClutchModel(enum.Enum):
 # Steps per period of the fastest mesh vibration under RK4 (compliant meshes): chosen, and
 # the fewest accepted; output samples per period (peaks of the ringing are sampled).
 STEPS_PER_MESH_PERIOD = 40
+# Steps per period of a mesh with backlash: each closing gap is an impact, whose peak the
+# dead band's kink and the switched damper resolve to second order in the step (measured on
+# the Fig. 4 single chain with 1 mm of rack backlash: the tooth force's pointwise error
+# against the event-exact reduced model falls 3.5e-2, 7.8e-3, 1.3e-3 at 40, 80, 160 steps).
+STEPS_PER_CONTACT_PERIOD = 160
 # Steps per storey period T0, per frame retardation time lambda (and under viscous one-way
 # clutches), and per step of the ground motion (`timestep_rules`).
 STEPS_PER_T0 = 2000
@@ -230,7 +235,9 @@ def timestep_rules(hardware: Hardware, *, max_step: float | None = None, gear_me
     - `max_step` [s] (the ground motion's own step: a pulse's Tp/200, a record's sampling
       step) with STEPS_PER_MOTION_STEP;
     - compliant meshes: the period of their fastest own vibration (`mesh_modes`) with
-      STEPS_PER_MESH_PERIOD.
+      STEPS_PER_MESH_PERIOD;
+    - meshes with backlash (springs whatever `gear_mesh`): their fastest period with
+      STEPS_PER_CONTACT_PERIOD.
     """
     rules = [TimestepRule(hardware.T0, STEPS_PER_T0, f"the storey's period T0 = {hardware.T0:g} s",
                           "a longer period")]
@@ -248,6 +255,12 @@ def timestep_rules(hardware: Hardware, *, max_step: float | None = None, gear_me
         period = min(mode.period for mode in mesh_modes(hardware))
         rules.append(TimestepRule(period, STEPS_PER_MESH_PERIOD,
                                   f"the fastest mesh vibration (period {period:.3g} s)", "rigid meshes (`gear_mesh='rigid'`)"))
+    gaps = mesh_modes(hardware, only_backlash=True) if hardware.chains else []
+    if gaps:
+        period = min(mode.period for mode in gaps)
+        rules.append(TimestepRule(period, STEPS_PER_CONTACT_PERIOD,
+                                  f"the fastest vibration of a mesh with backlash (period {period:.3g} s)",
+                                  "a softer mesh with backlash (its mesh_stiffness)"))
     return tuple(rules)
 
 
@@ -363,7 +376,7 @@ def _add_clutch_lock(spec: mujoco.MjSpec, chain, settings: SolverSettings) -> No
 def _check_buildable(hardware: Hardware, settings: SolverSettings, idealisation: Idealisation,
                      gear_mesh: GearMesh) -> dict[str, MeshMode]:
     """Refuses what the multibody model cannot represent; the mesh modes of compliant meshes."""
-    modes = {mode.name: mode for mode in mesh_modes(hardware)} if gear_mesh is GearMesh.COMPLIANT else {}
+    modes = {mode.name: mode for mode in mesh_modes(hardware, only_backlash=gear_mesh is not GearMesh.COMPLIANT)}
     if modes:
         fastest = min(mode.period for mode in modes.values())
         if settings.timestep > fastest / MIN_STEPS_PER_MESH_PERIOD:
@@ -373,6 +386,10 @@ def _check_buildable(hardware: Hardware, settings: SolverSettings, idealisation:
                 f"or more: lower the timestep to {fastest / STEPS_PER_MESH_PERIOD:.3g} s (the default)"
             )
     for chain in hardware.chains:
+        if chain.clutch is ClutchKind.ONE_WAY and any(s.backlash > 0.0 for s in chain.stages):
+            raise InputError(f"chain '{chain.name}'.stage.backlash: the multibody model takes backlash on chains "
+                             "without one-way clutches only, so far (a clutch lock's decisions assume a linear "
+                             "mechanism between them)")
         if (chain.clutch is ClutchKind.ONE_WAY and hardware.frame.kind is FrameKind.FLEXIBLE
                 and idealisation is Idealisation.PAPER):
             raise InputError(
@@ -380,7 +397,7 @@ def _check_buildable(hardware: Hardware, settings: SolverSettings, idealisation:
                 "'paper') has nothing to lock against: its pinion side weighs only the frame's floor "
                 "mass, so the clutch's slip grows as the step shrinks; use idealisation 'hardware'"
             )
-        if gear_mesh is GearMesh.COMPLIANT and hardware.frame.kind is FrameKind.FLEXIBLE and idealisation is Idealisation.PAPER:
+        if modes and hardware.frame.kind is FrameKind.FLEXIBLE and idealisation is Idealisation.PAPER:
             raise InputError(
                 "gear mesh 'compliant' on a flexible frame with idealisation 'paper': the rack mesh's spring "
                 "would shake a massless frame, a mode no timestep resolves; use idealisation 'hardware' "
@@ -546,16 +563,15 @@ def _add_shafts(frame, chain, place: ChainPlaces, paper: bool, tiny: float, sett
 
 
 def _add_meshes(spec: mujoco.MjSpec, chain, settings: SolverSettings, flexible: bool, modes: dict) -> None:
-    """The chain's gear meshes: rigid ones as equality constraints (eqs 1, 10), compliant
-    ones as springs (`_add_mesh_springs`)."""
+    """The chain's gear meshes: rigid ones as equality constraints (eqs 1, 10); compliant
+    ones, and every mesh with backlash, as springs (`_add_mesh_spring`)."""
     one_way = chain.clutch is ClutchKind.ONE_WAY
     first = chain.stages[0]
     input_joint = f"{chain.name}_pinion" if one_way else f"{chain.name}_theta1"
     solref, solimp = list(settings.solref), list(settings.solimp)
-    if modes:
-        _add_mesh_springs(spec, chain, input_joint, flexible, modes)
-        return
-    if flexible:  # the rack travels with u - uf on the frame
+    if f"{chain.name}_mesh1" in modes:
+        _add_mesh_spring(spec, chain, 0, input_joint, flexible, modes[f"{chain.name}_mesh1"])
+    elif flexible:  # the rack travels with u - uf on the frame
         tendon = spec.add_tendon(name=f"{chain.name}_rack")
         tendon.info = f"chain '{chain.name}'.stage[0].pinion_radius: u - uf - rho_1 theta_1"
         tendon.wrap_joint("u", 1.0)
@@ -563,16 +579,21 @@ def _add_meshes(spec: mujoco.MjSpec, chain, settings: SolverSettings, flexible: 
         tendon.wrap_joint(input_joint, -first.pinion_radius)
         mesh = spec.add_equality(name=f"{chain.name}_mesh1", type=mujoco.mjtEq.mjEQ_TENDON,
                                  name1=f"{chain.name}_rack", data=np.zeros(12), solref=solref, solimp=solimp)
+        mesh.info = f"chain '{chain.name}'.stage[0].pinion_radius (eq 1: theta_1 = u / rho_1)"
     else:
         data = np.zeros(12)
         data[1] = 1.0 / first.pinion_radius
         mesh = spec.add_equality(name=f"{chain.name}_mesh1", type=mujoco.mjtEq.mjEQ_JOINT,
                                  name1=input_joint, name2="u", data=data, solref=solref, solimp=solimp)
-    mesh.info = f"chain '{chain.name}'.stage[0].pinion_radius (eq 1: theta_1 = u / rho_1)"
+        mesh.info = f"chain '{chain.name}'.stage[0].pinion_radius (eq 1: theta_1 = u / rho_1)"
     for j in range(1, len(chain.stages)):
+        name = f"{chain.name}_mesh{j + 1}"
+        if name in modes:
+            _add_mesh_spring(spec, chain, j, input_joint, flexible, modes[name])
+            continue
         data = np.zeros(12)
         data[1] = -chain.stages[j - 1].gear_radius / chain.stages[j].pinion_radius
-        mesh = spec.add_equality(name=f"{chain.name}_mesh{j + 1}", type=mujoco.mjtEq.mjEQ_JOINT,
+        mesh = spec.add_equality(name=name, type=mujoco.mjtEq.mjEQ_JOINT,
                                  name1=f"{chain.name}_theta{j + 1}", name2=f"{chain.name}_theta{j}", data=data,
                                  solref=solref, solimp=solimp)
         mesh.info = (f"chain '{chain.name}'.stage[{j - 1}].gear_radius, stage[{j}].pinion_radius "
@@ -629,26 +650,31 @@ def build_spec(hardware: Hardware, settings: SolverSettings, *, idealisation: Id
     return spec
 
 
-def _add_mesh_springs(spec: mujoco.MjSpec, chain, input_joint: str, flexible: bool, modes: dict) -> None:
-    """The chain's meshes as spring-dampers along their lines of action (fixed tendons
-    `<chain>_mesh<j>` of the driver's pitch travel less the driven's, rest length 0)."""
-    senses = chain.shaft_senses
-    for j, stage in enumerate(chain.stages):
-        mode = modes[f"{chain.name}_mesh{j + 1}"]
-        tendon = spec.add_tendon(name=mode.name, springlength=[0.0, 0.0])
-        tendon.stiffness[0] = mode.stiffness
-        tendon.damping[0] = mode.damping
-        tendon.info = (f"chain '{chain.name}'.stage[{j}].mesh_stiffness_total, mesh_damping_ratio "
-                       "(a compliant mesh along its line of action)")
-        if j == 0:
-            tendon.wrap_joint("u", 1.0)
-            if flexible:
-                tendon.wrap_joint("uf", -1.0)
-            tendon.wrap_joint(input_joint, -stage.pinion_radius)
-        else:
-            sense = senses[j - 1]  # of the driving shaft j
-            tendon.wrap_joint(f"{chain.name}_theta{j}", sense * chain.stages[j - 1].gear_radius)
-            tendon.wrap_joint(f"{chain.name}_theta{j + 1}", sense * stage.pinion_radius)
+def _add_mesh_spring(spec: mujoco.MjSpec, chain, j: int, input_joint: str, flexible: bool, mode: MeshMode) -> None:
+    """Mesh j of the chain as a spring-damper along its line of action: the fixed tendon
+    `<chain>_mesh<j+1>` of the driver's pitch travel less the driven's. Its rest length is 0;
+    with backlash b its spring has the dead band [-b/2, b/2] (MuJoCo's two-value
+    `springlength`), centred at rest, and its damper is switched by the engine to act only
+    while the teeth touch (`inerter.multibody.switching.Contact`)."""
+    stage = chain.stages[j]
+    half = 0.5 * stage.backlash
+    tendon = spec.add_tendon(name=mode.name, springlength=[-half, half] if half > 0.0 else [0.0, 0.0])
+    tendon.stiffness[0] = mode.stiffness
+    tendon.damping[0] = mode.damping
+    tendon.info = (f"chain '{chain.name}'.stage[{j}].mesh_stiffness_total, mesh_damping_ratio "
+                   "(a compliant mesh along its line of action)")
+    if half > 0.0:
+        tendon.info += (f"; stage[{j}].backlash: the spring's dead band, and its damper switched on by the engine "
+                        "only while the teeth touch")
+    if j == 0:
+        tendon.wrap_joint("u", 1.0)
+        if flexible:
+            tendon.wrap_joint("uf", -1.0)
+        tendon.wrap_joint(input_joint, -stage.pinion_radius)
+    else:
+        sense = chain.shaft_senses[j - 1]  # of the driving shaft j
+        tendon.wrap_joint(f"{chain.name}_theta{j}", sense * chain.stages[j - 1].gear_radius)
+        tendon.wrap_joint(f"{chain.name}_theta{j + 1}", sense * stage.pinion_radius)
 
 
 def compile_model(hardware: Hardware, settings: SolverSettings, *, idealisation: Idealisation = Idealisation.HARDWARE,

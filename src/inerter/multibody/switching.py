@@ -25,8 +25,8 @@ from mujoco import rollout
 from inerter.errors import InputError
 from inerter.motions.base import GroundMotion
 
-__all__ = ["CHUNK_STEPS", "STATE_SPEC", "IdleGenerator", "IdleRule", "Lock", "Mechanism", "Pawl", "Ratchet", "SwitchLog",
-           "SwitchedModel", "SwitchedParts", "constraint_jacobian", "next_pawl_chunk", "next_reversal_chunk", "pawl_changes",
+__all__ = ["CHUNK_STEPS", "STATE_SPEC", "Contact", "IdleGenerator", "IdleRule", "Lock", "Mechanism", "Pawl", "Ratchet", "SwitchLog",
+           "SwitchedModel", "SwitchedParts", "constraint_jacobian", "contact_share", "next_contact_chunk", "next_pawl_chunk", "next_reversal_chunk", "pawl_changes",
            "pawl_track", "step_plain", "step_switched"]
 
 # The state a run records and restores (mj_getState / mj_setState, rollout's states).
@@ -104,6 +104,36 @@ class Ratchet(NamedTuple):
     gear_dof: int
 
 
+class Contact(NamedTuple):
+    """A mesh with backlash: its spring's dead band, and the damper the engine switches on
+    while the teeth touch."""
+
+    tendon: int  # the mesh's fixed tendon delta (pitch travel of the driver less the driven) [m]
+    coefficients: np.ndarray  # d delta / d qpos, (nq,) [m/rad, m/m]
+    half_gap: float  # b/2 [m]: the teeth touch where |delta| > b/2
+    damping: float  # the contact's damping while they touch [N s/m]
+
+
+def contact_share(contact: Contact, qpos: np.ndarray, qvel: np.ndarray, h: float) -> np.ndarray:
+    """The share of a step of `h` [s] from each state (qpos, qvel: (..., nq), (..., nv))
+    during which the teeth of `contact` touch, predicting delta linearly over the step:
+    1 in contact, 0 in the gap, the fraction of the step past the crossing where the gap
+    closes or opens within it, (...,) [-]."""
+    delta = qpos @ contact.coefficients
+    rate = qvel @ contact.coefficients
+    end = delta + rate * h
+    touching = []
+    for edge in (contact.half_gap, -contact.half_gap):
+        sign = 1.0 if edge > 0.0 else -1.0
+        a, b = sign * (delta - edge), sign * (end - edge)  # > 0: pressed on this flank
+        with np.errstate(divide="ignore", invalid="ignore"):
+            cross = np.clip(a / (a - b), 0.0, 1.0)
+        share = np.where((a > 0.0) & (b > 0.0), 1.0, np.where((a <= 0.0) & (b <= 0.0), 0.0,
+                                                             np.where(a > 0.0, cross, 1.0 - cross)))
+        touching.append(share)
+    return touching[0] + touching[1]
+
+
 @dataclasses.dataclass(frozen=True)
 class SwitchLog:
     """What the engine switched.
@@ -122,6 +152,8 @@ class SwitchLog:
             `locks_on`, (n_steps + 1, n_lock).
         impact_losses: the kinetic energy each engagement's velocity projection took [J],
             rows as `locks_on` (0 where no lock engaged), (n_steps + 1, n_lock).
+        contacts_on: each backlash mesh's damper share during each step (`contact_share`),
+            (n_steps, n_contact), or None without backlash.
     """
 
     harvest: np.ndarray
@@ -130,6 +162,7 @@ class SwitchLog:
     locks_on: np.ndarray
     lock_offsets: np.ndarray
     impact_losses: np.ndarray
+    contacts_on: np.ndarray | None = None
 
 
 
@@ -143,17 +176,26 @@ class SwitchedParts:
         ratchets: the chains' ratchet clutches, in chain order.
         locks: the chains' locking one-way clutches (`ClutchModel.LOCK`), in chain order.
         idle_rule: when an idle generator is on.
+        contacts: the meshes with backlash, whose dampers act only while the teeth touch.
     """
 
     idle_generators: tuple[IdleGenerator, ...]
     ratchets: tuple[Ratchet, ...]
     locks: tuple[Lock, ...]
     idle_rule: IdleRule = IdleRule.DIRECTION
+    contacts: tuple[Contact, ...] = ()
 
     @property
     def any(self) -> bool:
         """Whether a run switches anything."""
-        return bool(self.idle_generators or self.ratchets or self.locks)
+        return bool(self.idle_generators or self.ratchets or self.locks or self.contacts)
+
+    def contact_shares(self, qpos: np.ndarray, qvel: np.ndarray, h: float) -> np.ndarray:
+        """Each contact's damper share over a step of `h` [s] from each state, (..., n_contact)
+        (`contact_share`)."""
+        if not self.contacts:
+            return np.zeros(np.shape(qpos)[:-1] + (0,))
+        return np.stack([contact_share(c, qpos, qvel, h) for c in self.contacts], axis=-1)
 
     def gating(self, qvel: np.ndarray, locked: np.ndarray | None = None) -> np.ndarray:
         """Whether each idle generator is on for velocities `qvel`, (..., nv) [rad/s, m/s] ->
@@ -210,6 +252,12 @@ class SwitchedModel:
         for flag, g in zip(on, self.parts.idle_generators):
             self.model.dof_damping[g.dofs] = float(flag) * g.damping
 
+
+    def set_contacts(self, shares) -> None:
+        """Sets each backlash mesh's damper to its share of the step in contact: `shares`,
+        (n_contact,) in [0, 1]."""
+        for share, c in zip(shares, self.parts.contacts):
+            self.model.tendon_damping[c.tendon] = float(share) * c.damping
 
     def seat_pawls(self, seated) -> None:
         """Lets each ratchet's clutch act only while its pawl sits on a tooth: `seated`,
@@ -278,8 +326,11 @@ def step_switched(run: SwitchedModel, motion: GroundMotion, n_steps: int, data: 
     state = body.initial_state()
     pos = slice(1, 1 + model.nq)
     vel = slice(1 + model.nq, 1 + model.nq + model.nv)
+    h = model.opt.timestep
     on = parts.gating(state[vel])
     gates = np.empty((n_steps, len(on)), dtype=bool)  # the idle generators during each step
+    touch = parts.contact_shares(state[pos], state[vel], h)
+    touch_log = np.empty((n_steps, len(touch)))
     pawls = [Pawl(True, 0.0, 0.0) for _ in parts.ratchets]
     seated_log = np.empty((n_steps, len(pawls)), dtype=bool)
     k = 0
@@ -289,12 +340,15 @@ def step_switched(run: SwitchedModel, motion: GroundMotion, n_steps: int, data: 
     while k < n_steps:
         run.set_generators(on)
         run.seat_pawls([p.seated for p in pawls])
+        run.set_contacts(touch)
         m = min(chunk, n_steps - k)
         out, _ = runner.rollout(model, data, state, controls[k:k + m][None])
         out = out[0]
         body.check_states(data, out)
         wanted = parts.gating(out[:, vel])
         change = np.any(wanted != on, axis=1)
+        touch_wanted = parts.contact_shares(out[:, pos], out[:, vel], h)
+        change |= np.any(touch_wanted != touch, axis=1)
         tracks = [pawl_track(out[:, pos], ratchet, pawl) for ratchet, pawl in zip(parts.ratchets, pawls)]
         if tracks:
             change |= pawl_changes(tracks, pawls)
@@ -302,20 +356,37 @@ def step_switched(run: SwitchedModel, motion: GroundMotion, n_steps: int, data: 
         j = int(changed[0]) + 1 if changed.size else m
         states[k:k + j] = out[:j]
         gates[k:k + j] = on
+        touch_log[k:k + j] = touch
         seated_log[k:k + j] = [p.seated for p in pawls]
         state = out[j - 1]
         on = wanted[j - 1]
+        touch = touch_wanted[j - 1]
         pawls = [Pawl(bool(seated[j - 1]), *memory(j - 1)) for seated, memory in tracks]
         k += j
         bar.update(j)
         # run to just past the next pinion reversal (an idle switch); pawls switch where
         # chains overrun, so with ratchets the chunk also restarts short after a switch
         chunk = next_reversal_chunk(out[max(j - 2, 0):j, vel][:, pinions]) if pinions else 512
+        if parts.contacts:  # to just past the next gap edge the last state heads for
+            chunk = min(chunk, next_contact_chunk(parts.contacts, out[j - 1, pos], out[j - 1, vel], h))
         if parts.ratchets:  # a call costs little, a cut chunk is run twice: keep them short
             chunk = min(chunk, next_pawl_chunk(parts.ratchets, model.nq, out[max(j - 2, 0):j], pawls, h=model.opt.timestep))
     runner.close()
     empty = np.zeros((n_steps + 1, 0))
-    return states, SwitchLog(run.harvest(states, gates), gates, seated_log, empty.astype(bool), empty, empty)
+    return states, SwitchLog(run.harvest(states, gates), gates, seated_log, empty.astype(bool), empty, empty,
+                             touch_log if parts.contacts else None)
+
+
+def next_contact_chunk(contacts, qpos: np.ndarray, qvel: np.ndarray, h: float) -> int:
+    """Steps until a backlash mesh's delta, moving at its present rate, next reaches a gap
+    edge (qpos (nq,), qvel (nv,), step h [s]): run a little past it, so little is run twice."""
+    steps = 512.0
+    for c in contacts:
+        delta, rate = qpos @ c.coefficients, qvel @ c.coefficients
+        for edge in (c.half_gap, -c.half_gap):
+            if rate != 0.0 and (edge - delta) / rate > 0.0:
+                steps = min(steps, (edge - delta) / rate / h)
+    return int(np.clip(steps * 1.1 + 4, 16, 512))
 
 
 def next_reversal_chunk(pinion_speeds: np.ndarray) -> int:

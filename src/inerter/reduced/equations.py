@@ -82,6 +82,13 @@ def check_model(hardware: Hardware, model: ReducedModel, zeta_d: float | None) -
         return
     if zeta_d is not None:
         raise InputError(f"zeta_d = {zeta_d:g}: only the damper models 'damper' and 'maxwell' take it")
+    if not hardware.is_ideal:
+        chain = next(c for c in hardware.chains if not c.is_ideal)
+        raise InputError(
+            f"chain '{chain.name}': has play, friction, drag or a compliant clutch, which the paper's "
+            f"{model.equations} leave out (they describe the ideal device); the imperfect reduced model "
+            "(inerter.reduced.imperfect, what inerter.simulate runs for such hardware) takes one chain without a "
+            "clutch on a rigid frame, or simulate with engine 'mujoco'")
     wanted = default_model(hardware)
     if model is not wanted and not (
         hardware.configuration is Configuration.BARE and model is ReducedModel.SINGLE
