@@ -92,7 +92,7 @@ DATA_FLOW = [
     "multibody", "multibody.logs", "multibody.mjcf", "multibody.switching", "multibody.locks", "multibody.engine", "multibody.model_folders",
     "multibody.part_meshes", "multibody.recording",  # the multibody engine
     "engines",  # one entry point to both
-    "analysis", "analysis.crosscheck", "analysis.loads", "analysis.spectra", "analysis.plots", "analysis.pulsefit",
+    "analysis", "analysis.events", "analysis.crosscheck", "analysis.loads", "analysis.spectra", "analysis.plots", "analysis.pulsefit",
     "analysis.tooth_contact", "analysis.sweep",  # the analyses of their results
     "paper", "paper.figures", "paper.findings", "paper.experiments", "paper.reproduce",  # the paper
     "cli", "cli.parser", "cli.main", "cli.__main__",  # the command line

@@ -1,5 +1,6 @@
 """What is computed from the engines' responses.
 
+- `inerter.analysis.events`: jumps of sampled histories, paired across two engines;
 - `inerter.analysis.crosscheck`: the two engines side by side;
 - `inerter.analysis.loads`: tooth, shaft, clutch and frame loads and stresses;
 - `inerter.analysis.tooth_contact`: whether the tooth outlines stay in contact;
