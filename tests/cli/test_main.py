@@ -21,7 +21,7 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from conftest import DATA
+from conftest import DATA, ROOT
 from inerter.cli.main import main
 
 HARDWARE = DATA / "hardware"
@@ -406,14 +406,53 @@ def test_build_of_a_ratcheted_pair_writes_two_clutches(tmp_path, capsys):
     assert all(model.eq_type[model.equality(n).id] == mujoco.mjtEq.mjEQ_JOINT for n in names[-2:])
 
 
+def verify_table(stdout: str, title: str) -> list[list[float]]:
+    """The rows of numbers (timestep, then one per channel) of the table under `title`."""
+    lines = stdout.splitlines()
+    start = next(i for i, line in enumerate(lines) if line.startswith(title)) + 2  # past the column names
+    rows = []
+    for line in lines[start:]:
+        if not re.match(r"\s+[0-9.e-]+\s", line):
+            break
+        rows.append([float(x) for x in line.split()])
+    return rows
+
+
 def test_verify_prints_differences_at_dt_and_half_dt(designed, capsys):
     status, stdout, err = run(capsys, "verify", designed, "--motion", RICKER, "--duration", "3")
     assert status == 0, err
-    rows = [line.split() for line in stdout.splitlines() if re.match(r"\s+[0-9.e-]+\s", line)]
+    rows = verify_table(stdout, "max |difference| / peak:")
     assert len(rows) == 2
-    h0, h1 = float(rows[0][0]), float(rows[1][0])
+    h0, h1 = rows[0][0], rows[1][0]
     assert h1 == pytest.approx(h0 / 2)
-    assert all(float(x) < 1e-3 for x in rows[0][1:] + rows[1][1:])
+    assert all(x < 1e-3 for x in rows[0][1:] + rows[1][1:])
+    assert "why:" not in stdout  # nothing to explain
+
+
+def test_verify_prints_peaks_events_and_the_shifted_difference_and_says_why_the_pair_differs(capsys):
+    pair = ROOT / "models" / "fig4-pair-idle" / "fig4-pair-idle.toml"
+    status, stdout, err = run(capsys, "verify", pair, "--motion", RICKER, "--duration", "4")
+    assert status == 0, err
+    pointwise = verify_table(stdout, "max |difference| / peak:")
+    shifted = verify_table(stdout, "the same, a jump taken at different samples shifted")
+    assert [r[0] for r in shifted] == [r[0] for r in pointwise]
+    # total_acc (column 2): the jump at the engagement at 3.46 s, at neighbouring samples
+    assert pointwise[0][2] > 0.1 and shifted[0][2] < 0.25 * pointwise[0][2]
+    assert shifted[0][1] == pointwise[0][1]  # u has no jumps
+    peaks = {line.split()[0]: line.split()[2:] for line in stdout.splitlines()
+             if re.match(r"\s+(u|total_acc|frame_force) \[", line)}
+    assert set(peaks) == {"u", "total_acc", "frame_force"}
+    reduced, at_reduced, multibody, at_multibody, difference = (float(x) for x in peaks["total_acc"])
+    assert difference == pytest.approx((multibody - reduced) / reduced, abs=1e-4) and abs(difference) < 5e-3
+    assert at_reduced == at_multibody == pytest.approx(1.505)
+    events = {m.group(1): m.group(2) for m in re.finditer(r"^  (\w+): (\d+ reduced, \d+ multibody, \d+ paired.*)$",
+                                                              stdout, re.MULTILINE)}
+    assert set(events) == {"total_acc", "frame_force", "engaged"}
+    counts = [int(x) for x in re.match(r"(\d+) reduced, (\d+) multibody, (\d+) paired", events["engaged"]).groups()]
+    assert counts[0] == counts[1] == counts[2] > 5  # every engagement and release, in both engines
+    assert "u: none in either engine" in stdout
+    why = stdout.split("why:")[1]
+    assert "total_acc: " in why and "event-time difference" in why.split("total_acc: ")[1].splitlines()[0]
 
 
 def test_reduced_only_options_are_refused_by_the_mujoco_engine(designed, tmp_path, capsys):

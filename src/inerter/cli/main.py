@@ -229,7 +229,7 @@ def _cmd_build(args: argparse.Namespace) -> int:
 
 
 def _cmd_verify(args: argparse.Namespace) -> int:
-    from inerter.analysis.crosscheck import CHANNELS, convergence
+    from inerter.analysis.crosscheck import CHANNELS, convergence, explain
     from inerter.hardware.files import load_hardware
     from inerter.multibody.mjcf import Idealisation
     from inerter.motions.specs import parse_motion
@@ -242,11 +242,60 @@ def _cmd_verify(args: argparse.Namespace) -> int:
     rows = convergence(hardware, motion, settings=settings,
                        idealisation=Idealisation(args.idealisation), duration=args.duration)
     print(f"{hardware.name} under {motion.label}; multibody ({args.idealisation} masses) against the reduced model")
-    print("max |difference| / peak:")
-    print(f"{'timestep [s]':>14}" + "".join(f"{c:>14}" for c in CHANNELS))
-    for row in rows:
-        print(f"{row.timestep:>14.4g}" + "".join(f"{row.difference[c]:>14.3e}" for c in CHANNELS))
+    for title, key in (("max |difference| / peak:", "difference"),
+                       ("the same, a jump taken at different samples shifted by one sample (an event-time difference):",
+                        "difference_shifted")):
+        print(title)
+        print(f"{'timestep [s]':>14}" + "".join(f"{c:>14}" for c in CHANNELS))
+        for row in rows:
+            print(f"{row.timestep:>14.4g}" + "".join(f"{getattr(row, key)[c]:>14.3e}" for c in CHANNELS))
+    row = rows[0]
+    print(f"at the timestep {row.timestep:g} s, samples every {row.sample:g} s:")
+    _print_peaks(row)
+    print("events (jumps, clutch engagements and releases), multibody minus reduced:")
+    for name, events in row.events.items():
+        print(f"  {name}: {_event_summary(events)}")
+    lines = explain(rows)
+    if lines:
+        print("why:")
+        for line in lines:
+            print("  " + line)
     return 0
+
+
+def _print_peaks(row) -> None:
+    """The peaks of both engines per channel, their times and relative difference."""
+    from inerter.analysis.crosscheck import CHANNELS
+    from inerter.response import CORE
+
+    names = {c: f"{c} [{CORE[c][0]}]" for c in CHANNELS}
+    width = max(len(n) for n in names.values())
+    print(f"  {'peak':<{width}}  {'reduced':>11} {'at [s]':>8}  {'multibody':>11} {'at [s]':>8}  {'difference':>10}")
+    for c in CHANNELS:
+        print(f"  {names[c]:<{width}}  {row.peak_reduced[c]:>11.4e} {row.peak_time_reduced[c]:>8.3f}  "
+              f"{row.peak_multibody[c]:>11.4e} {row.peak_time_multibody[c]:>8.3f}  {row.peak_difference[c]:>+10.2e}")
+
+
+def _event_summary(events) -> str:
+    """One line on one channel's `Events`: counts, pairs by offset, the largest time difference
+    (each pair listed where there are at most 4)."""
+    left = events.unmatched
+    if not (events.reduced or events.multibody):
+        return "none in either engine"
+    line = f"{len(events.reduced)} reduced, {len(events.multibody)} multibody, {len(events.pairs)} paired"
+    if left != (0, 0):
+        line += f" ({left[0]} reduced and {left[1]} multibody without a partner)"
+    if not events.pairs:
+        return line
+    if len(events.pairs) <= 4:
+        return line + ": " + ", ".join(f"{r.time:.4g} s -> {m.time:.4g} s ({m.index - r.index:+d})"
+                                       for r, m in events.matched)
+    values, counts = np.unique(events.offsets, return_counts=True)
+    line += ": " + ", ".join(f"{c} at {v:+d} sample{'' if abs(v) == 1 else 's'}" if v else f"{c} at the same sample"
+                             for v, c in zip(values, counts))
+    worst = int(np.argmax(np.abs(events.time_differences)))
+    r, m = events.matched[worst]
+    return line + f"; largest {m.time - r.time:+.3g} s ({r.time:.4g} s -> {m.time:.4g} s)"
 
 
 def _cmd_departure(args: argparse.Namespace) -> int:
