@@ -18,6 +18,7 @@ from inerter.hardware.description import Hardware
 from inerter.multibody.mjcf import Idealisation, SolverSettings, choose_settings
 from inerter.motions.base import GroundMotion
 from inerter.multibody.engine import simulate_mujoco
+from inerter.reduced.imperfect import simulate_imperfect
 from inerter.reduced.simulate import simulate_reduced
 from inerter.response import Response
 
@@ -63,6 +64,10 @@ class Comparison:
             without such samples or where the fit misses by more than FREE_FIT (rms).
         free_force: max |multibody F1| over those samples, over the reduced F1's peak [-]
             (0 where there are none).
+        agreement_time: per channel, the last sample time up to which |mb - reduced| stays
+            within DISAGREEMENT of the peak [s] (the run's end where it always does).
+        first_contact: where a mesh has backlash, the time its gap first closes in the
+            reduced model [s]; None without backlash (or if it never closes).
     """
 
     timestep: float
@@ -78,6 +83,8 @@ class Comparison:
     events: dict[str, Events]
     free_mass: float | None = None
     free_force: float = 0.0
+    agreement_time: dict[str, float] = dataclasses.field(default_factory=dict)
+    first_contact: float | None = None
 
 
 def clutch_state(response: Response) -> np.ndarray | None:
@@ -109,13 +116,17 @@ def compare(
     duration: float | None = None,
 ) -> Comparison:
     """Runs both engines on the same samples and compares u, total acceleration and F1
-    (`Comparison`); `duration` [s] by default the motion and 3 periods of the slowest mode
+    (`Comparison`): the paper's reduced model for the ideal device, the imperfect one
+    (`inerter.reduced.imperfect`) for a real gear train; `duration` [s] by default the motion and 3 periods of the slowest mode
     (`inerter.sampling`)."""
     if settings is None:
         settings = choose_settings(hardware, max_step=motion.max_step)
     multibody = simulate_mujoco(hardware, motion, duration=duration, settings=settings, idealisation=idealisation)
     dt = float(multibody.t[1] - multibody.t[0])
-    reduced = simulate_reduced(hardware, motion, duration=float(multibody.t[-1]), dt=dt)
+    if hardware.is_ideal:
+        reduced = simulate_reduced(hardware, motion, duration=float(multibody.t[-1]), dt=dt)
+    else:  # a real gear train: the paper's inerter made imperfect, event by event
+        reduced = simulate_imperfect(hardware, motion, duration=float(multibody.t[-1]), dt=dt)
     n = min(len(reduced.t), len(multibody.t))
     t = multibody.t[:n]
     a, b = ({k: r[k][:n] for k in CHANNELS} for r in (multibody, reduced))
@@ -137,6 +148,14 @@ def compare(
                 free_mass = mass
     peak_a = {k: float(np.max(np.abs(multibody[k]))) for k in CHANNELS}
     peak_b = {k: float(np.max(np.abs(reduced[k]))) for k in CHANNELS}
+    agreement = {}
+    for k in CHANNELS:
+        beyond = np.flatnonzero(np.abs(a[k] - b[k]) > DISAGREEMENT * peak[k])
+        agreement[k] = float(t[beyond[0] - 1] if beyond.size and beyond[0] > 0 else (t[0] if beyond.size else t[-1]))
+    first_contact = None
+    if "contact" in reduced:
+        touching = np.flatnonzero(reduced["contact"][:n] != 0)
+        first_contact = float(t[touching[0]]) if touching.size else None
     return Comparison(
         timestep=settings.timestep,
         sample=float(t[1] - t[0]),
@@ -151,6 +170,8 @@ def compare(
         events=events,
         free_mass=free_mass,
         free_force=free_force,
+        agreement_time=agreement,
+        first_contact=first_contact,
     )
 
 
@@ -243,7 +264,14 @@ def explain(rows: list[Comparison], *, tolerance: float = DISAGREEMENT) -> list[
                           for e in pair)
             words.append(f"{what} ({s:.2g}) is largest at {row.worst_time[c]:.4g} s"
                          + (", at a jump" if at_jump else ""))
-            if half is not None:
+            if row.first_contact is not None and row.agreement_time[c] > row.first_contact:
+                words.append(f"it stays within {tolerance:g} of the peak up to {row.agreement_time[c]:.4g} s, past the "
+                             f"first impact at {row.first_contact:.4g} s: the impacts in the gap are spikes as short as "
+                             "the teeth's contact, where a small shift in time is a large difference, and the rattle "
+                             "amplifies small differences (the reduced model alone, with the motion changed by a part "
+                             "in 1e9, departs by 1e-4 within 3 s: tests/reduced/test_imperfect.py), so the histories "
+                             f"part while the peaks agree ({row.peak_difference[c]:+.1e})")
+            elif half is not None:
                 again = half.difference_shifted[c]
                 if abs(again - s) <= 0.2 * s:
                     words.append(f"it is {again:.2g} at half the timestep: the two models differ, not the step")
