@@ -119,3 +119,33 @@ def test_the_imperfect_model_refuses_a_pair_and_a_flexible_frame():
         ImperfectInerter.from_hardware(load_hardware("models/fig4-pair/fig4-pair.toml"))
     with pytest.raises(InputError, match="takes a rigid frame"):
         ImperfectInerter.from_hardware(load_hardware("models/fig8-single-lambda0p02/fig8-single-lambda0p02.toml"))
+
+
+def test_tooth_friction_makes_the_storey_swing_on_the_inertance_in_while_it_speeds_the_chain_and_out_while_it_slows():
+    # Free vibration: from rest at an extreme the spring speeds storey and chain up (the rack
+    # drives the meshes: inertance B_in = sum b_j / eta_1..j) to u = 0, then the chain gives
+    # power back (B_out = sum b_j eta_1..j) to the next extreme. Each half cycle the amplitude
+    # falls by sqrt((m + B_out) / (m + B_in)), and the period is pi / w_in + pi / w_out.
+    hardware = _with_stages(dict(mesh_friction=0.08), dict(mesh_friction=0.05))
+    model = ImperfectInerter.from_hardware(hardware)
+    chain = hardware.chains[0]
+    eta = np.cumprod(chain.mesh_efficiencies)
+    m, k = model.m, model.k
+    b = np.array(model.b)
+    b_in, b_out = float(np.sum(b / eta)), float(np.sum(b * eta))
+    response = simulate_imperfect(hardware, parse_motion(PULSE), duration=8.0, dt=1e-3)
+    times, peaks = _maxima(response.t, response.u, after=2.5)
+    assert peaks[1:] / peaks[:-1] == pytest.approx((m + b_out) / (m + b_in), rel=1e-5)
+    assert np.diff(times) == pytest.approx(math.pi * (math.sqrt((m + b_in) / k) + math.sqrt((m + b_out) / k)), rel=1e-4)
+
+
+def test_the_time_histories_chain_force_is_the_rigs_closed_form_at_its_own_speed_and_acceleration():
+    from inerter.rig import rigid_chain_force
+
+    hardware = _with_stages(dict(mesh_friction=0.06, bearing_drag=300.0, bearing_damping=20.0),
+                            dict(mesh_friction=0.04, bearing_drag=50.0))
+    response = simulate_imperfect(hardware, parse_motion(PULSE), duration=5.0)
+    moving = response["stuck"] == 0
+    expected = rigid_chain_force(hardware, response.v, response.a)
+    scale = np.max(np.abs(response.frame_force))
+    assert np.max(np.abs(response.frame_force - expected)[moving]) < 1e-9 * scale

@@ -1,29 +1,33 @@
 """The paper's inerter made imperfect: the storey and the chain's rotational mass M_R joined
-through the reflected play of its meshes, with the bearings' Coulomb drag and viscous
-torque reflected to the rack, solved event by event.
+through the reflected play of its meshes, with the bearings' drag and damping and the
+teeth's friction, solved event by event.
 
 The lumped model (`ImperfectInerter.from_hardware`), a single chain without a clutch on a
 rigid frame, in the coordinates of the rack (u the storey's drift, y the chain's rack
 travel, delta = u - y):
 
     m (u'' + ag) = -k u - c u' - f,                       (the storey, eq 15 with f for M_R u'')
-    M_R y''      =  f - c_b y' - F_c sign(y'),            (the chain)
+    Q_1(y'', y') =  f,                                    (the chain)
     f = k_c (delta - g/2) + c_c delta'   for delta >  g/2,
     f = k_c (delta + g/2) + c_c delta'   for delta < -g/2, and 0 in between,
 
-with g the play of every mesh reflected to the rack (`Chain.reflected_backlash`), F_c and
-c_b the bearings' drag and damping reflected (`Chain.reflected_drag`,
-`Chain.reflected_bearing_damping`, with an `always` generator's damping), and k_c, c_c the
-contact law: the meshes with play, whose `mesh_stiffness` and `mesh_damping_ratio`
+with g the play of every mesh reflected to the rack (`Chain.reflected_backlash`) and k_c,
+c_c the contact law: the meshes with play, whose `mesh_stiffness` and `mesh_damping_ratio`
 (`inerter.hardware.meshes.mesh_modes`) reflected to the rack, k (rho_j n_j)^2, act in
-series. Where the chain sticks (y' = 0 and |f| <= F_c) it holds still. Without play the
-meshes are rigid, y = u, and the storey and chain move as one mass m + M_R against
-k, c + c_b and the drag.
+series. Q_1 is what the chain needs at the rack (`ImperfectInerter.loads`): from its last
+shaft back, shaft j (inertance b_j = I_j n_j^2, damping c_j n_j^2, drag tau_j n_j sign(y'),
+n_j = |d theta_j / du|) with what the shafts after it need is the load L_j of mesh j, which
+passes it as L_j / eta_j where the rack drives it (L_j y' > 0) and L_j eta_j where the
+chain gives power back (eta_j from the tooth friction, `Chain.mesh_efficiencies`). Where
+the chain sticks (y' = 0 and |f| no more than its breakaway force sum_j tau_j n_j /
+(eta_1 ... eta_j)) it holds still. Without play the meshes are rigid, y = u, and storey
+and chain move as one.
 
 Between events every mode is linear with ag linear in time, so the state over any part of
 a step is exact (the matrix exponential of the system augmented with ag, its slope and a
-constant); a gap closing or opening, a stick and a slip are located as the roots of their
-switching functions, which are watched at substeps of 1/16 of the fastest mode's period.
+constant); a gap closing or opening, a stick, a slip and a mesh's power changing direction
+are located as the roots of their switching functions, which are watched at substeps of
+1/16 of the fastest mode's period.
 
 Where the lumping holds: play in one mesh (or in several with rigid shafts between, whose
 gaps then close together). Play in two meshes with an inertia between them lets the gaps
@@ -65,9 +69,11 @@ class ImperfectInerter:
 
     Attributes:
         m, k, c: the storey's mass [kg], stiffness [N/m], damping [N s/m].
-        M: M_R, the chain's rotational mass at the rack [kg].
-        c_b: the bearings' (and always-on generators') damping at the rack [N s/m].
-        F_c: the bearings' drag at the rack [N].
+        b: (n_stages,) each shaft's inertance at the rack, I_j n_j^2 [kg] (they sum to M_R).
+        c_shaft: (n_stages,) each shaft's bearing (and always-on generator) damping at the
+            rack, c_j n_j^2 [N s/m].
+        drag: (n_stages,) each shaft's bearing drag at the rack, tau_j n_j [N].
+        eta: (n_stages,) each mesh's efficiency (`Chain.mesh_efficiencies`) [-].
         gap: g, the play reflected to the rack [m] (0: rigid meshes, y = u).
         k_c, c_c: the contact's stiffness [N/m] and damping [N s/m] at the rack.
     """
@@ -75,9 +81,10 @@ class ImperfectInerter:
     m: float
     k: float
     c: float
-    M: float
-    c_b: float
-    F_c: float
+    b: tuple[float, ...]
+    c_shaft: tuple[float, ...]
+    drag: tuple[float, ...]
+    eta: tuple[float, ...]
     gap: float
     k_c: float
     c_c: float
@@ -94,41 +101,79 @@ class ImperfectInerter:
         chain = hardware.chains[0]
         if chain.clutch is not ClutchKind.NONE:
             raise InputError(f"chain '{chain.name}'.clutch: the imperfect reduced model takes no clutch")
-        if any(s.mesh_friction > 0.0 for s in chain.stages):
-            raise InputError(f"chain '{chain.name}'.stage.mesh_friction: the imperfect reduced model does not "
-                             "take tooth friction in time yet (the test rig does: inerter.rig)")
         storey = hardware.storey
-        damping = chain.reflected_bearing_damping
-        if chain.generator is GeneratorMode.ALWAYS:
-            damping += chain.generator_damping_equivalent
+        n = chain.shaft_speed_ratios
+        generator = chain.generator is GeneratorMode.ALWAYS
+        b = tuple(float(s.shaft_total_inertia * r**2) for s, r in zip(chain.stages, n))
+        c_shaft = tuple(float((s.bearing_damping + (s.generator_damping if generator else 0.0)) * r**2)
+                        for s, r in zip(chain.stages, n))
+        drag = tuple(float(s.bearing_drag * r) for s, r in zip(chain.stages, n))
         gap = chain.reflected_backlash
         k_c = c_c = 0.0
         if gap > 0.0:
             modes = {mode.name: mode for mode in mesh_modes(hardware, only_backlash=True)}
             compliance = damping_compliance = 0.0
-            for j, (stage, n) in enumerate(zip(chain.stages, chain.shaft_speed_ratios)):
+            for j, (stage, ratio) in enumerate(zip(chain.stages, n)):
                 mode = modes.get(f"{chain.name}_mesh{j + 1}")
                 if mode is None:
                     continue
-                reflect = (stage.pinion_radius * n) ** 2  # pitch travel of mesh j per rack travel, squared
+                reflect = (stage.pinion_radius * ratio) ** 2  # pitch travel of mesh j per rack travel, squared
                 compliance += 1.0 / (mode.stiffness * reflect)
                 if mode.damping > 0.0:
                     damping_compliance += 1.0 / (mode.damping * reflect)
             k_c = 1.0 / compliance
             c_c = 1.0 / damping_compliance if damping_compliance > 0.0 else 0.0
-        return cls(storey.mass, storey.stiffness, storey.damping, chain.rotational_mass, damping,
-                   chain.reflected_drag, gap, k_c, c_c)
+        return cls(storey.mass, storey.stiffness, storey.damping, b, c_shaft, drag,
+                   tuple(float(e) for e in chain.mesh_efficiencies), gap, k_c, c_c)
 
     @property
     def rigid(self) -> bool:
         """No play: the chain moves with the storey (two states)."""
         return self.gap == 0.0
 
+    @property
+    def M(self) -> float:  # noqa: N802 (the paper's M_R)
+        """M_R, the chain's rotational mass at the rack [kg]."""
+        return float(sum(self.b))
+
+    @property
+    def F_c(self) -> float:  # noqa: N802
+        """The bearings' drag at the rack, F_c = sum_j tau_j n_j [N]."""
+        return float(sum(self.drag))
+
+    @property
+    def friction(self) -> bool:
+        """Whether a mesh loses power to tooth friction."""
+        return any(e < 1.0 for e in self.eta)
+
+    @property
+    def breakaway(self) -> float:
+        """The force at the rack that starts the chain from rest against its drags, each
+        passed through the meshes before it, sum_j tau_j n_j / (eta_1 ... eta_j) [N]."""
+        return float(np.sum(np.array(self.drag) / np.cumprod(self.eta)))
+
+    def loads(self, flow: tuple[int, ...], slip: int) -> tuple[np.ndarray, np.ndarray]:
+        """The chain's force at the rack Q_1 = B a + C w + D, and each mesh's load L_j (what
+        shaft j and those after it take, at the rack), as coefficients of (a, w, 1): (3,) and
+        (n_stages, 3), for the chain's acceleration a [m/s^2] and speed w [m/s] at the rack,
+        sliding in the sense `slip`, with each mesh's power flowing in (+1: the rack drives
+        it, its load is L / eta) or out (-1: L eta) per `flow` (() without tooth friction)."""
+        q = np.zeros(3)
+        loads = np.zeros((len(self.b), 3))
+        for j in reversed(range(len(self.b))):
+            loads[j] = np.array([self.b[j], self.c_shaft[j], slip * self.drag[j]]) + q
+            if flow:
+                q = loads[j] / self.eta[j] if flow[j] > 0 else loads[j] * self.eta[j]
+            else:
+                q = loads[j]
+        return q, loads
+
 
 @dataclasses.dataclass(frozen=True)
 class _Mode:
     contact: int  # -1, 0, +1: which flank is in contact (0: in the gap)
     slip: int  # -1, +1: the sense the chain slides in; 0: it sticks (or no drag)
+    flow: tuple[int, ...] = ()  # per mesh, +1 where the rack drives it, -1 where it gives power back
 
 
 class _Solver:
@@ -137,8 +182,22 @@ class _Solver:
     def __init__(self, model: ImperfectInerter) -> None:
         self.p = model
         self.n = 2 if model.rigid else 4
+        self.drags = model.F_c > 0.0
         self.cache: dict[tuple[_Mode, float], np.ndarray] = {}
         self.matrices: dict[_Mode, np.ndarray] = {}
+        flows = [()]
+        if model.friction:
+            flows = [tuple(1 if (i >> j) & 1 else -1 for j in range(len(model.b))) for i in range(2 ** len(model.b))]
+        self.flows = flows
+
+    def modes(self) -> list[_Mode]:
+        """Every mode the model can be in."""
+        contacts = (0,) if self.p.rigid else (-1, 0, 1)
+        slips = (-1, 0, 1) if self.drags else (0,)
+        return [_Mode(c, s, f) for c in contacts for s in slips for f in self.flows]
+
+    def stuck(self, mode: _Mode) -> bool:
+        return self.drags and mode.slip == 0
 
     def matrix(self, mode: _Mode) -> np.ndarray:
         """M of z' = M z in `mode`."""
@@ -148,32 +207,31 @@ class _Solver:
         M = np.zeros((n + 3, n + 3))
         ag, slope, one = n, n + 1, n + 2
         M[ag, slope] = 1.0
-        if self.p.rigid:  # x = [u, u']
-            if mode.slip != 0 or p.F_c == 0.0:
-                mass = p.m + p.M
+        (B, C, D), _ = p.loads(mode.flow, mode.slip)
+        if p.rigid:  # x = [u, u']: the chain moves with the storey, Q_1 = B u'' + C u' + D
+            if not self.stuck(mode):
+                mass = p.m + B
                 M[0, 1] = 1.0
                 M[1, 0] = -p.k / mass
-                M[1, 1] = -(p.c + p.c_b) / mass
+                M[1, 1] = -(p.c + C) / mass
                 M[1, ag] = -p.m / mass
-                M[1, one] = -mode.slip * p.F_c / mass
+                M[1, one] = -D / mass
             # stuck: u and u' = 0 stay
-        else:  # x = [u, u', y, y']
+        else:  # x = [u, u', y, y']: the contact force f drives the chain, Q_1 = f
             M[0, 1] = 1.0
             M[1, ag] = -1.0
             M[1, 0] = -p.k / p.m
             M[1, 1] = -p.c / p.m
+            f = np.zeros(n + 3)
             if mode.contact != 0:  # f = k_c (u - y - s g/2) + c_c (u' - y')
-                f = np.zeros(n + 3)
                 f[0], f[2], f[1], f[3] = p.k_c, -p.k_c, p.c_c, -p.c_c
                 f[one] = -mode.contact * p.k_c * 0.5 * p.gap
                 M[1] -= f / p.m
-            else:
-                f = np.zeros(n + 3)
-            if mode.slip != 0 or p.F_c == 0.0:
+            if not self.stuck(mode):
                 M[2, 3] = 1.0
-                M[3] = f / p.M
-                M[3, 3] -= p.c_b / p.M
-                M[3, one] -= mode.slip * p.F_c / p.M
+                M[3] = f / B
+                M[3, 3] -= C / B
+                M[3, one] -= D / B
         self.matrices[mode] = M
         return M
 
@@ -182,21 +240,33 @@ class _Solver:
         out = self.cache.get(key)
         if out is None:
             out = expm(self.matrix(mode) * tau)
-            if len(self.cache) < 64:
+            if len(self.cache) < 256:
                 self.cache[key] = out
         return out
 
+    def chain_motion(self, mode: _Mode, z: np.ndarray) -> tuple[float, float]:
+        """The chain's acceleration and speed at the rack, (a [m/s^2], w [m/s]), at z."""
+        row = 1 if self.p.rigid else 3
+        return float(self.matrix(mode)[row] @ z), float(z[row])
+
     def contact_force(self, mode: _Mode, z: np.ndarray) -> float:
-        """f [N] at z in `mode` (rigid: the chain's force on the storey, M_R y'' + c_b y' + drag)."""
+        """f [N] at z in `mode`: what the rack pushes into the chain (rigid: Q_1)."""
         p = self.p
         if p.rigid:
-            acc = self.matrix(mode)[1] @ z
-            if mode.slip == 0 and p.F_c > 0.0:  # stuck: the drag holds what the storey's spring and the ground ask
+            if self.stuck(mode):  # the drag holds what the storey's spring and the ground ask
                 return -(p.k * z[0] + p.m * z[2])
-            return p.M * acc + p.c_b * z[1] + mode.slip * p.F_c
+            (B, C, D), _ = p.loads(mode.flow, mode.slip)
+            a, w = self.chain_motion(mode, z)
+            return B * a + C * w + D
         if mode.contact == 0:
             return 0.0
         return p.k_c * (z[0] - z[2] - mode.contact * 0.5 * p.gap) + p.c_c * (z[1] - z[3])
+
+    def mesh_loads(self, mode: _Mode, z: np.ndarray) -> np.ndarray:
+        """Each mesh's load L_j at z [N], (n_stages,)."""
+        a, w = self.chain_motion(mode, z)
+        _, loads = self.p.loads(mode.flow, mode.slip)
+        return loads @ np.array([a, w, 1.0])
 
     def switching(self, mode: _Mode, z: np.ndarray) -> np.ndarray:
         """The switching functions of `mode` at z, each positive while the mode holds."""
@@ -209,14 +279,32 @@ class _Solver:
                 out += [half - delta, delta + half]  # inside the gap
             else:
                 out.append(mode.contact * delta - half)  # still pressed
-        if p.F_c > 0.0:
+        _, w = self.chain_motion(mode, z)
+        if self.drags:
             if mode.slip != 0:
-                speed = z[1] if p.rigid else z[3]
-                out.append(mode.slip * speed)
+                out.append(mode.slip * w)
             else:
                 f = self.contact_force(mode, z)
-                out += [p.F_c - f, p.F_c + f]
+                out += [p.breakaway - f, p.breakaway + f]
+        if mode.flow and not self.stuck(mode):  # each mesh's power keeps its direction
+            out += list(np.array(mode.flow) * self.mesh_loads(mode, z) * w)
         return np.array(out)
+
+    def _flow(self, contact: int, slip: int, z: np.ndarray) -> tuple[int, ...]:
+        """The power directions that are consistent at z: each mesh's load times the chain's
+        speed (its acceleration where it is at rest) has the sign of its flow."""
+        if not self.flows[0]:
+            return ()
+        fallback = self.flows[-1]
+        for flow in self.flows:
+            mode = _Mode(contact, slip, flow)
+            a, w = self.chain_motion(mode, z)
+            sense = w if w != 0.0 else a
+            if sense == 0.0:
+                return fallback
+            if np.all(np.array(flow) * self.mesh_loads(mode, z) * sense >= 0.0):
+                return flow
+        return fallback
 
     def next_mode(self, mode: _Mode, z: np.ndarray) -> _Mode:
         """The mode that holds just after an event at z, from `mode`."""
@@ -234,16 +322,15 @@ class _Solver:
             elif mode.contact * rate <= 0.0 and abs(abs(delta) - half) <= 1e-9 * max(half, 1e-300):
                 contact = 0
         slip = mode.slip
-        if p.F_c > 0.0:
-            trial = _Mode(contact, 0)
-            f = self.contact_force(trial, z)
-            speed = z[1] if p.rigid else z[3]
+        if self.drags:
+            f = self.contact_force(_Mode(contact, 0, mode.flow), z)
+            w = z[1] if p.rigid else z[3]
             if mode.slip != 0:
-                if mode.slip * speed <= 0.0:  # came to rest: stick, or slide back
-                    slip = 0 if abs(f) <= p.F_c else int(np.sign(f))
-            elif abs(f) > p.F_c:
+                if mode.slip * w <= 0.0:  # came to rest: stick, or slide back
+                    slip = 0 if abs(f) <= p.breakaway else int(np.sign(f))
+            elif abs(f) > p.breakaway:
                 slip = int(np.sign(f))
-        return _Mode(contact, slip)
+        return _Mode(contact, slip, self._flow(contact, slip, z) if not (self.drags and slip == 0) else mode.flow)
 
 
 def simulate_imperfect(hardware: Hardware, motion: GroundMotion, *, duration: float | None = None,
@@ -267,16 +354,15 @@ def simulate_imperfect(hardware: Hardware, motion: GroundMotion, *, duration: fl
     pieces = max(1, int(math.ceil(step / fine - 1e-9)))
     h = step / pieces
     rates = []
-    for contact in ((0,) if model.rigid else (-1, 0, 1)):
-        for slip in ((-1, 0, 1) if model.F_c > 0.0 else (0,)):
-            lam = np.linalg.eigvals(solver.matrix(_Mode(contact, slip))[:solver.n, :solver.n])
-            rates.append(np.max(np.abs(lam)) if lam.size else 0.0)
+    for candidate in solver.modes():
+        lam = np.linalg.eigvals(solver.matrix(candidate)[:solver.n, :solver.n])
+        rates.append(np.max(np.abs(lam)) if lam.size else 0.0)
     fastest = max(rates)
     sub = max(1, int(math.ceil(h * fastest / (2.0 * math.pi) * SUBSTEPS_PER_PERIOD)))
     n = solver.n
     z = np.zeros(n + 3)
     z[n + 2] = 1.0
-    mode = _Mode(0, 0)
+    mode = _Mode(0, 0, solver.flows[-1])
     out = np.zeros((len(t_out), 8))
     events = 0
 
@@ -284,7 +370,7 @@ def simulate_imperfect(hardware: Hardware, motion: GroundMotion, *, duration: fl
         acc = solver.matrix(mode)[1] @ z
         y = z[0] if model.rigid else z[2]
         out[k] = [z[0], z[1], acc, z[n], solver.contact_force(mode, z), y, mode.contact,
-                  1.0 if (mode.slip == 0 and model.F_c > 0.0) else 0.0]
+                  1.0 if solver.stuck(mode) else 0.0]
 
     quiet_before, quiet_after = motion.start_time, motion.end_time
     z[n] = float(motion.acceleration(0.0))
@@ -327,7 +413,7 @@ def simulate_imperfect(hardware: Hardware, motion: GroundMotion, *, duration: fl
                         z = solver.propagator(mode, left) @ z
                         break
                     mode = new
-                    if mode.slip == 0 and model.F_c > 0.0:  # a sticking chain holds still exactly
+                    if solver.stuck(mode):  # a sticking chain holds still exactly
                         z[1 if model.rigid else 3] = 0.0
         z[n] = ag_in[-1]
         record(k + 1, z, mode)
