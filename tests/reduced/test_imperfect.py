@@ -149,3 +149,18 @@ def test_the_time_histories_chain_force_is_the_rigs_closed_form_at_its_own_speed
     expected = rigid_chain_force(hardware, response.v, response.a)
     scale = np.max(np.abs(response.frame_force))
     assert np.max(np.abs(response.frame_force - expected)[moving]) < 1e-9 * scale
+
+
+@pytest.mark.parametrize("changes", [
+    (dict(bearing_drag=600.0), dict(bearing_drag=100.0)),
+    (dict(backlash=1e-3), dict()),
+    (dict(mesh_friction=0.06, bearing_drag=300.0, bearing_damping=20.0), dict(mesh_friction=0.04)),
+])
+def test_the_compiled_kernel_takes_the_reference_loops_events_and_states(changes):
+    hardware = _with_stages(*changes)
+    compiled = simulate_imperfect(hardware, parse_motion(PULSE), duration=2.0)
+    reference = simulate_imperfect(hardware, parse_motion(PULSE), duration=2.0, compiled=False)
+    assert abs(compiled.switches - reference.switches) <= 2
+    for channel in ("u", "frame_force"):
+        scale = np.max(np.abs(reference[channel]))
+        assert np.max(np.abs(compiled[channel] - reference[channel])) < 1e-8 * scale

@@ -42,7 +42,6 @@ import math
 
 import numpy as np
 from scipy.linalg import expm
-from scipy.optimize import brentq
 
 from inerter.errors import InputError, NumericalError
 from inerter.hardware.description import ClutchKind, Configuration, FrameKind, GeneratorMode, Hardware
@@ -50,10 +49,11 @@ from inerter.hardware.meshes import mesh_modes
 from inerter.motions.base import GroundMotion
 from inerter.motions.records import Record
 from inerter.reduced.exact import interpolation_step
+from inerter.reduced.imperfect_kernel import ModeTables, run_one
 from inerter.response import Channel, Engine, Response
 from inerter.sampling import time_grid
 
-__all__ = ["ImperfectInerter", "MAX_EVENTS", "simulate_imperfect"]
+__all__ = ["ImperfectInerter", "MAX_EVENTS", "mode_tables", "simulate_imperfect"]
 
 # Substeps per period of the fastest oscillatory mode, where switching functions are watched.
 SUBSTEPS_PER_PERIOD = 16
@@ -333,11 +333,149 @@ class _Solver:
         return _Mode(contact, slip, self._flow(contact, slip, z) if not (self.drags and slip == 0) else mode.flow)
 
 
+def mode_tables(model: ImperfectInerter, hs: float) -> ModeTables:
+    """The compiled kernel's tables of `model`'s modes (`ModeTables`), exact maps over a
+    substep of `hs` [s]."""
+    solver = _Solver(model)
+    n_flows = len(solver.flows)
+    n_aug = solver.n + 3
+    n_modes = 9 * n_flows
+    stages = len(model.b)
+    M = np.zeros((n_modes, n_aug, n_aug))
+    E = np.zeros((n_modes, n_aug, n_aug))
+    force = np.zeros((n_modes, n_aug))
+    storey_acc = np.zeros((n_modes, n_aug))
+    chain_acc = np.zeros((n_modes, n_aug))
+    loads = np.zeros((n_modes, stages, n_aug))
+    for mode in solver.modes():
+        i = ((mode.contact + 1) * 3 + mode.slip + 1) * n_flows + (solver.flows.index(mode.flow))
+        M[i] = solver.matrix(mode)
+        E[i] = expm(M[i] * hs)
+        storey_acc[i] = M[i][1]
+        row = 1 if model.rigid else 3
+        chain_acc[i] = M[i][row]
+        (B, C, D), mesh = model.loads(mode.flow, mode.slip)
+        unit = np.zeros(n_aug)
+        unit[n_aug - 1] = 1.0
+        w = np.zeros(n_aug)
+        w[row] = 1.0
+        for j in range(stages):
+            loads[i, j] = mesh[j, 0] * chain_acc[i] + mesh[j, 1] * w + mesh[j, 2] * unit
+        if model.rigid:
+            if solver.stuck(mode):
+                force[i, 0], force[i, solver.n] = -model.k, -model.m
+            else:
+                force[i] = B * chain_acc[i] + C * w + D * unit
+        elif mode.contact != 0:
+            force[i, 0], force[i, 2], force[i, 1], force[i, 3] = model.k_c, -model.k_c, model.c_c, -model.c_c
+            force[i, n_aug - 1] = -mode.contact * model.k_c * 0.5 * model.gap
+    flows = np.array(solver.flows, dtype=float) if solver.flows[0] else np.zeros((1, stages))
+    scalars = np.array([1.0 if model.rigid else 0.0, 0.5 * model.gap, model.breakaway,
+                        1.0 if solver.drags else 0.0, 1.0 if model.friction else 0.0, float(solver.n)])
+    return ModeTables(M, E, force, storey_acc, chain_acc, loads, flows, scalars)
+
+
+def _input_grid(hardware: Hardware, motion: GroundMotion, duration: float | None, dt: float | None):
+    """(t_out (n,) [s], pieces per output step, the fine input ag (1 + (n - 1) pieces,) [m/s^2])."""
+    t_out = time_grid(hardware, motion, duration, dt)
+    step = t_out[1] - t_out[0]
+    if isinstance(motion, Record):  # exact between the record's samples
+        fine = motion.time_step
+    else:  # a pulse joined by straight lines within INPUT_TOLERANCE of its peak
+        fine = interpolation_step(motion, tolerance=INPUT_TOLERANCE)
+    pieces = max(1, int(math.ceil(step / fine - 1e-9)))
+    t_in = np.arange((len(t_out) - 1) * pieces + 1) * (step / pieces)
+    return t_out, pieces, np.asarray(motion.acceleration(t_in), dtype=float)
+
+
+def _substeps(solver: "_Solver", h_in: float) -> int:
+    """Substeps per input step h_in [s]: SUBSTEPS_PER_PERIOD per period of the fastest mode."""
+    rates = []
+    for candidate in solver.modes():
+        lam = np.linalg.eigvals(solver.matrix(candidate)[:solver.n, :solver.n])
+        rates.append(np.max(np.abs(lam)) if lam.size else 0.0)
+    return max(1, int(math.ceil(h_in * max(rates) / (2.0 * math.pi) * SUBSTEPS_PER_PERIOD)))
+
+
+def _reference(solver: _Solver, ag_in: np.ndarray, pieces: int, sub: int, hs: float,
+               n_out: int) -> tuple[np.ndarray, int]:
+    """The reference loop in Python: (the histories (n_out, 8) [u, u', u'', ag, f, y,
+    contact, stuck], the events located), through the fine input ag_in, `sub` substeps of
+    `hs` [s] per input step, outputs every `pieces` input samples."""
+    model = solver.p
+    n = solver.n
+    z = np.zeros(n + 3)
+    z[n + 2] = 1.0
+    mode = _Mode(0, 0, solver.flows[-1])
+    out = np.zeros((n_out, 8))
+    events = 0
+    h = hs * sub
+
+    def record(k: int) -> None:
+        acc = solver.matrix(mode)[1] @ z
+        y = z[0] if model.rigid else z[2]
+        out[k] = [z[0], z[1], acc, z[n], solver.contact_force(mode, z), y, mode.contact,
+                  1.0 if solver.stuck(mode) else 0.0]
+
+    z[n] = ag_in[0]
+    record(0)
+    for i in range(1, len(ag_in)):
+        z[n] = ag_in[i - 1]
+        z[n + 1] = (ag_in[i] - ag_in[i - 1]) / h
+        for _ in range(sub):
+            left = hs
+            while left > 0.0:
+                nxt = solver.propagator(mode, left) @ z
+                g_end = solver.switching(mode, nxt)
+                if g_end.size == 0 or np.all(g_end >= 0.0):  # strictly: 0 throughout (coasting free) is no event
+                    z = nxt
+                    break
+                # the first root of a switching function inside the substep, on its crossed side
+                g0 = solver.switching(mode, z)
+                tau = left
+                for q in np.flatnonzero(g_end < 0.0):
+                    def fun(s, q=q):
+                        return solver.switching(mode, expm(solver.matrix(mode) * s) @ z)[q]
+                    if g0[q] <= 0.0:
+                        tau = 0.0
+                        break
+                    if fun(tau) > 0.0:
+                        continue  # it crosses after an earlier root
+                    lo, hi = 0.0, tau
+                    while True:
+                        mid = 0.5 * (lo + hi)
+                        if mid <= lo or mid >= hi:
+                            break
+                        lo, hi = (mid, hi) if fun(mid) > 0.0 else (lo, mid)
+                    tau = hi
+                z = expm(solver.matrix(mode) * tau) @ z if tau > 0.0 else z
+                left -= tau
+                new = solver.next_mode(mode, z)
+                events += 1
+                if events > MAX_EVENTS:
+                    raise NumericalError(f"the imperfect inerter located more than {MAX_EVENTS} events "
+                                         "(stick-slip chatter); lower the drag or raise dt")
+                if new == mode:  # a root on the boundary that changes nothing: step past it
+                    if left > 0.0:
+                        z = expm(solver.matrix(mode) * left) @ z
+                    break
+                mode = new
+                if solver.stuck(mode):  # a sticking chain holds still exactly
+                    z[1 if model.rigid else 3] = 0.0
+        z[n] = ag_in[i]
+        if i % pieces == 0:
+            record(i // pieces)
+    return out, events
+
+
 def simulate_imperfect(hardware: Hardware, motion: GroundMotion, *, duration: float | None = None,
-                       dt: float | None = None) -> Response:
+                       dt: float | None = None, compiled: bool = True) -> Response:
     """The imperfect inerter's response to `motion` from rest, at t = 0, dt, 2 dt, ... (the
-    default grid of `inerter.sampling.time_grid`), with ag linear between input samples of
-    at most the motion's own step (`max_step`).
+    default grid of `inerter.sampling.time_grid`), with ag linear between input samples
+    (a record's own; a pulse's within INPUT_TOLERANCE of its peak).
+
+    With `compiled` (the default) by the numba kernel of `inerter.reduced.imperfect_kernel`;
+    else by the reference loop in Python here (the same modes and events, tested equal).
 
     Channels beside u, u', u'', ag and F1 (the contact force, what the rack pushes into the
     chain): `chain_travel` y [m], `gap` delta = u - y [m], `contact` (-1, 0, +1), `stuck`
@@ -345,78 +483,22 @@ def simulate_imperfect(hardware: Hardware, motion: GroundMotion, *, duration: fl
     """
     model = ImperfectInerter.from_hardware(hardware)
     solver = _Solver(model)
-    t_out = time_grid(hardware, motion, duration, dt)
+    t_out, pieces, ag_in = _input_grid(hardware, motion, duration, dt)
     step = t_out[1] - t_out[0]
-    if isinstance(motion, Record):  # exact between the record's samples
-        fine = motion.time_step
-    else:  # a pulse joined by straight lines within INPUT_TOLERANCE of its peak, while it lasts
-        fine = interpolation_step(motion, tolerance=INPUT_TOLERANCE)
-    pieces = max(1, int(math.ceil(step / fine - 1e-9)))
     h = step / pieces
-    rates = []
-    for candidate in solver.modes():
-        lam = np.linalg.eigvals(solver.matrix(candidate)[:solver.n, :solver.n])
-        rates.append(np.max(np.abs(lam)) if lam.size else 0.0)
-    fastest = max(rates)
-    sub = max(1, int(math.ceil(h * fastest / (2.0 * math.pi) * SUBSTEPS_PER_PERIOD)))
-    n = solver.n
-    z = np.zeros(n + 3)
-    z[n + 2] = 1.0
-    mode = _Mode(0, 0, solver.flows[-1])
-    out = np.zeros((len(t_out), 8))
-    events = 0
-
-    def record(k: int, z: np.ndarray, mode: _Mode) -> None:
-        acc = solver.matrix(mode)[1] @ z
-        y = z[0] if model.rigid else z[2]
-        out[k] = [z[0], z[1], acc, z[n], solver.contact_force(mode, z), y, mode.contact,
-                  1.0 if solver.stuck(mode) else 0.0]
-
-    quiet_before, quiet_after = motion.start_time, motion.end_time
-    z[n] = float(motion.acceleration(0.0))
-    record(0, z, mode)
-    for k in range(len(t_out) - 1):
-        inside = t_out[k + 1] > quiet_before and t_out[k] < quiet_after
-        count = pieces if inside else 1
-        ag_in = np.asarray(motion.acceleration(t_out[k] + np.arange(count + 1) * (step / count)), dtype=float)
-        piece_sub = max(1, int(math.ceil(sub * pieces / count))) if not inside else sub
-        hs = step / count / piece_sub
-        for piece in range(count):
-            z[n] = ag_in[piece]
-            z[n + 1] = (ag_in[piece + 1] - ag_in[piece]) / (step / count)
-            for _ in range(piece_sub):
-                left = hs
-                while left > 0.0:
-                    nxt = solver.propagator(mode, left) @ z
-                    g_end = solver.switching(mode, nxt)
-                    if g_end.size == 0 or np.all(g_end > 0.0):
-                        z = nxt
-                        break
-                    # the first root of a switching function inside the substep
-                    g0 = solver.switching(mode, z)
-                    tau = left
-                    for i in np.flatnonzero(g_end <= 0.0):
-                        def fun(s, i=i):
-                            return solver.switching(mode, expm(solver.matrix(mode) * s) @ z)[i]
-                        if g0[i] <= 0.0:
-                            tau = 0.0
-                            break
-                        tau = min(tau, brentq(fun, 0.0, left, xtol=1e-15 * max(left, 1e-300), rtol=1e-15))
-                    z = expm(solver.matrix(mode) * tau) @ z if tau > 0.0 else z
-                    left -= tau
-                    new = solver.next_mode(mode, z)
-                    events += 1
-                    if events > MAX_EVENTS:
-                        raise NumericalError(f"the imperfect inerter located more than {MAX_EVENTS} events by "
-                                             f"t = {t_out[k]:g} s (stick-slip chatter); lower the drag or raise dt")
-                    if new == mode:  # a root on the boundary that changes nothing: step past it
-                        z = solver.propagator(mode, left) @ z
-                        break
-                    mode = new
-                    if solver.stuck(mode):  # a sticking chain holds still exactly
-                        z[1 if model.rigid else 3] = 0.0
-        z[n] = ag_in[-1]
-        record(k + 1, z, mode)
+    sub = _substeps(solver, h)
+    hs = h / sub
+    if compiled:
+        tables = mode_tables(model, hs)
+        out = np.zeros((len(t_out), 8))
+        counters = np.zeros(2, dtype=np.int64)
+        run_one(*tables, ag_in, pieces, sub, hs, np.zeros(5), out, counters)
+        if counters[1]:
+            raise NumericalError(f"the imperfect inerter located more than {MAX_EVENTS} events (stick-slip chatter); "
+                                 "lower the drag or raise dt")
+        events = int(counters[0])
+    else:
+        out, events = _reference(solver, ag_in, pieces, sub, hs, len(t_out))
     if not np.all(np.isfinite(out)):
         raise NumericalError("the imperfect inerter's response is not finite; check the hardware and motion")
     channels = (
