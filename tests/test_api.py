@@ -89,7 +89,7 @@ DATA_FLOW = [
     "sampling", "response",  # how long and how finely a run is sampled; the one result type
     "reduced", "reduced.maps", "reduced.equations", "reduced.kernels", "reduced.batch_kernels", "reduced.exact",
     "reduced.dop853",
-    "reduced.simulate", "reduced.batch", "reduced.frequency", "reduced.imperfect",  # the reduced engine
+    "reduced.simulate", "reduced.batch", "reduced.frequency", "reduced.imperfect_kernel", "reduced.imperfect",  # the reduced engine
     "multibody", "multibody.logs", "multibody.mjcf", "multibody.switching", "multibody.locks", "multibody.engine", "multibody.model_folders",
     "multibody.part_meshes", "multibody.recording",  # the multibody engine
     "engines", "rig",  # one entry point to both; the test rig in both
@@ -97,6 +97,7 @@ DATA_FLOW = [
     "analysis.pulsefit",
     "analysis.tooth_contact", "analysis.sweep",  # the analyses of their results
     "paper", "paper.figures", "paper.findings", "paper.experiments", "paper.reproduce",  # the paper
+    "analysis.tolerance",  # the paper's findings on a real gear train
     "cli", "cli.parser", "cli.main", "cli.__main__",  # the command line
 ]
 

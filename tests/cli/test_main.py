@@ -733,3 +733,23 @@ def test_every_command_of_the_parser_has_its_handler():
     sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
     for command in sub.choices:
         assert callable(getattr(cli, "_cmd_" + command.replace("-", "_"))), command
+
+
+def test_tolerance_writes_its_map_and_limits_and_states_each_findings_largest_backlash_and_mu(tmp_path, capsys):
+    status, out, err = run(capsys, "tolerance", "--points", "3", "--ratios", "6", "--ap", "0.3", "-o",
+                           str(tmp_path / "tol"))
+    assert status == 0, err
+    assert "largest backlash [mm]" in out and "Fig 6: sigma=1 suppresses Sd for T0/Tp > 1.5" in out
+    for name in ("tolerance-map.csv", "tolerance-limits.csv", "tolerance-map.png"):
+        assert (tmp_path / "tol" / name).is_file()
+
+
+@pytest.mark.parametrize("args, words", [
+    (["--friction-max", "2"], "--friction-max 2: allowed mu > 0 and up to 1"),
+    (["--ap", "0"], "--ap 0: allowed a pulse amplitude > 0 and up to 5 g"),
+    (["--points", "1"], "--points 1 / --ratios 60: allowed 2 or more"),
+])
+def test_tolerance_refuses_bad_grids_in_one_line_with_status_2_and_writes_nothing(tmp_path, capsys, args, words):
+    status, _, err = run(capsys, "tolerance", *args, "-o", str(tmp_path / "tol"))
+    assert status == 2 and words in err and len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "tol").exists()

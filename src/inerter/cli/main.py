@@ -298,6 +298,33 @@ def _event_summary(events) -> str:
     return line + f"; largest {m.time - r.time:+.3g} s ({r.time:.4g} s -> {m.time:.4g} s)"
 
 
+def _cmd_tolerance(args: argparse.Namespace) -> int:
+    from inerter.analysis.tolerance import AMPLITUDES, format_limits, plot_map, tolerance_study, write_tables
+
+    if not (math.isfinite(args.backlash_max) and args.backlash_max > 0.0):
+        raise InputError(f"--backlash-max {args.backlash_max:g}: must be a number of mm > 0")
+    if not (math.isfinite(args.friction_max) and 0.0 < args.friction_max <= 1.0):
+        raise InputError(f"--friction-max {args.friction_max:g}: allowed mu > 0 and up to 1")
+    if args.points < 2 or args.ratios < 2:
+        raise InputError(f"--points {args.points} / --ratios {args.ratios}: allowed 2 or more")
+    amplitudes = AMPLITUDES if args.ap is None else tuple(a * G for a in args.ap)
+    for a in amplitudes:
+        if not (math.isfinite(a) and 0.0 < a <= 5.0 * G):
+            raise InputError(f"--ap {a / G:g}: allowed a pulse amplitude > 0 and up to 5 g")
+    folder = pathlib.Path(args.output)  # checked with every folder output (`_check_outputs`)
+    smallest = 1e-3  # the first step of each log-spaced grid, per its largest
+    backlash = np.r_[0.0, np.geomspace(smallest * args.backlash_max, args.backlash_max, args.points - 1)] * 1e-3
+    friction = np.r_[0.0, np.geomspace(smallest * args.friction_max, args.friction_max, args.points - 1)]
+    study = tolerance_study(args.sigma, backlash=backlash, friction=friction, ratios=np.linspace(0.1, 6.0, args.ratios),
+                            amplitudes=amplitudes, progress=True)
+    folder.mkdir(parents=True, exist_ok=True)
+    paths = write_tables(study, folder) + [folder / "tolerance-map.png"]
+    plot_map(study, paths[-1])
+    print(format_limits(study))
+    print("wrote " + ", ".join(str(p) for p in paths))
+    return 0
+
+
 def _cmd_departure(args: argparse.Namespace) -> int:
     from inerter.paper.experiments import departure_table
 
@@ -566,7 +593,7 @@ def _handler(command: str):
 _INPUTS = ("hardware", "motion", "motion_pair", "records", "record", "study")
 _FOLDER_OUTPUTS = ("output", "recordings")  # of the _FOLDER_OUTPUT_COMMANDS
 _FILE_OUTPUTS = ("output", "csv", "plot", "rerun")
-_FOLDER_OUTPUT_COMMANDS = ("paper", "meshes", "sweep")
+_FOLDER_OUTPUT_COMMANDS = ("paper", "meshes", "sweep", "tolerance")
 
 
 def _paths(value) -> list[pathlib.Path]:

@@ -174,6 +174,19 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("braking", help="how the multibody pair approaches eqs 26-27 as idle braking grows")
     p.add_argument("--ratios", type=_number, nargs="+", default=list(BRAKING_RATIOS), help="braking times tau_g/T0")
 
+    p = sub.add_parser("tolerance", help="how much backlash and tooth friction a design tolerates (Fig. 6 findings)")
+    p.add_argument("--sigma", type=_number, default=1.0, help="sigma of Fig. 6's single chain (default 1)")
+    p.add_argument("--backlash-max", type=_number, default=2.0,
+                   help="largest backlash of the rack-pinion mesh [mm] (default 2)")
+    p.add_argument("--friction-max", type=_number, default=0.2, help="largest tooth friction mu [-] (default 0.2)")
+    p.add_argument("--points", type=_positive_int, default=20,
+                   help="values of each, from 0 and then log-spaced up to the largest (default 20)")
+    p.add_argument("--ratios", type=_positive_int, default=60,
+                   help="T0/Tp points of each spectrum, 0.1 to 6 (default 60)")
+    p.add_argument("--ap", type=_number, action="append",
+                   help="pulse amplitude [g], repeatable (default 0.1, 0.3 and 0.5)")
+    p.add_argument("-o", "--output", default="results/tolerance", help="output folder (default results/tolerance)")
+
     p = sub.add_parser("loads", help="peak tooth, shaft, clutch and frame loads, stresses and safety factors")
     p.add_argument("hardware", type=pathlib.Path)
     p.add_argument("--motion", required=True, help="ground motion (as for simulate)")

@@ -39,6 +39,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from typing import NamedTuple
 
 import numpy as np
 from scipy.linalg import expm
@@ -53,7 +54,7 @@ from inerter.reduced.imperfect_kernel import ModeTables, run_one
 from inerter.response import Channel, Engine, Response
 from inerter.sampling import time_grid
 
-__all__ = ["ImperfectInerter", "MAX_EVENTS", "mode_tables", "simulate_imperfect"]
+__all__ = ["ImperfectInerter", "InputGrid", "MAX_EVENTS", "fastest_rate", "input_grid", "mode_tables", "simulate_imperfect"]
 
 # Substeps per period of the fastest oscillatory mode, where switching functions are watched.
 SUBSTEPS_PER_PERIOD = 16
@@ -375,41 +376,81 @@ def mode_tables(model: ImperfectInerter, hs: float) -> ModeTables:
     return ModeTables(M, E, force, storey_acc, chain_acc, loads, flows, scalars)
 
 
-def _input_grid(hardware: Hardware, motion: GroundMotion, duration: float | None, dt: float | None):
-    """(t_out (n,) [s], pieces per output step, the fine input ag (1 + (n - 1) pieces,) [m/s^2])."""
+class InputGrid(NamedTuple):
+    """The input of a run as its kernel takes it.
+
+    Attributes:
+        t_out: (n,) the output times [s].
+        ag: (m,) the ground acceleration at the input samples [m/s^2], linear between them.
+        counts: (m,) substeps of `hs` from sample i - 1 to sample i (counts[0] unused).
+        out_at: (m,) the output index of each input sample, -1 for none.
+        hs: the substep [s].
+    """
+
+    t_out: np.ndarray
+    ag: np.ndarray
+    counts: np.ndarray
+    out_at: np.ndarray
+    hs: float
+
+
+def input_grid(hardware: Hardware, motion: GroundMotion, rate: float, *, duration: float | None = None,
+               dt: float | None = None, tolerance: float | None = None, fine: float | None = None) -> InputGrid:
+    """The samples a run steps through: the output grid (`inerter.sampling.time_grid`),
+    split, while the motion lasts, into input steps on which ag is linear (a record's own;
+    a pulse's within `tolerance` of its peak, INPUT_TOLERANCE by default), each in
+    substeps of at most 1/SUBSTEPS_PER_PERIOD of the period 2 pi / `rate` [1/s] of the
+    fastest mode. `fine` [s], if given, is a pulse's input step (`interpolation_step`),
+    computed once for runs that share the motion."""
     t_out = time_grid(hardware, motion, duration, dt)
     step = t_out[1] - t_out[0]
     if isinstance(motion, Record):  # exact between the record's samples
         fine = motion.time_step
-    else:  # a pulse joined by straight lines within INPUT_TOLERANCE of its peak
-        fine = interpolation_step(motion, tolerance=INPUT_TOLERANCE)
+    elif fine is None:  # a pulse joined by straight lines within the tolerance of its peak
+        fine = interpolation_step(motion, tolerance=INPUT_TOLERANCE if tolerance is None else tolerance)
     pieces = max(1, int(math.ceil(step / fine - 1e-9)))
-    t_in = np.arange((len(t_out) - 1) * pieces + 1) * (step / pieces)
-    return t_out, pieces, np.asarray(motion.acceleration(t_in), dtype=float)
+    h = step / pieces
+    sub = max(1, int(math.ceil(h * rate / (2.0 * math.pi) * SUBSTEPS_PER_PERIOD)))
+    hs = h / sub
+    start, end = (0.0, t_out[-1]) if isinstance(motion, Record) else (motion.start_time, motion.end_time)
+    inside = (t_out[1:] > start) & (t_out[:-1] < end)  # output steps while the motion lasts
+    per_step = np.where(inside, pieces, 1)
+    n_in = 1 + int(per_step.sum())
+    counts = np.zeros(n_in, dtype=np.int64)
+    out_at = np.full(n_in, -1, dtype=np.int64)
+    times = np.zeros(n_in)
+    out_at[0] = 0
+    i = 1
+    for k, count in enumerate(per_step):
+        times[i:i + count] = t_out[k] + np.arange(1, count + 1) * (step / count)
+        counts[i:i + count] = sub * pieces // count
+        i += count
+        out_at[i - 1] = k + 1
+    times[out_at >= 0] = t_out
+    return InputGrid(t_out, np.asarray(motion.acceleration(times), dtype=float), counts, out_at, hs)
 
 
-def _substeps(solver: "_Solver", h_in: float) -> int:
-    """Substeps per input step h_in [s]: SUBSTEPS_PER_PERIOD per period of the fastest mode."""
+def fastest_rate(model: ImperfectInerter) -> float:
+    """The largest |eigenvalue| over the model's modes [1/s]."""
+    solver = _Solver(model)
     rates = []
     for candidate in solver.modes():
         lam = np.linalg.eigvals(solver.matrix(candidate)[:solver.n, :solver.n])
         rates.append(np.max(np.abs(lam)) if lam.size else 0.0)
-    return max(1, int(math.ceil(h_in * max(rates) / (2.0 * math.pi) * SUBSTEPS_PER_PERIOD)))
+    return float(max(rates))
 
 
-def _reference(solver: _Solver, ag_in: np.ndarray, pieces: int, sub: int, hs: float,
-               n_out: int) -> tuple[np.ndarray, int]:
+def _reference(solver: _Solver, grid: InputGrid) -> tuple[np.ndarray, int]:
     """The reference loop in Python: (the histories (n_out, 8) [u, u', u'', ag, f, y,
-    contact, stuck], the events located), through the fine input ag_in, `sub` substeps of
-    `hs` [s] per input step, outputs every `pieces` input samples."""
+    contact, stuck], the events located), through the input of `grid`."""
     model = solver.p
     n = solver.n
     z = np.zeros(n + 3)
     z[n + 2] = 1.0
     mode = _Mode(0, 0, solver.flows[-1])
-    out = np.zeros((n_out, 8))
+    out = np.zeros((len(grid.t_out), 8))
     events = 0
-    h = hs * sub
+    ag_in, hs = grid.ag, grid.hs
 
     def record(k: int) -> None:
         acc = solver.matrix(mode)[1] @ z
@@ -421,8 +462,8 @@ def _reference(solver: _Solver, ag_in: np.ndarray, pieces: int, sub: int, hs: fl
     record(0)
     for i in range(1, len(ag_in)):
         z[n] = ag_in[i - 1]
-        z[n + 1] = (ag_in[i] - ag_in[i - 1]) / h
-        for _ in range(sub):
+        z[n + 1] = (ag_in[i] - ag_in[i - 1]) / (grid.counts[i] * hs)
+        for _ in range(grid.counts[i]):
             left = hs
             while left > 0.0:
                 nxt = solver.propagator(mode, left) @ z
@@ -463,8 +504,8 @@ def _reference(solver: _Solver, ag_in: np.ndarray, pieces: int, sub: int, hs: fl
                 if solver.stuck(mode):  # a sticking chain holds still exactly
                     z[1 if model.rigid else 3] = 0.0
         z[n] = ag_in[i]
-        if i % pieces == 0:
-            record(i // pieces)
+        if grid.out_at[i] >= 0:
+            record(int(grid.out_at[i]))
     return out, events
 
 
@@ -483,22 +524,19 @@ def simulate_imperfect(hardware: Hardware, motion: GroundMotion, *, duration: fl
     """
     model = ImperfectInerter.from_hardware(hardware)
     solver = _Solver(model)
-    t_out, pieces, ag_in = _input_grid(hardware, motion, duration, dt)
-    step = t_out[1] - t_out[0]
-    h = step / pieces
-    sub = _substeps(solver, h)
-    hs = h / sub
+    grid = input_grid(hardware, motion, fastest_rate(model), duration=duration, dt=dt)
+    t_out = grid.t_out
     if compiled:
-        tables = mode_tables(model, hs)
+        tables = mode_tables(model, grid.hs)
         out = np.zeros((len(t_out), 8))
         counters = np.zeros(2, dtype=np.int64)
-        run_one(*tables, ag_in, pieces, sub, hs, np.zeros(5), out, counters)
+        run_one(*tables, grid.ag, grid.counts, grid.out_at, grid.hs, np.zeros(5), out, counters)
         if counters[1]:
             raise NumericalError(f"the imperfect inerter located more than {MAX_EVENTS} events (stick-slip chatter); "
                                  "lower the drag or raise dt")
         events = int(counters[0])
     else:
-        out, events = _reference(solver, ag_in, pieces, sub, hs, len(t_out))
+        out, events = _reference(solver, grid)
     if not np.all(np.isfinite(out)):
         raise NumericalError("the imperfect inerter's response is not finite; check the hardware and motion")
     channels = (

@@ -5,9 +5,9 @@ forms built once per hardware (`ModeTables`), for one run or many in parallel.
 Within a substep the state of a mode is propagated by its exact map (the matrix
 exponential over the substep, computed by scipy); where a switching function changes sign
 inside it, the state as a function of time, x(tau) = sum_k tau^k M^k x0 / k! (the series of
-the matrix exponential, to 30 terms over at most a substep, 1/16 of the fastest mode's
+the matrix exponential, to TAYLOR_TERMS terms over at most a substep, 1/16 of the fastest mode's
 period, so that |M tau| <= 0.4 and the series is exact to round-off), locates the root by
-bisection.
+the Illinois method (regula falsi that halves a stale end), keeping the crossed side.
 """
 
 from __future__ import annotations
@@ -19,8 +19,11 @@ import numpy as np
 
 __all__ = ["ModeTables", "TAYLOR_TERMS", "run_cases", "run_one"]
 
-# Terms of the series of the matrix exponential over part of a substep.
-TAYLOR_TERMS = 30
+# Terms of the series of the matrix exponential over part of a substep: |lambda tau| <= 2 pi /
+# 16 = 0.39 gives 0.39^k / k! < 1e-17 from k = 15 on.
+TAYLOR_TERMS = 18
+# An event's time is located to this fraction of the substep (the root on its crossed side).
+ROOT_TOLERANCE = 1e-13
 # Events one run may locate before it stops (stick-slip chatter, Zeno): counters[1] says so.
 MAX_KERNEL_EVENTS = 1_000_000
 
@@ -174,13 +177,14 @@ def _next_mode(contact, slip, flow, z, force, loads, chain_acc, flows, scalars):
 
 
 @numba.njit(cache=True)
-def _run(M, E, force, storey_acc, chain_acc, loads, flows, scalars, ag, pieces, sub, hs, peaks, hist,
+def _run(M, E, force, storey_acc, chain_acc, loads, flows, scalars, ag, counts, out_at, hs, peaks, hist,
          counters):  # pragma: no cover (compiled)
-    """One run from rest through the fine input ag (m,) (linear between samples hs * sub
-    apart), outputs every `pieces` input samples: peaks (5,) [max |u|, max |u'' + ag|,
-    max |f|, max |delta - clamp| (the deepest tooth deflection), number of contact
-    changes], and with hist of shape (n_out, 8) the histories [u, u', u'', ag, f, y,
-    contact, stuck]. counters (2,): events, trouble (1: more than MAX_KERNEL_EVENTS)."""
+    """One run from rest through the input ag (m,) [m/s^2], linear between samples i - 1
+    and i over counts[i] substeps of hs [s]; the outputs at the samples where out_at (m,)
+    is >= 0 (their index): peaks (5,) [max |u|, max |u'' + ag|, max |f|, the deepest tooth
+    deflection max(|delta| - g/2) [m], number of contact changes] over every sample, and
+    with hist of shape (n_out, 8) the histories [u, u', u'', ag, f, y, contact, stuck].
+    counters (2,): events, trouble (1: more than MAX_KERNEL_EVENTS)."""
     n_aug = M.shape[1]
     n = n_aug - 3
     rigid = scalars[0] > 0.5
@@ -197,13 +201,12 @@ def _run(M, E, force, storey_acc, chain_acc, loads, flows, scalars, ag, pieces, 
     powers = np.zeros((TAYLOR_TERMS, n_aug))
     nxt = np.zeros(n_aug)
     keep = hist.shape[0] > 0
-    h_in = hs * sub
     events = 0
     for i in range(ag.shape[0]):
         if i > 0:
             z[n] = ag[i - 1]
-            z[n + 1] = (ag[i] - ag[i - 1]) / h_in
-            for _ in range(sub):
+            z[n + 1] = (ag[i] - ag[i - 1]) / (counts[i] * hs)
+            for _ in range(counts[i]):
                 left = hs
                 while left > 0.0:
                     full = left == hs
@@ -235,22 +238,32 @@ def _run(M, E, force, storey_acc, chain_acc, loads, flows, scalars, ag, pieces, 
                             tau = 0.0
                             break
                         lo, hi = 0.0, min(tau, left)
-                        # the root of function q in (lo, hi], by bisection on the series
+                        # the root of function q in (lo, hi], by the Illinois method on the series
                         _at(powers, hi, trial)
                         _switching(mode, contact, slip, flow, trial, force, loads, chain_acc, flows, scalars, g_try)
                         if g_try[q] > 0.0:
                             continue  # it crosses after an earlier root already found
-                        for _it in range(200):
-                            mid = 0.5 * (lo + hi)
-                            if mid <= lo or mid >= hi:
+                        g_lo, g_hi = g0[q], g_try[q]
+                        side = 0
+                        for _it in range(100):
+                            if hi - lo <= ROOT_TOLERANCE * left:
                                 break
+                            mid = hi - g_hi * (hi - lo) / (g_hi - g_lo) if g_hi != g_lo else 0.5 * (lo + hi)
+                            if not (lo < mid < hi):
+                                mid = 0.5 * (lo + hi)
                             _at(powers, mid, trial)
                             _switching(mode, contact, slip, flow, trial, force, loads, chain_acc, flows, scalars,
                                        g_try)
                             if g_try[q] > 0.0:
-                                lo = mid
+                                lo, g_lo = mid, g_try[q]
+                                if side == -1:
+                                    g_hi *= 0.5
+                                side = -1
                             else:
-                                hi = mid
+                                hi, g_hi = mid, g_try[q]
+                                if side == 1:
+                                    g_lo *= 0.5
+                                side = 1
                         tau = hi
                     if tau > 0.0:
                         _at(powers, tau, nxt)
@@ -291,8 +304,8 @@ def _run(M, E, force, storey_acc, chain_acc, loads, flows, scalars, ag, pieces, 
             pen = abs(z[0] - z[2]) - scalars[1]
             if pen > peaks[3]:
                 peaks[3] = pen
-        if keep and i % pieces == 0:
-            k = i // pieces
+        if keep and out_at[i] >= 0:
+            k = out_at[i]
             hist[k, 0] = u
             hist[k, 1] = z[1]
             hist[k, 2] = a
@@ -305,19 +318,20 @@ def _run(M, E, force, storey_acc, chain_acc, loads, flows, scalars, ag, pieces, 
 
 
 @numba.njit(cache=True, parallel=True)
-def run_cases(M, E, force, storey_acc, chain_acc, loads, flows, scalars, ag, lengths, pieces, sub, hs, peaks,
+def run_cases(M, E, force, storey_acc, chain_acc, loads, flows, scalars, ag, counts, hs, peaks,
               counters):  # pragma: no cover (compiled)
-    """Many runs in parallel: tables stacked over cases (the first axis of every argument,
-    padded alike), ag (cases, m_max) with `lengths` (cases,) samples each, pieces, sub
-    (cases,) int, hs (cases,) [s]; peaks (cases, 5) and counters (cases, 2) written."""
+    """Many runs through one input in parallel, peaks only: tables stacked over cases (the
+    first axis of every table, of one shape), ag and counts (m,) and hs [s] shared (`_run`);
+    peaks (cases, 5) and counters (cases, 2) written."""
     empty = np.zeros((0, 8))
+    out_at = np.full(ag.shape[0], -1, dtype=np.int64)
     for c in numba.prange(M.shape[0]):
-        _run(M[c], E[c], force[c], storey_acc[c], chain_acc[c], loads[c], flows[c], scalars[c],
-             ag[c, :lengths[c]], pieces[c], sub[c], hs[c], peaks[c], empty, counters[c])
+        _run(M[c], E[c], force[c], storey_acc[c], chain_acc[c], loads[c], flows[c], scalars[c], ag, counts, out_at,
+             hs, peaks[c], empty, counters[c])
 
 
 @numba.njit(cache=True)
-def run_one(M, E, force, storey_acc, chain_acc, loads, flows, scalars, ag, pieces, sub, hs, peaks, hist,
+def run_one(M, E, force, storey_acc, chain_acc, loads, flows, scalars, ag, counts, out_at, hs, peaks, hist,
             counters):  # pragma: no cover (compiled)
     """One run with its histories (`_run`)."""
-    _run(M, E, force, storey_acc, chain_acc, loads, flows, scalars, ag, pieces, sub, hs, peaks, hist, counters)
+    _run(M, E, force, storey_acc, chain_acc, loads, flows, scalars, ag, counts, out_at, hs, peaks, hist, counters)
