@@ -342,3 +342,22 @@ def test_a_lambda_ratio_too_small_for_any_frame_is_refused_naming_it():
         design(1.0, 1.0, lambda_ratio=1e-6, tau_ratio=0.01)
     assert error.value.option == "lambda_ratio"
     assert design(1.0, 1.0, lambda_ratio=4e-6, tau_ratio=0.01).lambda_ == pytest.approx(4e-6)
+
+
+def test_the_minimum_backlash_is_iso_tr_10064_2s_formula_at_the_pitch_circle():
+    import math as _math
+
+    from inerter.hardware.design import minimum_backlash
+
+    # module 4 mm, centre distance 200 mm: (2/3)(0.06 + 0.1 + 0.12) = 0.18667 mm normal
+    assert minimum_backlash(4e-3, 0.2) == pytest.approx(0.28 * 2 / 3 * 1e-3 / _math.cos(_math.radians(20)), rel=1e-12)
+
+
+def test_design_offers_typical_imperfections_with_their_sources_and_applies_none():
+    from inerter.hardware.design import design as _design, typical_imperfections
+
+    hardware = _design(1.0, 1.0)
+    lines = typical_imperfections(hardware)
+    assert hardware.is_ideal
+    assert any("ISO/TR 10064-2" in line for line in lines) and any("mesh_friction = 0.05" in line for line in lines)
+    assert sum("backlash >=" in line for line in lines) == len(hardware.chains[0].stages)

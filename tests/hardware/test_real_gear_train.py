@@ -48,7 +48,7 @@ def test_imperfections_read_back_equal_from_the_toml_they_write():
     ("bearing_damping", -2.0, "stage[0].bearing_damping = -2"),
 ])
 def test_a_bad_stage_imperfection_is_refused_in_one_line_naming_the_field(key, value, words):
-    text = open(SINGLE).read().replace("[[chain.stage]]", f"[[chain.stage]]\n{key} = {value}", 1)
+    text = open(SINGLE).read().replace("\n[[chain.stage]]", f"\n[[chain.stage]]\n{key} = {value}", 1)
     with pytest.raises(InputError) as error:
         parse_hardware(text)
     assert words in str(error.value) and "\n" not in str(error.value)

@@ -94,7 +94,7 @@ def _estimate(args: argparse.Namespace, hardware, motion, *, engine, settings=No
 
 
 def _cmd_design(args: argparse.Namespace) -> int:
-    from inerter.hardware.design import design
+    from inerter.hardware.design import design, typical_imperfections
     from inerter.hardware.description import GeneratorMode
     from inerter.hardware.files import to_toml
     from inerter.io.tables import write_atomically
@@ -111,7 +111,8 @@ def _cmd_design(args: argparse.Namespace) -> int:
         f"sigma = {hardware.sigma:.12g}, T0 = {hardware.T0:.12g} s"
         + (f", lambda/T0 = {hardware.lambda_ / hardware.T0:.12g}, tau_f/T0 = {hardware.tau_f / hardware.T0:.12g}"
            if args.lambda_ratio is not None else ", rigid frame")
-        + "\nSI units throughout (m, kg, s, N); see inerter.hardware.design for the sizing rules."
+        + "\nSI units throughout (m, kg, s, N); see inerter.hardware.design for the sizing rules.\n"
+        + "\n".join(typical_imperfections(hardware))
     )
     with write_atomically(args.output) as handle:
         handle.write(to_toml(hardware, header=header))

@@ -46,7 +46,7 @@ from inerter.hardware.gearing import RACK, bending_stress, contact_stress, elast
 from inerter.hardware.description import (MATERIALS, MAX_DAMPING_RATIO, MAX_FRAME_DAMPING, MAX_FRAME_STIFFNESS, MAX_GENERATOR_DAMPING, MAX_LENGTH, MAX_MASS, MAX_PERIOD, MIN_PERIOD, Chain, ClutchKind, Frame, FrameKind, GearMaterial, GeneratorMode, Hardware, Sense, Stage, Storey)
 from inerter.hardware.files import check_name
 
-__all__ = ["ISO_MODULES", "at_period", "design"]
+__all__ = ["ISO_MODULES", "LUBRICATED_STEEL_MU", "at_period", "design", "minimum_backlash", "typical_imperfections"]
 
 
 # ISO 54 modules [m], series 1 (then series 2 above 50 mm).
@@ -335,3 +335,35 @@ def at_period(hardware: Hardware, period: float, *, keep_ratios: bool = True) ->
         if any(s.generator_damping for s in chain.stages) else chain
         for chain in hardware.chains)
     return dataclasses.replace(hardware, storey=new_storey, frame=frame, chains=chains)
+
+
+# Tooth friction of lubricated, case-hardened steel spur gears [-]: 0.03 to 0.1, 0.05 a
+# usual mean (Niemann & Winter, Maschinenelemente II, 1989, ch. 21; the range ISO/TR
+# 14179-2 spans for mixed to full-film lubrication).
+LUBRICATED_STEEL_MU = (0.03, 0.05, 0.1)
+
+
+def minimum_backlash(module: float, centre_distance: float) -> float:
+    """ISO/TR 10064-2:1996's recommended minimum normal backlash of industrial drives,
+    j_bn,min = (2/3)(0.06 + 0.0005 a + 0.03 m_n) [mm], for the module m_n [m] and centre
+    distance a [m]; returned in m, at the pitch circle (divided by cos 20 deg)."""
+    mm = (2.0 / 3.0) * (0.06 + 0.0005 * abs(centre_distance) * 1e3 + 0.03 * module * 1e3)
+    return mm * 1e-3 / math.cos(math.radians(20.0))
+
+
+def typical_imperfections(hardware: Hardware) -> list[str]:
+    """Lines that offer typical values of the real gear train's fields for `hardware`'s
+    meshes, with their sources (`inerter design` writes them as comments): the minimum
+    backlash of ISO/TR 10064-2 for each mesh (a rack has no centre distance: its pinion's
+    pitch radius stands for it), and mu for lubricated steel teeth."""
+    lines = ["Typical imperfections, not applied (copy into a [[chain.stage]] to model a real device):",
+             f"  mesh_friction = {LUBRICATED_STEEL_MU[1]:g} (lubricated steel teeth: {LUBRICATED_STEEL_MU[0]:g} to "
+             f"{LUBRICATED_STEEL_MU[2]:g}; Niemann & Winter 1989)"]
+    chain = hardware.chains[0] if hardware.chains else None
+    if chain is not None:
+        for j, stage in enumerate(chain.stages):
+            a = stage.pinion_radius + (chain.stages[j - 1].gear_radius if j > 0 else 0.0)
+            b = minimum_backlash(stage.module, a)
+            lines.append(f"  stage[{j}] backlash >= {b:.3g} m (ISO/TR 10064-2 minimum for module "
+                         f"{stage.module * 1e3:g} mm, centre distance {a * 1e3:.4g} mm)")
+    return lines
