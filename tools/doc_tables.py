@@ -87,6 +87,7 @@ __all__ = [
     "replace_block",
     "spectra_speed_table",
     "validation_table",
+    "tolerance_table",
     "verification_table",
 ]
 
@@ -107,6 +108,8 @@ class DocTable:
         timing: True for a table of speeds (regenerated, never checked: it measures the
             machine); False for one whose every figure follows from the code.
         summary: what it shows, in a line.
+        minutes: a deterministic table that takes minutes (the tolerance study): checked by
+            `inerter tables --check NAME`, left out of the test suite's regeneration.
     """
 
     name: str
@@ -114,6 +117,7 @@ class DocTable:
     generate: Callable[[pathlib.Path], str]
     timing: bool
     summary: str
+    minutes: bool = False
 
 
 @dataclasses.dataclass(frozen=True)
@@ -240,6 +244,30 @@ def crosscheck_table(root: pathlib.Path) -> str:
     reduced| / peak of u, total acceleration and F1 over 6 s, per set-up (full-mechanics.md)."""
     return _table(("set-up", "u", "total acc", "F1"),
                   ((label, _e(d["u"]), _e(d["total_acc"]), _e(d["frame_force"])) for label, _, d in _crosscheck()))
+
+
+def tolerance_table(root: pathlib.Path) -> str:
+    """The tolerance study of Fig. 6's sigma = 1 design (`inerter tolerance`, its defaults:
+    20 backlash x 20 mu values, 60 T0/Tp points, ap = 0.1, 0.3, 0.5 g): the largest backlash
+    of the rack-pinion mesh and tooth friction mu at which each single-inerter finding of
+    Fig. 6 still holds; draws docs/img/tolerance-map.png."""
+    from inerter.analysis.tolerance import AMPLITUDES, plot_map, tolerance_study
+
+    backlash = np.r_[0.0, np.geomspace(2e-6, 2e-3, 19)]
+    friction = np.r_[0.0, np.geomspace(2e-4, 0.2, 19)]
+    study = tolerance_study(1.0, backlash=backlash, friction=friction, ratios=np.linspace(0.1, 6.0, 60),
+                            amplitudes=AMPLITUDES)
+    plot_map(study, root / "docs" / "img" / "tolerance-map.png")
+    rows = []
+    for limit in study.limits():
+        if not limit.ideal:
+            rows.append((limit.claim, f"{limit.ap / G:g}", "no (ideal device)", "-", "-"))
+            continue
+        b = "none" if limit.backlash is None else f"{limit.backlash * 1e3:.3g} mm ({limit.backlash / limit.u_peak:.2g})"
+        f = "none" if limit.friction is None else f"{limit.friction:.3g}"
+        rows.append((limit.claim, f"{limit.ap / G:g}", "yes", b, f))
+    return _table(("finding (Fig. 6, single inerter)", "ap [g]", "holds, ideal", "largest backlash (/ u_peak)",
+                   "largest mu"), rows)
 
 
 def departure_table(root: pathlib.Path) -> str:
@@ -875,6 +903,8 @@ TABLES: dict[str, DocTable] = {t.name: t for t in (
     DocTable("verification", "docs/verification.md", verification_table, False, "the validation figures in full"),
     DocTable("crosscheck", "docs/full-mechanics.md", crosscheck_table, False, "MuJoCo against the reduced models"),
     DocTable("departure", "docs/full-mechanics.md", departure_table, False, "what the real masses change (Fig. 8)"),
+    DocTable("tolerance", "docs/real-gear-train.md", tolerance_table, False,
+             "the backlash and tooth friction each Fig. 6 finding tolerates", minutes=True),
     DocTable("engine-speed", "docs/full-mechanics.md", engine_speed_table, True, "engine against raw mujoco.rollout"),
     DocTable("braking", "docs/ratcheted-pair.md", braking_table, False, "the braked pair against eqs 26-27"),
     DocTable("ratchet", "docs/ratcheted-pair.md", ratchet_table, False, "a ratchet's engagement lag against the plain clutch"),

@@ -753,3 +753,13 @@ def test_tolerance_refuses_bad_grids_in_one_line_with_status_2_and_writes_nothin
     status, _, err = run(capsys, "tolerance", *args, "-o", str(tmp_path / "tol"))
     assert status == 2 and words in err and len(err.strip().splitlines()) == 1
     assert not (tmp_path / "tol").exists()
+
+
+def test_rig_prints_the_work_per_cycle_and_writes_the_force_history(tmp_path, capsys):
+    status, out, err = run(capsys, "rig", "models/fig4-single/fig4-single.toml", "--stroke", "sine:X=20mm,f=1,cycles=2",
+                           "-o", str(tmp_path / "rig.csv"))
+    assert status == 0, err
+    assert "work per steady cycle [J]" in out and "ideal inerter force amplitude" in out
+    assert (tmp_path / "rig.csv").read_text().count("\n") > 100
+    status, _, err = run(capsys, "rig", "models/fig4-pair/fig4-pair.toml", "--stroke", "sine:X=20mm,f=1")
+    assert status == 2 and "the test rig takes chains without one-way clutches" in err

@@ -88,7 +88,7 @@ def _regenerates_as_on_its_page(name: str) -> None:
 
 # about 1-2 s each on a quiet 2-core machine; the rest take 4-90 s and are marked slow
 FAST = ["crosscheck", "ratchet"]
-SLOW = [name for name, table in TABLES.items() if not table.timing and name not in FAST]
+SLOW = [name for name, table in TABLES.items() if not table.timing and not table.minutes and name not in FAST]
 
 
 @pytest.mark.parametrize("name", FAST)

@@ -299,6 +299,30 @@ def _event_summary(events) -> str:
     return line + f"; largest {m.time - r.time:+.3g} s ({r.time:.4g} s -> {m.time:.4g} s)"
 
 
+def _cmd_rig(args: argparse.Namespace) -> int:
+    from inerter.hardware.files import load_hardware
+    from inerter.io.tables import write_table
+    from inerter.motions.strokes import SweptStroke, parse_stroke
+    from inerter.rig import rig_test
+
+    hardware = load_hardware(args.hardware)
+    stroke = parse_stroke(args.stroke)
+    test = rig_test(hardware, stroke, engine=args.engine, gear_mesh=args.gear_mesh)
+    print(f"{hardware.name} on the test rig, {stroke.label}, {test.engine.value} engine:")
+    print(f"  peak force {np.max(np.abs(test.force)):.6g} N at peak stroke {np.max(np.abs(test.x)):.6g} m")
+    if not isinstance(stroke, SweptStroke):
+        work = test.work_per_cycle()
+        print(f"  work per steady cycle [J]: " + ", ".join(f"{w:.6g}" for w in work))
+        w = 2.0 * math.pi * stroke.frequency
+        print(f"  ideal inerter force amplitude M_R w^2 X = {hardware.rotational_mass * w**2 * stroke.amplitude:.6g} N")
+    if args.output is not None:
+        write_table(args.output, {"t": test.t, "x": test.x, "v": test.v, "force": test.force},
+                    {"t": "s", "x": "m", "v": "m/s", "force": "N"},
+                    comments=[f"{hardware.name} on the test rig, {stroke.label}, {test.engine.value} engine"])
+        print(f"wrote {args.output}")
+    return 0
+
+
 def _cmd_tolerance(args: argparse.Namespace) -> int:
     from inerter.analysis.tolerance import AMPLITUDES, format_limits, plot_map, tolerance_study, write_tables
 

@@ -174,6 +174,16 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("braking", help="how the multibody pair approaches eqs 26-27 as idle braking grows")
     p.add_argument("--ratios", type=_number, nargs="+", default=list(BRAKING_RATIOS), help="braking times tau_g/T0")
 
+    p = sub.add_parser("rig", help="the device on a test rig: a prescribed rack stroke, the force, the work per cycle")
+    p.add_argument("hardware", type=pathlib.Path)
+    p.add_argument("--stroke", required=True, help="sine:X=<m or mm>,f=<Hz>[,cycles=8][,ramp=1] or "
+                                                   "swept:X=..,f0=<Hz>,f1=<Hz>[,cycles=..]")
+    p.add_argument("--engine", choices=[e.value for e in Engine], default=Engine.REDUCED.value,
+                   help="reduced (closed form, rigid meshes) or mujoco (default reduced)")
+    p.add_argument("--gear-mesh", choices=[m.value for m in GearMesh], default=GearMesh.RIGID.value,
+                   help="mujoco: rigid or compliant meshes (a mesh with backlash is compliant either way)")
+    p.add_argument("-o", "--output", type=pathlib.Path, help="CSV of t, x, x', F")
+
     p = sub.add_parser("tolerance", help="how much backlash and tooth friction a design tolerates (Fig. 6 findings)")
     p.add_argument("--sigma", type=_number, default=1.0, help="sigma of Fig. 6's single chain (default 1)")
     p.add_argument("--backlash-max", type=_number, default=2.0,
