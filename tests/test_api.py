@@ -97,7 +97,7 @@ DATA_FLOW = [
     "analysis.pulsefit",
     "analysis.tooth_contact", "analysis.sweep",  # the analyses of their results
     "paper", "paper.figures", "paper.findings", "paper.experiments", "paper.reproduce",  # the paper
-    "analysis.tolerance",  # the paper's findings on a real gear train
+    "paper.tolerance",  # its findings on a real gear train
     "cli", "cli.parser", "cli.main", "cli.__main__",  # the command line
 ]
 

@@ -16,7 +16,7 @@ from inerter.motions.pulses import RickerPulse
 from inerter.multibody.engine import Multibody
 from inerter.sampling import SAMPLES_PER_PERIOD
 
-__all__ = ["DEFAULT_REPEATS", "run_benchmarks"]
+__all__ = ["DEFAULT_REPEATS", "real_gear_train_benchmark", "run_benchmarks"]
 
 # Runs of each multibody benchmark, of which the fastest counts (`run_benchmarks`, `inerter bench --repeats`).
 DEFAULT_REPEATS = 3
@@ -262,3 +262,52 @@ def multibody_spectrum_benchmark(*, points: int = 60, jobs: int = 2) -> list[str
         f"    raw mujoco.rollout / {jobs}       {t_raw / jobs:>10.2f} s  (same models and steps, {t_raw:.2f} s in turn)",
         f"    ratio                        {t_engine / (t_raw / jobs):>10.2f} x  (target <= 2)",
     ]
+
+
+# ------------------------------------------------------------ the real gear train
+
+def real_gear_train_benchmark(*, repeats: int = DEFAULT_REPEATS) -> list[str]:
+    """Issue 19's speed targets, measured in one run:
+
+    - the multibody run of the Fig. 4 single chain with 1 mm of rack backlash and bearing
+      drag against the ideal device with the same (compliant) mesh model, each at its
+      default step, with the accuracy of each (peak u and peak rack tooth force against a
+      run at half the step; target: within 2x at 1e-3);
+    - the tolerance map of `inerter tolerance` at one amplitude (20 backlash x 20 mu, 60
+      T0/Tp points; target 60 s on 2 cores).
+    """
+    import numpy as np
+
+    from inerter.paper.tolerance import tolerance_study
+    from inerter.hardware.files import load_hardware
+    from inerter.multibody.engine import simulate_mujoco
+    from inerter.multibody.mjcf import GearMesh
+
+    hardware = load_hardware("models/fig4-single/fig4-single.toml")
+    chain = hardware.chains[0]
+    stages = (dataclasses.replace(chain.stages[0], backlash=1e-3, bearing_drag=200.0),) + chain.stages[1:]
+    real = dataclasses.replace(hardware, chains=(dataclasses.replace(chain, stages=stages),))
+    motion = RickerPulse(0.3 * G, 0.5, 1.0)
+    lines = ["the real gear train (Fig. 4 single chain, Ricker 0.3 g, Tp = 0.5 s, 4 s; compliant meshes):"]
+    times = {}
+    for label, hw in (("ideal", hardware), ("1 mm backlash, drag", real)):
+        settings = choose_settings(hw, max_step=motion.max_step, gear_mesh=GearMesh.COMPLIANT)
+
+        def run(s=settings, hw=hw):
+            return simulate_mujoco(hw, motion, duration=4.0, settings=s, gear_mesh=GearMesh.COMPLIANT)
+
+        first = run()
+        times[label] = _best(run, repeats)
+        half = simulate_mujoco(hw, motion, duration=4.0, settings=settings.halved(), gear_mesh=GearMesh.COMPLIANT)
+        du = abs(np.max(np.abs(first.u)) / np.max(np.abs(half.u)) - 1.0)
+        force = "chain_mesh1_force"
+        df = abs(np.max(np.abs(first[force])) / np.max(np.abs(half[force])) - 1.0)
+        lines.append(f"    {label:<22} {times[label]:>8.3f} s at h = {settings.timestep:.3g} s; against h/2: "
+                     f"peak u {du:.1e}, peak rack tooth force {df:.1e}")
+    lines.append(f"    ratio                  {times['1 mm backlash, drag'] / times['ideal']:>8.2f} x  (target <= 2)")
+    start = time.perf_counter()
+    tolerance_study(1.0, backlash=np.r_[0.0, np.geomspace(2e-6, 2e-3, 19)],
+                    friction=np.r_[0.0, np.geomspace(2e-4, 0.2, 19)], ratios=np.linspace(0.1, 6.0, 60),
+                    amplitudes=(0.5 * G,))
+    lines.append(f"  tolerance map, 20 x 20 x 60 runs at 0.5 g: {time.perf_counter() - start:.1f} s  (target <= 60 s)")
+    return lines

@@ -251,7 +251,7 @@ def tolerance_table(root: pathlib.Path) -> str:
     20 backlash x 20 mu values, 60 T0/Tp points, ap = 0.1, 0.3, 0.5 g): the largest backlash
     of the rack-pinion mesh and tooth friction mu at which each single-inerter finding of
     Fig. 6 still holds; draws docs/img/tolerance-map.png."""
-    from inerter.analysis.tolerance import AMPLITUDES, plot_map, tolerance_study
+    from inerter.paper.tolerance import AMPLITUDES, plot_map, tolerance_study
 
     backlash = np.r_[0.0, np.geomspace(2e-6, 2e-3, 19)]
     friction = np.r_[0.0, np.geomspace(2e-4, 0.2, 19)]

@@ -324,7 +324,7 @@ def _cmd_rig(args: argparse.Namespace) -> int:
 
 
 def _cmd_tolerance(args: argparse.Namespace) -> int:
-    from inerter.analysis.tolerance import AMPLITUDES, format_limits, plot_map, tolerance_study, write_tables
+    from inerter.paper.tolerance import AMPLITUDES, format_limits, plot_map, tolerance_study, write_tables
 
     if not (math.isfinite(args.backlash_max) and args.backlash_max > 0.0):
         raise InputError(f"--backlash-max {args.backlash_max:g}: must be a number of mm > 0")
@@ -472,6 +472,9 @@ def _cmd_bench(args: argparse.Namespace) -> int:
             print(line, flush=True)
     if args.what in ("all", "multibody-spectrum"):
         for line in bench.multibody_spectrum_benchmark():
+            print(line, flush=True)
+    if args.what in ("all", "real-gear-train"):
+        for line in bench.real_gear_train_benchmark(repeats=repeats):
             print(line, flush=True)
     return 0
 

@@ -269,7 +269,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true")
 
     p = sub.add_parser("bench", help="speed of the engines, as ratios measured in one run")
-    p.add_argument("what", nargs="?", choices=["all", "multibody", "spectra", "multibody-spectrum"], default="all",
+    p.add_argument("what", nargs="?", choices=["all", "multibody", "spectra", "multibody-spectrum", "real-gear-train"], default="all",
                    help="which benchmarks (default all)")
     p.add_argument("--repeats", type=_positive_int, help="runs of each, the best kept (default: the benchmark's, 3)")
 

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from inerter.analysis.tolerance import (band_departure, format_limits, imperfect_design, plot_map, tolerance_study,
+from inerter.paper.tolerance import (band_departure, format_limits, imperfect_design, plot_map, tolerance_study,
                                         write_tables)
 from inerter.constants import G
 from inerter.errors import InputError

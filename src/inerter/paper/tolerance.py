@@ -4,7 +4,7 @@ backlash and friction, against the ideal device, and the largest play and fricti
 which each of the paper's Fig. 6 findings still holds (judged by `inerter.paper.findings`'
 rules unchanged).
 
-    from inerter.analysis.tolerance import tolerance_study
+    from inerter.paper.tolerance import tolerance_study
     study = tolerance_study(1.0, backlash=np.linspace(0, 2e-3, 20), friction=np.linspace(0, 0.2, 20))
     study.limits()     # per amplitude and finding: the largest backlash [m] and mu
 
