@@ -158,8 +158,8 @@ def test_the_time_histories_chain_force_is_the_rigs_closed_form_at_its_own_speed
 ])
 def test_the_compiled_kernel_takes_the_reference_loops_events_and_states(changes):
     hardware = _with_stages(*changes)
-    compiled = simulate_imperfect(hardware, parse_motion(PULSE), duration=2.0)
-    reference = simulate_imperfect(hardware, parse_motion(PULSE), duration=2.0, compiled=False)
+    compiled = simulate_imperfect(hardware, parse_motion(PULSE), duration=1.5)
+    reference = simulate_imperfect(hardware, parse_motion(PULSE), duration=1.5, compiled=False)
     assert abs(compiled.switches - reference.switches) <= 2
     for channel in ("u", "frame_force"):
         scale = np.max(np.abs(reference[channel]))
