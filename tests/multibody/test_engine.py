@@ -656,3 +656,13 @@ def test_a_one_way_chain_with_backlash_is_refused_by_the_multibody_model_so_far(
     hardware = dataclasses.replace(hardware, chains=(dataclasses.replace(chain, stages=stages), hardware.chains[1]))
     with pytest.raises(InputError, match="takes backlash on chains without one-way clutches only, so far"):
         simulate_mujoco(hardware, PULSE, duration=1.0)
+
+
+def test_tooth_friction_and_the_clutchs_imperfections_are_refused_by_the_multibody_model_not_ignored():
+    hardware = _real(dict(mesh_friction=0.05), dict())
+    with pytest.raises(InputError, match=r"stage\[0\].mesh_friction = 0.05: the multibody model does not take tooth"):
+        simulate_mujoco(hardware, PULSE, duration=0.5)
+    pair = load_hardware("models/fig4-pair/fig4-pair.toml")
+    chains = (dataclasses.replace(pair.chains[0], clutch_drag=2.0), pair.chains[1])
+    with pytest.raises(InputError, match="clutch_drag = 2.0: no engine models the clutch's imperfections yet"):
+        simulate_mujoco(dataclasses.replace(pair, chains=chains), PULSE, duration=0.5)

@@ -386,6 +386,16 @@ def _check_buildable(hardware: Hardware, settings: SolverSettings, idealisation:
                 f"or more: lower the timestep to {fastest / STEPS_PER_MESH_PERIOD:.3g} s (the default)"
             )
     for chain in hardware.chains:
+        for j, stage in enumerate(chain.stages):
+            if stage.mesh_friction > 0.0:
+                raise InputError(f"chain '{chain.name}'.stage[{j}].mesh_friction = {stage.mesh_friction:g}: the "
+                                 "multibody model does not take tooth friction yet; the reduced engine does "
+                                 "(inerter.reduced.imperfect, inerter.rig)")
+        imperfect = [key for key in ("clutch_stiffness", "clutch_free_angle", "clutch_drag")
+                     if getattr(chain, key) not in (None, 0.0)]
+        if imperfect:
+            raise InputError(f"chain '{chain.name}'.{imperfect[0]} = {getattr(chain, imperfect[0])!r}: no engine "
+                             "models the clutch's imperfections yet (the fields are read and checked)")
         if chain.clutch is ClutchKind.ONE_WAY and any(s.backlash > 0.0 for s in chain.stages):
             raise InputError(f"chain '{chain.name}'.stage.backlash: the multibody model takes backlash on chains "
                              "without one-way clutches only, so far (a clutch lock's decisions assume a linear "
