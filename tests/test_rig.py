@@ -74,3 +74,36 @@ def test_the_closed_form_rig_force_refuses_backlash_and_names_the_engine_that_ta
 def test_the_rig_refuses_a_one_way_chain_in_one_line():
     with pytest.raises(InputError, match="clutch = 'one-way': the test rig takes chains without one-way clutches"):
         rig_test(load_hardware("models/fig4-pair/fig4-pair.toml"), parse_stroke(STROKE))
+
+
+def _backlash(gap, zeta):
+    return _with_stages(dict(backlash=gap, mesh_damping_ratio=zeta), dict())
+
+
+def test_with_rack_backlash_the_multibody_rig_force_is_the_independent_piecewise_solution():
+    from inerter.multibody.mjcf import choose_settings
+    from inerter.rig import piecewise_rig_force
+
+    hardware = _backlash(1e-3, 0.5)  # well-damped impacts: one per reversal, a periodic force
+    stroke = parse_stroke("sine:X=10mm,f=1,cycles=2")
+    h = choose_settings(hardware).timestep
+    test = rig_test(hardware, stroke, engine="mujoco", timestep=h, dt=2 * h)
+    reference = piecewise_rig_force(hardware, stroke, test.t)
+    assert np.max(np.abs(test.force - reference)) < 1e-3 * np.max(np.abs(reference))
+    assert np.any(reference == 0.0) and np.any(reference != 0.0)  # free flight across the gap, and contact
+
+
+def test_the_describing_functions_inertance_tends_to_the_ideal_as_the_gap_closes_in_both_engines():
+    from inerter.multibody.mjcf import choose_settings
+    from inerter.rig import describing_function
+
+    stroke = parse_stroke("sine:X=10mm,f=1,cycles=1")
+    excess = []
+    for gap in (2e-3, 2e-4):  # X / gap = 5 and 50
+        hardware = _backlash(gap, 0.5)
+        h = choose_settings(hardware).timestep
+        b_reduced, _ = describing_function(rig_test(hardware, stroke, dt=2 * h))
+        b_mujoco, _ = describing_function(rig_test(hardware, stroke, engine="mujoco", timestep=h, dt=2 * h))
+        assert b_mujoco == pytest.approx(b_reduced, rel=2e-3)
+        excess.append(b_reduced / hardware.rotational_mass - 1.0)
+    assert 0.0 < excess[1] < excess[0] / 3  # the play's effective inertance falls towards M_R

@@ -10,8 +10,11 @@ meets the device. This is how inerters are characterised (Papageorgiou, Houghton
     test = rig_test(hw, parse_stroke("sine:X=20mm,f=1,cycles=4"), engine="mujoco")
     test.work_per_cycle()      # [J], one per steady cycle
 
-The reduced engine gives F in closed form for rigid meshes (`rigid_chain_force`); the
-multibody engine measures it on the model of `inerter.multibody.mjcf` built with `rig=True`.
+The reduced engine gives F in closed form for rigid meshes (`rigid_chain_force`), and for
+play in the rack mesh by the piecewise solution (`piecewise_rig_force`: free flight across
+the gap, contact, the impact where they meet, each edge located); the multibody engine
+measures it on the model of `inerter.multibody.mjcf` built with `rig=True`. A sine
+stroke's first harmonic gives the equivalent inertance and damping (`describing_function`).
 """
 
 from __future__ import annotations
@@ -21,16 +24,18 @@ import math
 
 import mujoco
 import numpy as np
-from mujoco import rollout
+from tqdm import tqdm
 
 from inerter.errors import InputError, NumericalError
 from inerter.hardware.description import ClutchKind, GeneratorMode, Hardware
-from inerter.motions.strokes import Stroke
+from inerter.motions.strokes import SineStroke, Stroke
 from inerter.multibody.mjcf import GearMesh, Idealisation, SolverSettings, choose_settings, compile_model, mesh_modes
-from inerter.multibody.switching import STATE_SPEC
+from inerter.multibody.switching import (STATE_SPEC, SwitchedModel, SwitchedParts, model_contacts, step_plain,
+                                         step_switched)
 from inerter.response import Engine
 
-__all__ = ["RigTest", "STEPS_PER_STROKE_PERIOD", "rig_test", "rigid_chain_force"]
+__all__ = ["RigTest", "STEPS_PER_STROKE_PERIOD", "describing_function", "piecewise_rig_force", "rig_test",
+           "rigid_chain_force"]
 
 # MuJoCo steps per period of the stroke's highest frequency, and output samples per period.
 STEPS_PER_STROKE_PERIOD = 4000
@@ -114,6 +119,106 @@ def rigid_chain_force(hardware: Hardware, v: np.ndarray, a: np.ndarray) -> np.nd
     return total
 
 
+def piecewise_rig_force(hardware: Hardware, stroke: Stroke, t: np.ndarray, *, rtol: float = 1e-10) -> np.ndarray:
+    """F [N] at the times t (n,) [s] of a chain with play in its rack-pinion mesh only (the
+    meshes after it rigid, no tooth friction or bearing drag) driven through `stroke`: the
+    independent piecewise solution. The chain's rack travel y (inertance M_R, bearing
+    damping c_b at the rack) flies free across the gap and is struck where the rack meets
+    a flank: contact, f = k (delta -+ b/2) + c delta' with delta = x - y, the rack mesh's
+    stiffness and damping (`inerter.hardware.meshes.mesh_modes`); free flight, f = 0. Solved
+    by DOP853 at `rtol` from one located gap edge to the next."""
+    from scipy.integrate import solve_ivp
+
+    from inerter.hardware.meshes import mesh_modes
+
+    _check_rig(hardware)
+    if len(hardware.chains) != 1:
+        raise InputError("chains: the piecewise rig solution takes one chain")
+    chain = hardware.chains[0]
+    stage = chain.stages[0]
+    if any(s.backlash > 0.0 for s in chain.stages[1:]) or any(s.mesh_friction > 0.0 or s.bearing_drag > 0.0
+                                                              for s in chain.stages):
+        raise InputError(f"chain '{chain.name}': the piecewise rig solution takes play in the rack mesh only, "
+                         "without tooth friction or bearing drag")
+    mode = next(m for m in mesh_modes(hardware, only_backlash=True) if m.name == f"{chain.name}_mesh1") \
+        if stage.backlash > 0.0 else None
+    if mode is None:
+        raise InputError(f"chain '{chain.name}'.stage[0].backlash = 0: no play; use rigid_chain_force")
+    M = chain.rotational_mass
+    c_b = chain.reflected_bearing_damping + (chain.generator_damping_equivalent
+                                             if chain.generator is GeneratorMode.ALWAYS else 0.0)
+    k, c, half = mode.stiffness, mode.damping, 0.5 * stage.backlash
+    if type(stroke) is SineStroke or type(stroke) is Stroke:  # x and x' in scalars: DOP853 calls them often
+        X, w, ramp = stroke.amplitude, 2.0 * math.pi * stroke.frequency, stroke.ramp_time
+        rate = 0.5 * math.pi / ramp
+
+        def motion(time):
+            if time >= ramp:
+                return X * math.sin(w * time), X * w * math.cos(w * time)
+            r, r1 = math.sin(rate * time) ** 2, rate * math.sin(2.0 * rate * time)
+            return X * r * math.sin(w * time), X * (r1 * math.sin(w * time) + r * w * math.cos(w * time))
+    else:
+        def motion(time):
+            x, v, _ = stroke.motion(time)
+            return float(x), float(v)
+
+    def force(time, z, side):
+        if side == 0:
+            return 0.0
+        x, v = motion(time)
+        return k * (x - z[0] - side * half) + c * (v - z[1])
+
+    def rhs(time, z, side):
+        return [z[1], (force(time, z, side) - c_b * z[1]) / M]
+
+
+    t = np.asarray(t, dtype=float)
+    out = np.zeros_like(t)
+    z, side, start = np.zeros(2), 0, 0.0
+    period = 1.0 / stroke.peak_frequency
+    max_step = min(mode.period / 20.0, period / 200.0)
+    while start < t[-1]:
+        events = []
+        if side == 0:
+            events = [lambda time, z, *_: (motion(time)[0] - z[0]) - half,  # the flanks, from the gap
+                      lambda time, z, *_: (motion(time)[0] - z[0]) + half]
+            events[0].direction, events[1].direction = 1.0, -1.0
+        else:
+            events = [lambda time, z, *_, s=side: s * (motion(time)[0] - z[0]) - half]  # back into the gap
+            events[0].direction = -1.0
+        for e in events:
+            e.terminal = True
+        inside = (t >= start) & (t <= t[-1])
+        solution = solve_ivp(rhs, (start, t[-1]), z, method="DOP853", rtol=rtol, atol=1e-14, args=(side,),
+                             events=events, dense_output=True, max_step=max_step)
+        end = solution.t[-1]
+        chosen = inside & (t <= end)
+        states = solution.sol(t[chosen])
+        out[chosen] = [force(time, states[:, i], side) for i, time in enumerate(t[chosen])]
+        z = solution.y[:, -1]
+        if solution.status == 1:  # an edge: the teeth meet or part
+            x = motion(end)[0]
+            side = (1 if x - z[0] > 0 else -1) if side == 0 else 0
+        start = end
+    return out
+
+
+def describing_function(test: RigTest) -> tuple[float, float]:
+    """The first harmonic of a sine stroke's force over its steady cycles: the equivalent
+    inertance b_eq [kg] and damping c_eq [N s/m] with F ~ b_eq x'' + c_eq x' (x = X sin w t):
+    b_eq = -a1 / (w^2 X), c_eq = b1 / (w X), a1 and b1 F's sine and cosine coefficients."""
+    stroke = test.stroke
+    edges = stroke.steady_cycles()
+    w = 2.0 * math.pi * stroke.frequency
+    inside = (test.t >= edges[0]) & (test.t <= edges[-1])
+    t, f = test.t[inside], test.force[inside]
+    span = edges[-1] - edges[0]
+    weights = np.gradient(t)
+    a1 = 2.0 / span * np.sum(f * np.sin(w * t) * weights)
+    b1 = 2.0 / span * np.sum(f * np.cos(w * t) * weights)
+    return float(-a1 / (w**2 * stroke.amplitude)), float(b1 / (w * stroke.amplitude))
+
+
 def rig_test(hardware: Hardware, stroke: Stroke, *, engine: Engine | str = Engine.REDUCED, dt: float | None = None,
              timestep: float | None = None, gear_mesh: GearMesh | str = GearMesh.RIGID) -> RigTest:
     """The rig's run of `hardware` through `stroke`, from rest, over the stroke's duration.
@@ -140,16 +245,43 @@ def rig_test(hardware: Hardware, stroke: Stroke, *, engine: Engine | str = Engin
             dt = period / SAMPLES_PER_STROKE_PERIOD
         t = np.arange(int(math.floor(stroke.duration / dt + 1e-9)) + 1) * dt
         x, v, a = stroke.motion(t)
-        return RigTest(t, x, v, rigid_chain_force(hardware, v, a), engine, hardware, stroke)
+        if any(s.backlash > 0.0 for c in hardware.chains for s in c.stages):
+            force = piecewise_rig_force(hardware, stroke, t)
+        else:
+            force = rigid_chain_force(hardware, v, a)
+        return RigTest(t, x, v, force, engine, hardware, stroke)
     return _multibody_rig(hardware, stroke, dt, timestep, gear_mesh)
+
+
+class _RigMechanism:
+    """The rig's compiled model as the switched steppers take it
+    (`inerter.multibody.switching.Mechanism`): the stroke's x'' as the only control, and the
+    dampers of meshes with backlash switched by contact."""
+
+    def __init__(self, model: mujoco.MjModel) -> None:
+        self.model = model
+        self.parts = SwitchedParts((), (), (), contacts=tuple(model_contacts(model)))
+
+    def controls(self, stroke: Stroke, n_steps: int) -> np.ndarray:
+        h = self.model.opt.timestep
+        return stroke.motion((np.arange(n_steps) + 0.5) * h)[2][:, None]  # x'' at each step's middle
+
+    def initial_state(self) -> np.ndarray:
+        data = mujoco.MjData(self.model)
+        mujoco.mj_forward(self.model, data)
+        state = np.empty(mujoco.mj_stateSize(self.model, STATE_SPEC))
+        mujoco.mj_getState(self.model, data, state, STATE_SPEC)
+        return state
+
+    def check_states(self, data: mujoco.MjData, states: np.ndarray) -> None:
+        if any(w.number for w in data.warning) or not np.all(np.isfinite(states)):
+            raise NumericalError(f"the rig's multibody run diverged or warned; lower the timestep "
+                                 f"(now {self.model.opt.timestep:g} s)")
 
 
 def _multibody_rig(hardware: Hardware, stroke: Stroke, dt: float | None, timestep: float | None,
                    gear_mesh: GearMesh) -> RigTest:
     period = 1.0 / stroke.peak_frequency
-    if any(s.backlash > 0.0 for c in hardware.chains for s in c.stages) and gear_mesh is not GearMesh.COMPLIANT:
-        raise InputError("gear_mesh = 'rigid': a mesh with backlash needs gear_mesh 'compliant' (its stiffness "
-                         "and damping are the contact law)", option="gear_mesh")
     if timestep is None:
         timestep = min(choose_settings(hardware, gear_mesh=gear_mesh).timestep, period / STEPS_PER_STROKE_PERIOD)
     settings = SolverSettings(timestep=timestep)
@@ -157,30 +289,33 @@ def _multibody_rig(hardware: Hardware, stroke: Stroke, dt: float | None, timeste
     h = model.opt.timestep
     if dt is None:
         dt = period / SAMPLES_PER_STROKE_PERIOD
-        if gear_mesh is GearMesh.COMPLIANT:
-            dt = min(dt, min(mode.period for mode in mesh_modes(hardware)) / 10.0)
+        springs = mesh_modes(hardware, only_backlash=gear_mesh is not GearMesh.COMPLIANT)
+        if springs:
+            dt = min(dt, min(mode.period for mode in springs) / 10.0)
     stride = max(1, int(round(dt / h)))
     n_steps = int(math.ceil(stroke.duration / (stride * h) - 1e-9)) * stride
-    controls = stroke.motion((np.arange(n_steps) + 0.5) * h)[2][:, None]  # x'' at each step's middle
-    data = mujoco.MjData(model)
-    mujoco.mj_forward(model, data)
-    state = np.empty(mujoco.mj_stateSize(model, STATE_SPEC))
-    mujoco.mj_getState(model, data, state, STATE_SPEC)
-    first = state.copy()
-    states, _ = rollout.rollout(model, data, state, controls[None])
-    states = states[0]
-    if any(w.number for w in data.warning) or not np.all(np.isfinite(states)):
-        raise NumericalError(f"the rig's multibody run diverged or warned; lower the timestep (now {h:g} s)")
-    samples = np.vstack([first[None], states[stride - 1::stride]])
+    mechanism = _RigMechanism(model)
+    run = SwitchedModel(mechanism)
+    data = mujoco.MjData(run.model)
+    bar = tqdm(disable=True)
+    if mechanism.parts.contacts:
+        states, _ = step_switched(run, stroke, n_steps, data, bar)
+    else:
+        states = step_plain(run, stroke, n_steps, data, bar)
+    mechanism.check_states(data, states)
+    samples = np.vstack([mechanism.initial_state()[None], states[stride - 1::stride]])
     u = int(model.joint("u").dofadr[0])
+    qpos = samples[:, 1:1 + model.nq]
+    touching = mechanism.parts.contact_shares(qpos, samples[:, 1 + model.nq:1 + model.nq + model.nv], 0.0)
     force = np.empty(len(samples))
     stroke_acc = stroke.motion(samples[:, 0])[2]
     for k, sample in enumerate(samples):
-        mujoco.mj_setState(model, data, sample, STATE_SPEC)
+        mujoco.mj_setState(run.model, data, sample, STATE_SPEC)
+        run.set_contacts(touching[k])  # the contact dampers as the teeth touch at the sample
         data.ctrl[0] = stroke_acc[k]  # the chains' accelerations follow the stroke's
-        mujoco.mj_forward(model, data)
+        mujoco.mj_forward(run.model, data)
         force[k] = -(data.qfrc_constraint[u] + data.qfrc_passive[u])  # what the rack's meshes push back with
     t = samples[:, 0]
-    x = samples[:, 1 + int(model.joint("u").qposadr[0])]
+    x = qpos[:, int(model.joint("u").qposadr[0])]
     v = samples[:, 1 + model.nq + u]
     return RigTest(t, x, v, force, Engine.MUJOCO, hardware, stroke)

@@ -26,7 +26,7 @@ from inerter.multibody.mjcf import (SAMPLES_PER_MESH_PERIOD, GearMesh, Idealisat
 from inerter.motions.records import Record
 from inerter.motions.base import GroundMotion
 from inerter.multibody.locks import SLIP_FLOOR, LockStepper
-from inerter.multibody.switching import (STATE_SPEC, Contact, IdleGenerator, IdleRule, Lock, Ratchet, SwitchedModel, SwitchedParts,
+from inerter.multibody.switching import (STATE_SPEC, Contact, IdleGenerator, model_contacts, IdleRule, Lock, Ratchet, SwitchedModel, SwitchedParts,
                                          SwitchLog, constraint_jacobian, step_plain, step_switched)
 from inerter.sampling import default_duration, multibody_output_step, multibody_steps
 from inerter.response import Channel, Engine, Response
@@ -181,16 +181,7 @@ class Multibody:
     @functools.cached_property
     def contacts(self) -> list[Contact]:
         """The meshes with backlash (a spring tendon with a dead band), in chain order."""
-        out = []
-        model = self.model
-        for t in range(model.ntendon):
-            low, high = model.tendon_lengthspring[t]
-            if high > low:
-                coefficients = np.zeros(model.nq)
-                for w in range(model.tendon_adr[t], model.tendon_adr[t] + model.tendon_num[t]):
-                    coefficients[model.jnt_qposadr[model.wrap_objid[w]]] += model.wrap_prm[w]
-                out.append(Contact(t, coefficients, 0.5 * float(high - low), float(model.tendon_damping[t])))
-        return out
+        return model_contacts(self.model)
 
     @functools.cached_property
     def parts(self) -> SwitchedParts:

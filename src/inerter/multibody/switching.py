@@ -26,7 +26,7 @@ from inerter.errors import InputError
 from inerter.motions.base import GroundMotion
 
 __all__ = ["CHUNK_STEPS", "STATE_SPEC", "Contact", "IdleGenerator", "IdleRule", "Lock", "Mechanism", "Pawl", "Ratchet", "SwitchLog",
-           "SwitchedModel", "SwitchedParts", "constraint_jacobian", "contact_share", "next_contact_chunk", "next_pawl_chunk", "next_reversal_chunk", "pawl_changes",
+           "SwitchedModel", "SwitchedParts", "constraint_jacobian", "contact_share", "model_contacts", "next_contact_chunk", "next_pawl_chunk", "next_reversal_chunk", "pawl_changes",
            "pawl_track", "step_plain", "step_switched"]
 
 # The state a run records and restores (mj_getState / mj_setState, rollout's states).
@@ -112,6 +112,20 @@ class Contact(NamedTuple):
     coefficients: np.ndarray  # d delta / d qpos, (nq,) [m/rad, m/m]
     half_gap: float  # b/2 [m]: the teeth touch where |delta| > b/2
     damping: float  # the contact's damping while they touch [N s/m]
+
+
+def model_contacts(model: mujoco.MjModel) -> list[Contact]:
+    """The meshes with backlash of a compiled model (spring tendons with a dead band), in
+    tendon order, their dampers as compiled (`inerter.multibody.mjcf._add_mesh_spring`)."""
+    out = []
+    for t in range(model.ntendon):
+        low, high = model.tendon_lengthspring[t]
+        if high > low:
+            coefficients = np.zeros(model.nq)
+            for w in range(model.tendon_adr[t], model.tendon_adr[t] + model.tendon_num[t]):
+                coefficients[model.jnt_qposadr[model.wrap_objid[w]]] += model.wrap_prm[w]
+            out.append(Contact(t, coefficients, 0.5 * float(high - low), float(model.tendon_damping[t])))
+    return out
 
 
 def contact_share(contact: Contact, qpos: np.ndarray, qvel: np.ndarray, h: float) -> np.ndarray:
