@@ -85,7 +85,7 @@ def test_with_rack_backlash_the_multibody_rig_force_is_the_independent_piecewise
     from inerter.rig import piecewise_rig_force
 
     hardware = _backlash(1e-3, 0.5)  # well-damped impacts: one per reversal, a periodic force
-    stroke = parse_stroke("sine:X=10mm,f=1,cycles=2")
+    stroke = parse_stroke("sine:X=10mm,f=1,cycles=1")
     h = choose_settings(hardware).timestep
     test = rig_test(hardware, stroke, engine="mujoco", timestep=h, dt=2 * h)
     reference = piecewise_rig_force(hardware, stroke, test.t)

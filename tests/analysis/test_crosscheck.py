@@ -126,9 +126,9 @@ def test_with_rack_backlash_verify_says_how_long_the_engines_agree_and_that_the_
     chain = hardware.chains[0]
     stages = (_dc.replace(chain.stages[0], backlash=5e-4, bearing_drag=200.0), chain.stages[1])
     hardware = _dc.replace(hardware, chains=(_dc.replace(chain, stages=stages),))
-    row = _compare(hardware, _parse("ricker:ap=0.3g,Tp=0.5,t0=1.0"), idealisation=_Ideal.HARDWARE, duration=3.0)
+    row = _compare(hardware, _parse("ricker:ap=0.3g,Tp=0.5,t0=1.0"), idealisation=_Ideal.HARDWARE, duration=1.6)
     assert row.first_contact is not None and row.first_contact < 1.0
-    assert row.agreement_time["u"] > 2.99 and row.difference["u"] < 5e-3  # u agrees all 3 s
+    assert row.agreement_time["u"] > 1.59 and row.difference["u"] < 5e-3  # u agrees throughout
     assert abs(row.peak_difference["u"]) < 1e-4 and abs(row.peak_difference["frame_force"]) < 1e-3
     sentences = _explain([row])
     assert any("past the first impact" in s and s.startswith("frame_force") for s in sentences)

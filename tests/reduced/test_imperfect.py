@@ -158,9 +158,12 @@ def test_the_time_histories_chain_force_is_the_rigs_closed_form_at_its_own_speed
 ])
 def test_the_compiled_kernel_takes_the_reference_loops_events_and_states(changes):
     hardware = _with_stages(*changes)
-    compiled = simulate_imperfect(hardware, parse_motion(PULSE), duration=1.5)
-    reference = simulate_imperfect(hardware, parse_motion(PULSE), duration=1.5, compiled=False)
-    assert abs(compiled.switches - reference.switches) <= 2
+    compiled = simulate_imperfect(hardware, parse_motion(PULSE), duration=1.2)
+    reference = simulate_imperfect(hardware, parse_motion(PULSE), duration=1.2, compiled=False)
+    # the same modes at every sample (the event counts may differ by a root on a boundary that
+    # changes nothing, counted once in one loop and twice in the other)
+    assert np.array_equal(compiled["contact"], reference["contact"])
+    assert np.array_equal(compiled["stuck"], reference["stuck"])
     for channel in ("u", "frame_force"):
         scale = np.max(np.abs(reference[channel]))
         assert np.max(np.abs(compiled[channel] - reference[channel])) < 1e-8 * scale

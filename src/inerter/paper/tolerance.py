@@ -18,6 +18,8 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import os
+from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 from tqdm import tqdm
@@ -32,7 +34,7 @@ from inerter.paper.findings import Verdict, findings
 from inerter.reduced.equations import ReducedModel
 from inerter.reduced.exact import interpolation_step
 from inerter.reduced.imperfect import ImperfectInerter, fastest_rate, input_grid, mode_tables
-from inerter.reduced.imperfect_kernel import run_cases
+from inerter.reduced.imperfect_kernel import run_one
 
 __all__ = ["AMPLITUDES", "BAND", "INPUT_TOLERANCE", "Limit", "ToleranceStudy", "band_departure", "format_limits", "imperfect_design",
            "plot_map", "tolerance_study", "write_tables"]
@@ -186,7 +188,7 @@ def tolerance_study(sigma: float, *, backlash, friction, ratios=None, amplitudes
     grid_points = [(b, f) for b in range(len(backlash)) for f in range(len(friction))]
     total = len(amplitudes) * len(ratios)
     with tqdm(total=total, desc="tolerance", unit="spectrum point", disable=None if progress else True,
-              leave=False) as bar:
+              leave=False) as bar, ThreadPoolExecutor(max_workers=os.cpu_count() or 1) as pool:  # run_one frees the GIL
         for a, ap in enumerate(amplitudes):
             motion = RickerPulse(float(ap), Tp, 2.0 * Tp)
             fine = interpolation_step(motion, tolerance=INPUT_TOLERANCE)
@@ -196,21 +198,22 @@ def tolerance_study(sigma: float, *, backlash, friction, ratios=None, amplitudes
                           for b, f in grid_points}
                 rate = max(fastest_rate(models[key]) for key in ((0, 0), (len(backlash) - 1, 0)))
                 grid = input_grid(base, motion, rate, dt=min(ratio * Tp, Tp) / 400.0, fine=fine)
-                groups: dict[tuple[bool, bool], list] = {}
-                for key, model in models.items():
-                    groups.setdefault((model.rigid, model.friction), []).append(key)
-                for keys in groups.values():
-                    tables = [mode_tables(models[key], grid.hs) for key in keys]
-                    stacked = [np.ascontiguousarray(np.stack(parts)) for parts in zip(*tables)]
-                    out = np.zeros((len(keys), 5))
-                    counters = np.zeros((len(keys), 2), dtype=np.int64)
-                    run_cases(*stacked, grid.ag, grid.counts, grid.hs, out, counters)
-                    if np.any(counters[:, 1]):
-                        raise NumericalError(f"T0/Tp = {ratio:g}: a run located more than a million events "
-                                             "(chatter); report this as a bug")
-                    events += int(counters[:, 0].sum())
-                    for (b, f), p in zip(keys, out):
-                        peaks[a, b, f, r] = p[:4]
+                keys = list(models)
+                out = np.zeros((len(keys), 5))
+                counters = np.zeros((len(keys), 2), dtype=np.int64)
+                empty = np.zeros((0, 8))
+
+                def run(i, grid=grid, keys=keys, out=out, counters=counters, empty=empty):
+                    run_one(*mode_tables(models[keys[i]], grid.hs), grid.ag, grid.counts, grid.out_at, grid.hs,
+                            out[i], empty, counters[i])
+
+                list(pool.map(run, range(len(keys))))
+                if np.any(counters[:, 1]):
+                    raise NumericalError(f"T0/Tp = {ratio:g}: a run located more than a million events "
+                                         "(chatter); report this as a bug")
+                events += int(counters[:, 0].sum())
+                for (b, f), p in zip(keys, out):
+                    peaks[a, b, f, r] = p[:4]
                 bar.update(1)
     return ToleranceStudy(float(sigma), backlash, friction, ratios, amplitudes, Tp, peaks, reference, mass, events)
 

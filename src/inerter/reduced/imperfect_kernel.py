@@ -1,6 +1,6 @@
 """The compiled (numba) loop of the imperfect inerter (`inerter.reduced.imperfect`): the same
 modes, switching functions and events as its reference loop in Python, on tables of linear
-forms built once per hardware (`ModeTables`), for one run or many in parallel.
+forms built once per hardware (`ModeTables`), for one run (many at once in threads: it releases the GIL).
 
 Within a substep the state of a mode is propagated by its exact map (the matrix
 exponential over the substep, computed by scipy); where a switching function changes sign
@@ -17,7 +17,7 @@ from typing import NamedTuple
 import numba
 import numpy as np
 
-__all__ = ["ModeTables", "TAYLOR_TERMS", "run_cases", "run_one"]
+__all__ = ["ModeTables", "TAYLOR_TERMS", "run_one"]
 
 # Terms of the series of the matrix exponential over part of a substep: |lambda tau| <= 2 pi /
 # 16 = 0.39 gives 0.39^k / k! < 1e-17 from k = 15 on.
@@ -317,21 +317,9 @@ def _run(M, E, force, storey_acc, chain_acc, loads, flows, scalars, ag, counts, 
     counters[0] = events
 
 
-@numba.njit(cache=True, parallel=True)
-def run_cases(M, E, force, storey_acc, chain_acc, loads, flows, scalars, ag, counts, hs, peaks,
-              counters):  # pragma: no cover (compiled)
-    """Many runs through one input in parallel, peaks only: tables stacked over cases (the
-    first axis of every table, of one shape), ag and counts (m,) and hs [s] shared (`_run`);
-    peaks (cases, 5) and counters (cases, 2) written."""
-    empty = np.zeros((0, 8))
-    out_at = np.full(ag.shape[0], -1, dtype=np.int64)
-    for c in numba.prange(M.shape[0]):
-        _run(M[c], E[c], force[c], storey_acc[c], chain_acc[c], loads[c], flows[c], scalars[c], ag, counts, out_at,
-             hs, peaks[c], empty, counters[c])
-
-
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)
 def run_one(M, E, force, storey_acc, chain_acc, loads, flows, scalars, ag, counts, out_at, hs, peaks, hist,
             counters):  # pragma: no cover (compiled)
-    """One run with its histories (`_run`)."""
+    """One run (`_run`), with its histories where hist has rows; it releases the GIL, so
+    threads run many at once (`inerter.paper.tolerance`)."""
     _run(M, E, force, storey_acc, chain_acc, loads, flows, scalars, ag, counts, out_at, hs, peaks, hist, counters)
