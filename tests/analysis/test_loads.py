@@ -399,3 +399,26 @@ def test_load_histories_read_back_to_the_bit_with_units_and_descriptions(tmp_pat
         assert (read.unit, read.description) == (mine.unit, mine.description) and read.description
         assert read.values.tobytes() == np.asarray(mine.values, dtype=float).tobytes(), mine.name
     assert {c.unit for c in back} == {"s", "N", "N m", "Pa"}
+
+
+def test_a_mesh_with_backlash_has_its_impacts_as_a_row_of_their_own_which_governs_its_tooth_load():
+    import dataclasses as _dc
+
+    from inerter.analysis.loads import impact_force, simulate_loads
+    from inerter.hardware.files import load_hardware as _load
+    from inerter.motions.pulses import RickerPulse as _Ricker
+
+    tangential = np.array([0.0, 0.0, 5.0, 9.0, 7.0, 3.0, 0.0, -4.0, -8.0, -6.0])
+    contact = np.array([0, 0, 1, 1, 1, 1, 0, -1, -1, -1])
+    assert list(impact_force(tangential, contact)) == [0, 0, 5, 9, 0, 0, 0, -4, -8, 0]  # closure to first crest
+    hardware = _load("models/fig4-single/fig4-single.toml")
+    chain = hardware.chains[0]
+    hardware = _dc.replace(hardware, chains=(_dc.replace(chain, stages=(_dc.replace(chain.stages[0], backlash=5e-4),
+                                                                         chain.stages[1])),))
+    loads = simulate_loads(hardware, _Ricker(0.3 * G, 0.5, 1.0), duration=1.5, tolerance=None)
+    peaks = loads.peaks()["meshes"]
+    assert "chain_mesh1_impact" in peaks and "chain_mesh2_impact" not in peaks
+    ideal = simulate_loads(_load("models/fig4-single/fig4-single.toml"), _Ricker(0.3 * G, 0.5, 1.0), duration=1.5,
+                           tolerance=None).peaks()["meshes"]["chain_mesh1"]["tangential [N]"]
+    impact = peaks["chain_mesh1_impact"]["tangential [N]"]
+    assert impact == peaks["chain_mesh1"]["tangential [N]"] > 2 * ideal  # the impact governs, far above the ideal

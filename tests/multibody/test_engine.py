@@ -619,6 +619,11 @@ def test_the_multibody_model_with_rack_backlash_converges_with_the_step_to_the_e
     assert differences[0] < 2e-5 and differences[1] < differences[0]
     force = np.max(np.abs(lumped.frame_force))
     assert np.max(np.abs(runs[1].frame_force)) == pytest.approx(force, rel=1e-4)
+    # the mesh's gap and contact state are channels (Rerun plots them), and say what the lumped model says
+    contact = runs[1]["chain_mesh1_contact"][:n]
+    assert set(np.unique(contact)) == {-1.0, 0.0, 1.0}
+    assert np.mean(contact == lumped["contact"][:n]) > 0.99
+    assert np.max(np.abs(runs[1]["chain_mesh1_gap"][:n] - lumped["gap"][:n])) < 1e-3 * np.max(np.abs(lumped.u))
 
 
 def test_a_closing_gap_in_the_multibody_model_peaks_at_dv_sqrt_of_the_mesh_stiffness_times_the_reduced_mass():

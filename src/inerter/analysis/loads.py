@@ -43,7 +43,7 @@ from inerter.multibody.engine import IdleRule, Multibody
 from inerter.io.tables import read_table, write_table
 from inerter.response import Channel, Response
 
-__all__ = ["ClutchLoad", "Loads", "MeshLoad", "ShaftLoad", "compare_meshes", "compute_loads", "peak_changes",
+__all__ = ["ClutchLoad", "Loads", "MeshLoad", "ShaftLoad", "compare_meshes", "compute_loads", "impact_force", "peak_changes",
            "read_load_channels", "simulate_loads"]
 
 _META = "load channels: "
@@ -304,10 +304,10 @@ class Loads:
         def err(key):  # the discretisation error of a peak, in per cent
             return "" if errors is None else f"{100.0 * errors[key]:7.2f}"
 
-        lines.append(f"{'mesh':<16}{'Wt kN':>9}{'Wr kN':>9}{'Wn kN':>9}  {'rev':>3}{'sb drv':>9}{'sb pin':>9}"
+        lines.append(f"{'mesh':<20}{'Wt kN':>9}{'Wr kN':>9}{'Wn kN':>9}  {'rev':>3}{'sb drv':>9}{'sb pin':>9}"
                      f"{'sc MPa':>9}{'SF b':>7}{'SF c':>7}" + ("" if errors is None else f"{'err %':>7}"))
         for name, m in p["meshes"].items():
-            lines.append(f"{name:<16}{m['tangential [N]'] / 1e3:9.2f}{m['radial [N]'] / 1e3:9.2f}{m['normal [N]'] / 1e3:9.2f}"
+            lines.append(f"{name:<20}{m['tangential [N]'] / 1e3:9.2f}{m['radial [N]'] / 1e3:9.2f}{m['normal [N]'] / 1e3:9.2f}"
                          f"  {'yes' if m['reversing'] else 'no':>3}  {mpa(m['driver_bending [Pa]'])}  {mpa(m['driven_bending [Pa]'])}"
                          f"  {mpa(m['contact [Pa]'])}{sf(m['bending_safety [-]'])} {sf(m['contact_safety [-]'])}"
                          + err(f"{name} tangential"))
@@ -334,6 +334,21 @@ class Loads:
         if material.allowable_bending_stress is None or material.allowable_contact_stress is None:
             lines.append("safety factors need allowable_bending_stress and allowable_contact_stress in [gear_material]")
         return "\n".join(lines)
+
+
+def impact_force(tangential: np.ndarray, contact: np.ndarray) -> np.ndarray:
+    """The tooth force of a mesh with backlash during its impacts, (n,) [N], 0 elsewhere:
+    from each sample where its gap closes (`contact`, (n,), turns from 0 to +-1) to the
+    first crest of |W_t| after it (the impact's peak), or to where the teeth part."""
+    out = np.zeros_like(tangential)
+    n = len(tangential)
+    closing = np.flatnonzero((contact[1:] != 0) & (contact[:-1] == 0)) + 1
+    for k in closing:
+        end = k
+        while end + 1 < n and contact[end + 1] == contact[k] and abs(tangential[end + 1]) >= abs(tangential[end]):
+            end += 1
+        out[k:end + 1] = tangential[k:end + 1]
+    return out
 
 
 def compute_loads(body: Multibody, response: Response, *, stresses: bool = True) -> Loads:
@@ -398,6 +413,19 @@ def compute_loads(body: Multibody, response: Response, *, stresses: bool = True)
                                        stage.pressure_angle_deg, coefficient),
             ))
         meshes += chain_meshes
+        for j, load in enumerate(list(chain_meshes)):  # a mesh with backlash: its impacts as a row of their own
+            if f"{load.name}_contact" in response:
+                impact = impact_force(load.tangential, np.asarray(response[f"{load.name}_contact"]))
+                stage = chain.stages[j]
+                factor = impact / np.where(load.tangential == 0.0, 1.0, load.tangential)
+                meshes.append(dataclasses.replace(
+                    load, name=f"{load.name}_impact", tangential=impact, radial=load.radial * np.abs(factor),
+                    normal=load.normal * np.abs(factor),
+                    driver_bending=None if load.driver_bending is None else load.driver_bending * factor,
+                    driven_bending=None if load.driven_bending is None else load.driven_bending * factor,
+                    contact=contact_stress(impact, stage.face_width, stage.pinion_radius,
+                                           RACK if j == 0 else chain.stages[j - 1].gear_radius,
+                                           stage.pressure_angle_deg, coefficient)))
         for j, (stage, sense) in enumerate(zip(chain.stages, chain.shaft_senses)):
             parts = [f"{chain.name}_shaft{j + 1}"] + ([f"{chain.name}_input"] if j == 0 and one_way else [])
             mass = sum(float(model.body(p).mass[0]) for p in parts)

@@ -549,6 +549,13 @@ def _outputs(body: Multibody, motion: GroundMotion, states: np.ndarray, stride: 
     for name, force in teeth.items():
         add(name, "N", "tangential tooth force at the pitch point of mesh " + name.removesuffix("_force")
             + ", positive when the driver pushes the driven pinion the way it turns for u' > 0", force)
+    for i, contact in enumerate(body.contacts):  # the meshes with backlash
+        mesh = model.tendon(contact.tendon).name
+        delta = ten_length[:, contact.tendon]
+        add(f"{mesh}_gap", "m", f"delta of mesh {mesh}: the driver's pitch travel less the driven's, in its play "
+            f"while |delta| <= b/2 = {contact.half_gap:.4g} m", delta)
+        add(f"{mesh}_contact", "-", f"which flank of mesh {mesh} carries load: +1, -1, or 0 in the gap",
+            np.sign(delta) * touching[:, i])
     locked_chains = [chain.name for chain in locked_clutches(hardware, body.settings.clutch)]
     for chain in body.clutches:
         sense = chain.sense.sign

@@ -132,6 +132,10 @@ def record(response: Response, path: str | pathlib.Path, *, fps: float = DEFAULT
             series[f"plots/harvested_energy/{key}"] = values
         elif "_mesh" in key and key.endswith("_force"):
             series[f"plots/tooth_force/{key}"] = values
+        elif "_mesh" in key and key.endswith("_gap"):
+            series[f"plots/mesh_gap/{key}"] = values
+        elif "_mesh" in key and key.endswith("_contact"):
+            series[f"plots/mesh_contact/{key}"] = values
     for entity, values in series.items():
         rec.send_columns(entity, indexes=[times], columns=rr.Scalars.columns(scalars=np.asarray(values)[frames]))
     rec.flush()
