@@ -203,11 +203,12 @@ def tolerance_study(sigma: float, *, backlash, friction, ratios=None, amplitudes
                 counters = np.zeros((len(keys), 2), dtype=np.int64)
                 empty = np.zeros((0, 8))
 
-                def run(i, grid=grid, keys=keys, out=out, counters=counters, empty=empty):
-                    run_one(*mode_tables(models[keys[i]], grid.hs), grid.ag, grid.counts, grid.out_at, grid.hs,
-                            out[i], empty, counters[i])
+                tables = [mode_tables(models[key], grid.hs) for key in keys]  # in Python, under the GIL
 
-                list(pool.map(run, range(len(keys))))
+                def run(i, grid=grid, tables=tables, out=out, counters=counters, empty=empty):
+                    run_one(*tables[i], grid.ag, grid.counts, grid.out_at, grid.hs, out[i], empty, counters[i])
+
+                list(pool.map(run, range(len(keys))))  # the kernel releases the GIL: both cores
                 if np.any(counters[:, 1]):
                     raise NumericalError(f"T0/Tp = {ratio:g}: a run located more than a million events "
                                          "(chatter); report this as a bug")
