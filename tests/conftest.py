@@ -6,6 +6,7 @@ take more than about 5 s each on a quiet 2-core machine (the whole `inerter pape
 
 from __future__ import annotations
 
+import dataclasses
 import pathlib
 
 import mujoco
@@ -74,6 +75,15 @@ MESHED_MODELS = ["fig4-single", "fig4-pair", "fig8-single-lambda0p02"]
 # MuJoCo stores mesh vertices as float32: 2^-24 of coordinates below 1 m, with room for the
 # transforms composed in double [m].
 FLOAT32_M = 1e-7
+
+
+def with_stages(hardware, *changes, storey=None):
+    """`hardware` with its first chain's stages changed field by field (one dict per stage,
+    from the first), and its storey replaced where one is given."""
+    chain = hardware.chains[0]
+    stages = tuple(dataclasses.replace(s, **c) for s, c in zip(chain.stages, changes)) + chain.stages[len(changes):]
+    hardware = dataclasses.replace(hardware, chains=(dataclasses.replace(chain, stages=stages),) + hardware.chains[1:])
+    return hardware if storey is None else dataclasses.replace(hardware, storey=storey)
 
 
 def meshed_models(hardware):

@@ -6,6 +6,8 @@ import math
 import numpy as np
 import pytest
 
+from conftest import with_stages
+
 from inerter.errors import InputError
 from inerter.hardware.files import load_hardware
 from inerter.motions.strokes import parse_stroke
@@ -17,10 +19,7 @@ STROKE = f"sine:X={X},f={F},cycles=3"
 
 
 def _with_stages(*changes):
-    hardware = load_hardware(SINGLE)
-    chain = hardware.chains[0]
-    stages = tuple(dataclasses.replace(s, **c) for s, c in zip(chain.stages, changes))
-    return dataclasses.replace(hardware, chains=(dataclasses.replace(chain, stages=stages),))
+    return with_stages(load_hardware(SINGLE), *changes)
 
 
 @pytest.mark.parametrize("engine", ["reduced", "mujoco"])

@@ -26,12 +26,12 @@ import mujoco
 import numpy as np
 from tqdm import tqdm
 
-from inerter.errors import InputError, NumericalError
+from inerter.errors import InputError
 from inerter.hardware.description import ClutchKind, GeneratorMode, Hardware
 from inerter.motions.strokes import SineStroke, Stroke
 from inerter.multibody.mjcf import GearMesh, Idealisation, SolverSettings, choose_settings, compile_model, mesh_modes
-from inerter.multibody.switching import (STATE_SPEC, SwitchedModel, SwitchedParts, model_contacts, step_plain,
-                                         step_switched)
+from inerter.multibody.switching import (STATE_SPEC, SwitchedModel, SwitchedParts, check_run, model_contacts,
+                                         rest_state, step_plain, step_switched)
 from inerter.response import Engine
 
 __all__ = ["RigTest", "STEPS_PER_STROKE_PERIOD", "describing_function", "piecewise_rig_force", "rig_test",
@@ -267,16 +267,10 @@ class _RigMechanism:
         return stroke.motion((np.arange(n_steps) + 0.5) * h)[2][:, None]  # x'' at each step's middle
 
     def initial_state(self) -> np.ndarray:
-        data = mujoco.MjData(self.model)
-        mujoco.mj_forward(self.model, data)
-        state = np.empty(mujoco.mj_stateSize(self.model, STATE_SPEC))
-        mujoco.mj_getState(self.model, data, state, STATE_SPEC)
-        return state
+        return rest_state(self.model)
 
     def check_states(self, data: mujoco.MjData, states: np.ndarray) -> None:
-        if any(w.number for w in data.warning) or not np.all(np.isfinite(states)):
-            raise NumericalError(f"the rig's multibody run diverged or warned; lower the timestep "
-                                 f"(now {self.model.opt.timestep:g} s)")
+        check_run(self.model, data, states)
 
 
 def _multibody_rig(hardware: Hardware, stroke: Stroke, dt: float | None, timestep: float | None,

@@ -6,6 +6,8 @@ import math
 import numpy as np
 import pytest
 
+from conftest import with_stages
+
 from inerter.errors import InputError
 from inerter.hardware.description import ClutchKind, Sense
 from inerter.hardware.files import load_hardware, parse_hardware, to_toml
@@ -14,10 +16,7 @@ SINGLE = "models/fig4-single/fig4-single.toml"
 PAIR = "models/fig4-pair/fig4-pair.toml"
 
 
-def _with_stages(hardware, *changes):
-    chain = hardware.chains[0]
-    stages = tuple(dataclasses.replace(s, **c) for s, c in zip(chain.stages, changes))
-    return dataclasses.replace(hardware, chains=(dataclasses.replace(chain, stages=stages),) + hardware.chains[1:])
+_with_stages = with_stages
 
 
 def test_every_model_in_the_repository_is_the_ideal_device_and_writes_no_imperfection_keys():

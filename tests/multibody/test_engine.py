@@ -10,7 +10,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from conftest import CASES, MODELS
+from conftest import CASES, MODELS, with_stages
 from inerter.constants import G
 from inerter.hardware.design import design
 from inerter.errors import InputError, NumericalError
@@ -580,11 +580,7 @@ PULSE = RickerPulse(0.3 * G, 0.5, 1.0)
 
 
 def _real(*changes, storey=None):
-    hardware = load_hardware(SINGLE)
-    chain = hardware.chains[0]
-    stages = tuple(dataclasses.replace(s, **c) for s, c in zip(chain.stages, changes))
-    hardware = dataclasses.replace(hardware, chains=(dataclasses.replace(chain, stages=stages),))
-    return hardware if storey is None else dataclasses.replace(hardware, storey=storey)
+    return with_stages(load_hardware(SINGLE), *changes, storey=storey)
 
 
 def test_bearing_drag_as_hinge_frictionloss_takes_four_reflected_drags_over_k_per_cycle_converging_with_the_step():

@@ -6,6 +6,8 @@ import math
 import numpy as np
 import pytest
 
+from conftest import with_stages
+
 import inerter
 from inerter.errors import InputError
 from inerter.hardware.description import Storey
@@ -19,11 +21,7 @@ PULSE = "ricker:ap=0.3g,Tp=0.5,t0=1.0"
 
 
 def _with_stages(*changes, storey=None):
-    hardware = load_hardware(SINGLE)
-    chain = hardware.chains[0]
-    stages = tuple(dataclasses.replace(s, **c) for s, c in zip(chain.stages, changes))
-    hardware = dataclasses.replace(hardware, chains=(dataclasses.replace(chain, stages=stages),))
-    return hardware if storey is None else dataclasses.replace(hardware, storey=storey)
+    return with_stages(load_hardware(SINGLE), *changes, storey=storey)
 
 
 def _maxima(t, u, after):

@@ -372,7 +372,7 @@ def compute_loads(body: Multibody, response: Response, *, stresses: bool = True)
         one_way = chain.clutch is ClutchKind.ONE_WAY
         centres = [model.body(f"{chain.name}_shaft{j + 1}").pos[[0, 2]].copy() for j in range(len(chain.stages))]
         on_shaft = []  # the mesh force on each driven pinion, (n, 2) in (x, z)
-        chain_meshes = []
+        chain_meshes, impacts = [], []
         for j, (stage, sense) in enumerate(zip(chain.stages, chain.shaft_senses)):
             w = np.asarray(response[f"{chain.name}_mesh{j + 1}_force"], dtype=float)
             phi = math.radians(stage.pressure_angle_deg)
@@ -399,33 +399,27 @@ def compute_loads(body: Multibody, response: Response, *, stresses: bool = True)
             if stresses:
                 y_driver = lewis_form_factor(driver_teeth, pressure_angle_deg=stage.pressure_angle_deg)
                 y_driven = lewis_form_factor(driven_teeth, pressure_angle_deg=stage.pressure_angle_deg)
-                driver_bending = bending_stress(w, stage.face_width, stage.module, y_driver)
-                driven_bending = bending_stress(w, stage.face_width, stage.module, y_driven)
-            else:
-                driver_bending = driven_bending = None
-            chain_meshes.append(MeshLoad(
-                name=f"{chain.name}_mesh{j + 1}", driver=driver, driven=f"{chain.name}_pinion{j + 1}",
-                tangential=w, radial=radial, normal=np.abs(w) / math.cos(phi),
-                pressure_angle_deg=stage.pressure_angle_deg, module=stage.module, face_width=stage.face_width,
-                driver_teeth=driver_teeth, driven_teeth=driven_teeth,
-                driver_bending=driver_bending, driven_bending=driven_bending,
-                contact=contact_stress(w, stage.face_width, stage.pinion_radius, driver_radius,
-                                       stage.pressure_angle_deg, coefficient),
-            ))
-        meshes += chain_meshes
-        for j, load in enumerate(list(chain_meshes)):  # a mesh with backlash: its impacts as a row of their own
-            if f"{load.name}_contact" in response:
-                impact = impact_force(load.tangential, np.asarray(response[f"{load.name}_contact"]))
-                stage = chain.stages[j]
-                factor = impact / np.where(load.tangential == 0.0, 1.0, load.tangential)
-                meshes.append(dataclasses.replace(
-                    load, name=f"{load.name}_impact", tangential=impact, radial=load.radial * np.abs(factor),
-                    normal=load.normal * np.abs(factor),
-                    driver_bending=None if load.driver_bending is None else load.driver_bending * factor,
-                    driven_bending=None if load.driven_bending is None else load.driven_bending * factor,
-                    contact=contact_stress(impact, stage.face_width, stage.pinion_radius,
-                                           RACK if j == 0 else chain.stages[j - 1].gear_radius,
-                                           stage.pressure_angle_deg, coefficient)))
+
+            def row(name: str, force: np.ndarray, stage=stage, phi=phi, driver=driver, driver_teeth=driver_teeth,
+                    driver_radius=driver_radius, driven=f"{chain.name}_pinion{j + 1}", driven_teeth=driven_teeth):
+                """The MeshLoad of this mesh carrying the tangential tooth force `force` (n,) [N]."""
+                bending = [bending_stress(force, stage.face_width, stage.module, y) for y in (y_driver, y_driven)] \
+                    if stresses else [None, None]
+                return MeshLoad(
+                    name=name, driver=driver, driven=driven, tangential=force,
+                    radial=np.abs(force) * math.tan(phi), normal=np.abs(force) / math.cos(phi),
+                    pressure_angle_deg=stage.pressure_angle_deg, module=stage.module, face_width=stage.face_width,
+                    driver_teeth=driver_teeth, driven_teeth=driven_teeth,
+                    driver_bending=bending[0], driven_bending=bending[1],
+                    contact=contact_stress(force, stage.face_width, stage.pinion_radius, driver_radius,
+                                           stage.pressure_angle_deg, coefficient),
+                )
+
+            name = f"{chain.name}_mesh{j + 1}"
+            chain_meshes.append(row(name, w))
+            if f"{name}_contact" in response:  # a mesh with backlash: its impacts as a row of their own
+                impacts.append(row(f"{name}_impact", impact_force(w, np.asarray(response[f"{name}_contact"]))))
+        meshes += chain_meshes + impacts
         for j, (stage, sense) in enumerate(zip(chain.stages, chain.shaft_senses)):
             parts = [f"{chain.name}_shaft{j + 1}"] + ([f"{chain.name}_input"] if j == 0 and one_way else [])
             mass = sum(float(model.body(p).mass[0]) for p in parts)

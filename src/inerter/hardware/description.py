@@ -505,10 +505,15 @@ class Chain:
             raise InputError(f"{where}.stage: {len(self.stages)} stages give a rotational mass M_R that overflows; "
                              "use fewer stages or smaller gear ratios")
 
+    @property
+    def clutch_imperfections(self) -> tuple[str, ...]:
+        """The clutch fields given other than the ideal (a rigid clutch, engaging at once,
+        overrunning without drag), in their order."""
+        return tuple(f.name for f in dataclasses.fields(self)
+                     if f.name.startswith("clutch_") and getattr(self, f.name) != f.default)
+
     def _validate_clutch(self, where: str) -> None:
-        given = [key for key, ideal in (("clutch_stiffness", None), ("clutch_damping_ratio", 0.0),
-                                         ("clutch_free_angle", 0.0), ("clutch_drag", 0.0))
-                 if getattr(self, key) != ideal]
+        given = self.clutch_imperfections
         if given and self.clutch is not ClutchKind.ONE_WAY:
             raise InputError(f"{where}.{given[0]} = {getattr(self, given[0])!r}: only a one-way clutch has it "
                              "(clutch = 'one-way')")
@@ -525,8 +530,7 @@ class Chain:
     def is_ideal(self) -> bool:
         """True when no stage and not the clutch has play, friction, drag or compliance: the
         paper's chain."""
-        return all(s.is_ideal for s in self.stages) and self.clutch_stiffness is None \
-            and self.clutch_free_angle == 0.0 and self.clutch_drag == 0.0
+        return all(s.is_ideal for s in self.stages) and not self.clutch_imperfections
 
     @property
     def mesh_efficiencies(self) -> np.ndarray:

@@ -27,6 +27,7 @@ _STOREY_KEYS = {"mass", "stiffness", "period", "damping_ratio"}
 _FRAME_KEYS = {"kind", "stiffness", "damping", "mass"}
 _CLUTCH_KEYS = ("clutch_stiffness", "clutch_damping_ratio", "clutch_free_angle", "clutch_drag")
 _CHAIN_KEYS = {"name", "clutch", "sense", "generator", "stage", "ratchet_teeth", *_CLUTCH_KEYS}
+_CLUTCH_DEFAULTS = {f.name: f.default for f in dataclasses.fields(Chain) if f.name in _CLUTCH_KEYS}
 # The stage's imperfections, written by `to_toml` only where they are not the ideal 0.
 _IMPERFECTIONS = {"backlash", "mesh_friction", "bearing_drag", "bearing_damping"}
 _STAGE_KEYS = {f.name for f in dataclasses.fields(Stage)} | {"material"}
@@ -124,8 +125,7 @@ def hardware_from_dict(data: dict[str, Any], default_name: str) -> Hardware:
             sense=sense,
             generator=_enum(GeneratorMode, f"{where}.generator", chain_t.get("generator", "none")),
             ratchet_teeth=chain_t.get("ratchet_teeth"),
-            **{**{"clutch_stiffness": None, "clutch_damping_ratio": 0.0, "clutch_free_angle": 0.0,
-                  "clutch_drag": 0.0}, **imperfect},
+            **{**_CLUTCH_DEFAULTS, **imperfect},
         )
         chains.append(chain)
     names = [c.name for c in chains]

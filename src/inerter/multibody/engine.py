@@ -26,7 +26,7 @@ from inerter.multibody.mjcf import (SAMPLES_PER_MESH_PERIOD, GearMesh, Idealisat
 from inerter.motions.records import Record
 from inerter.motions.base import GroundMotion
 from inerter.multibody.locks import SLIP_FLOOR, LockStepper
-from inerter.multibody.switching import (STATE_SPEC, Contact, IdleGenerator, model_contacts, IdleRule, Lock, Ratchet, SwitchedModel, SwitchedParts,
+from inerter.multibody.switching import (STATE_SPEC, Contact, IdleGenerator, check_run, model_contacts, rest_state, IdleRule, Lock, Ratchet, SwitchedModel, SwitchedParts,
                                          SwitchLog, constraint_jacobian, step_plain, step_switched)
 from inerter.sampling import default_duration, multibody_output_step, multibody_steps
 from inerter.response import Channel, Engine, Response
@@ -138,11 +138,7 @@ class Multibody:
         return [c for c in self.hardware.chains if c.clutch is ClutchKind.ONE_WAY]
 
     def initial_state(self) -> np.ndarray:
-        data = mujoco.MjData(self.model)
-        mujoco.mj_forward(self.model, data)
-        state = np.empty(mujoco.mj_stateSize(self.model, STATE_SPEC))
-        mujoco.mj_getState(self.model, data, state, STATE_SPEC)
-        return state
+        return rest_state(self.model)
 
     def controls(self, motion: GroundMotion, n_steps: int) -> np.ndarray:
         """Controls, (n_steps, nu): the shaker's is ag at the middle of each step [m/s^2], the
@@ -237,17 +233,8 @@ class Multibody:
         return out
 
     def check_states(self, data: mujoco.MjData, states: np.ndarray) -> None:
-        """Raises NumericalError if MuJoCo warned or the states are not finite."""
-        if any(w.number for w in data.warning):
-            warnings = {mujoco.mjtWarning(i).name: int(w.number) for i, w in enumerate(data.warning) if w.number}
-            raise NumericalError(
-                f"MuJoCo warned during the run ({warnings}); the model diverged or hit a limit: "
-                f"lower the timestep (now {self.model.opt.timestep:g} s)"
-            )
-        if not np.all(np.isfinite(states)):
-            raise NumericalError(
-                f"the multibody state is not finite; lower the timestep (now {self.model.opt.timestep:g} s)"
-            )
+        """Raises NumericalError if MuJoCo warned or the states are not finite (`check_run`)."""
+        check_run(self.model, data, states)
 
     def energy_balance(self, motion: GroundMotion, states: np.ndarray, switching: "SwitchLog | None" = None,
                        ) -> "EnergyBalance":
@@ -626,20 +613,20 @@ def _tooth_forces(body: Multibody, eq_force: np.ndarray, ten_length: np.ndarray,
     """
     model = body.model
     out = {}
-    contact_of = {c.tendon: i for i, c in enumerate(body.contacts)}
-    contact_of.update({model.tendon(c.tendon).name: i for i, c in enumerate(body.contacts)})
+    contact_of = {model.tendon(c.tendon).name: i for i, c in enumerate(body.contacts)}  # mesh name -> contact
     for chain in body.hardware.chains:
         for j, (stage, sense) in enumerate(zip(chain.stages, chain.shaft_senses)):
             name = f"{chain.name}_mesh{j + 1}"
-            tendon = model.tendon(name).id if name in contact_of or body.gear_mesh is GearMesh.COMPLIANT else -1
-            if tendon in contact_of:
+            if name in contact_of:
+                i = contact_of[name]
+                tendon = body.contacts[i].tendon
                 low, high = model.tendon_lengthspring[tendon]
                 length = ten_length[:, tendon]
                 stretch = length - np.clip(length, low, high)
                 force = (model.tendon_stiffness[tendon] * stretch
-                         + touching[:, contact_of[tendon]] * body.contacts[contact_of[tendon]].damping
-                         * ten_velocity[:, tendon])
+                         + touching[:, i] * body.contacts[i].damping * ten_velocity[:, tendon])
             elif body.gear_mesh is GearMesh.COMPLIANT:
+                tendon = model.tendon(name).id
                 force = (model.tendon_stiffness[tendon] * ten_length[:, tendon]
                          + model.tendon_damping[tendon] * ten_velocity[:, tendon])
             else:

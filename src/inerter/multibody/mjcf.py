@@ -391,8 +391,7 @@ def _check_buildable(hardware: Hardware, settings: SolverSettings, idealisation:
                 raise InputError(f"chain '{chain.name}'.stage[{j}].mesh_friction = {stage.mesh_friction:g}: the "
                                  "multibody model does not take tooth friction yet; the reduced engine does "
                                  "(inerter.reduced.imperfect, inerter.rig)")
-        imperfect = [key for key in ("clutch_stiffness", "clutch_free_angle", "clutch_drag")
-                     if getattr(chain, key) not in (None, 0.0)]
+        imperfect = chain.clutch_imperfections
         if imperfect:
             raise InputError(f"chain '{chain.name}'.{imperfect[0]} = {getattr(chain, imperfect[0])!r}: no engine "
                              "models the clutch's imperfections yet (the fields are read and checked)")

@@ -22,11 +22,11 @@ import mujoco
 import numpy as np
 from mujoco import rollout
 
-from inerter.errors import InputError
+from inerter.errors import InputError, NumericalError
 from inerter.motions.base import GroundMotion
 
 __all__ = ["CHUNK_STEPS", "STATE_SPEC", "Contact", "IdleGenerator", "IdleRule", "Lock", "Mechanism", "Pawl", "Ratchet", "SwitchLog",
-           "SwitchedModel", "SwitchedParts", "constraint_jacobian", "contact_share", "model_contacts", "next_contact_chunk", "next_pawl_chunk", "next_reversal_chunk", "pawl_changes",
+           "SwitchedModel", "SwitchedParts", "check_run", "constraint_jacobian", "contact_share", "model_contacts", "rest_state", "next_contact_chunk", "next_pawl_chunk", "next_reversal_chunk", "pawl_changes",
            "pawl_track", "step_plain", "step_switched"]
 
 # The state a run records and restores (mj_getState / mj_setState, rollout's states).
@@ -112,6 +112,29 @@ class Contact(NamedTuple):
     coefficients: np.ndarray  # d delta / d qpos, (nq,) [m/rad, m/m]
     half_gap: float  # b/2 [m]: the teeth touch where |delta| > b/2
     damping: float  # the contact's damping while they touch [N s/m]
+
+
+def rest_state(model: mujoco.MjModel) -> np.ndarray:
+    """The model's state at rest (qpos0, zero velocities) after `mj_forward`, as
+    `mj_getState` gives it under STATE_SPEC: (nstate,) [time s, qpos, qvel in SI, ...]."""
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    state = np.empty(mujoco.mj_stateSize(model, STATE_SPEC))
+    mujoco.mj_getState(model, data, state, STATE_SPEC)
+    return state
+
+
+def check_run(model: mujoco.MjModel, data: mujoco.MjData, states: np.ndarray) -> None:
+    """Raises NumericalError if MuJoCo warned during a run on `data` or its `states` are
+    not finite, with the advice to lower the model's timestep."""
+    if any(w.number for w in data.warning):
+        warnings = {mujoco.mjtWarning(i).name: int(w.number) for i, w in enumerate(data.warning) if w.number}
+        raise NumericalError(
+            f"MuJoCo warned during the run ({warnings}); the model diverged or hit a limit: "
+            f"lower the timestep (now {model.opt.timestep:g} s)"
+        )
+    if not np.all(np.isfinite(states)):
+        raise NumericalError(f"the multibody state is not finite; lower the timestep (now {model.opt.timestep:g} s)")
 
 
 def model_contacts(model: mujoco.MjModel) -> list[Contact]:

@@ -110,6 +110,7 @@ class ToleranceStudy:
     reference: tuple[dict[str, PulseSpectrum], ...]
     mass: float
     events: int
+    _verdicts: dict = dataclasses.field(default_factory=dict, init=False, repr=False)
 
     def departure(self, channel: int) -> np.ndarray:
         """Peak over the ideal device's, less 1, (na, nb, nf, nr) [-], for channel 0 (u),
@@ -128,9 +129,13 @@ class ToleranceStudy:
         return out
 
     def verdicts(self, a: int, b: int, f: int) -> dict[str, bool]:
-        """Each single-inerter finding of Fig. 6 (the pair's need the imperfect pair): holds?"""
-        rows = findings(self.spectra(a, b, f))
-        return {r.claim: r.verdict is Verdict.YES for r in rows if "pair" not in r.claim}
+        """Each single-inerter finding of Fig. 6 (the pair's need the imperfect pair): holds?
+        Judged once per grid point (the limits, tables and map all read them)."""
+        key = (a, b, f)
+        if key not in self._verdicts:
+            rows = findings(self.spectra(a, b, f))
+            self._verdicts[key] = {r.claim: r.verdict is Verdict.YES for r in rows if "pair" not in r.claim}
+        return self._verdicts[key]
 
     def limits(self) -> list[Limit]:
         """Per amplitude and finding, the largest backlash (without friction) and mu (without
