@@ -92,7 +92,7 @@ DATA_FLOW = [
     "reduced.simulate", "reduced.batch", "reduced.frequency", "reduced.imperfect_kernel", "reduced.imperfect",  # the reduced engine
     "multibody", "multibody.logs", "multibody.mjcf", "multibody.switching", "multibody.locks", "multibody.engine", "multibody.model_folders",
     "multibody.part_meshes", "multibody.recording",  # the multibody engine
-    "engines", "rig",  # one entry point to both; the test rig in both
+    "engines", "rig", "identify",  # one entry point to both; the test rig in both; the rig model fitted to its runs
     "analysis", "analysis.events", "analysis.crosscheck", "analysis.loads", "analysis.spectra", "analysis.plots",
     "analysis.pulsefit",
     "analysis.tooth_contact", "analysis.sweep",  # the analyses of their results

@@ -135,6 +135,12 @@ def test_paper_command_runs_as_written(tmp_path):
     assert len(shared) >= 6, f"the README's table names few of the findings verbatim: {sorted(table)}"
     for claim in shared:
         assert table[claim] == computed[claim], claim
+    # and the README's findings table is this run's, as `inerter tables findings` writes it (the
+    # doc-table test leaves it to this test: it is the same 60-point computation)
+    from tools import doc_tables
+
+    block = doc_tables.blocks(_text())["findings"]
+    assert doc_tables.findings_rows_table(rows).rstrip("\n") + "\n" == block, "run `inerter tables findings`"
 
     # and its data is the paper's data as stored before the house was redesigned, to the bit
     from tools import output_hashes

@@ -74,6 +74,7 @@ __all__ = [
     "departure_table",
     "engine_speed_table",
     "find_root",
+    "findings_rows_table",
     "findings_table",
     "flexible_pair_table",
     "loads_checks_table",
@@ -199,7 +200,13 @@ def findings_table(root: pathlib.Path) -> str:
         fig6 = figures.fig6(pathlib.Path(folder), ratios, jobs=jobs)
         fig8 = figures.fig8(pathlib.Path(folder), ratios, jobs=jobs)
     rows = findings(fig6, fig8_spectra=fig8)
-    return _table(("finding of the paper", "holds", "measured"), ((r.claim, r.verdict.value, r.measured) for r in rows))
+    return findings_rows_table([{"claim": r.claim, "holds": r.verdict.value, "measured": r.measured} for r in rows])
+
+
+def findings_rows_table(rows: list[dict[str, str]]) -> str:
+    """The findings table of rows with a claim, its verdict ('holds') and what was measured,
+    as `inerter paper` writes them to findings.csv."""
+    return _table(("finding of the paper", "holds", "measured"), ((r["claim"], r["holds"], r["measured"]) for r in rows))
 
 
 # ----------------------------------------------------------------- the two engines

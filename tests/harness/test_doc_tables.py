@@ -86,9 +86,13 @@ def _regenerates_as_on_its_page(name: str) -> None:
     assert table.generate(ROOT).rstrip("\n") + "\n" == page, f"{table.path}: run `inerter tables {name}`"
 
 
-# about 1-2 s each on a quiet 2-core machine; the rest take 4-90 s and are marked slow
-FAST = ["crosscheck", "ratchet"]
-SLOW = [name for name, table in TABLES.items() if not table.timing and not table.minutes and name not in FAST]
+# about 1-2 s on a quiet 2-core machine; the rest take 4-90 s and are marked slow (crosscheck
+# among them: its runs are the validation table's, which it shares in one process)
+FAST = ["ratchet"]
+# the findings are the README's paper command's: tests/test_readme.py checks them from its run
+CHECKED_ELSEWHERE = ["findings"]
+SLOW = [name for name, table in TABLES.items()
+        if not table.timing and not table.minutes and name not in FAST + CHECKED_ELSEWHERE]
 
 
 @pytest.mark.parametrize("name", FAST)

@@ -124,8 +124,15 @@ def test_an_interrupted_paper_run_is_marked_incomplete_and_a_rerun_redoes_only_w
     assert manifest["complete"] is True and {"fig4", "fig5", "fig6", "fig6_hardware"} <= set(manifest["steps"])
     assert rows and (tmp_path / "findings.csv").is_file()
     calls.clear()
-    paper.reproduce(tmp_path, points=4, jobs=1, fig8=False, log=lambda line: None)
-    assert calls == ["fig4", "fig5", "fig6"]  # after a complete run, a rerun computes everything again
+
+    def hardware_interrupted(*args, **kwargs):  # stops the rerun once it has redone the rest
+        calls.append("fig6_hardware")
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(paper.figures, "fig6_hardware", hardware_interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        paper.reproduce(tmp_path, points=4, jobs=1, fig8=False, log=lambda line: None)
+    assert calls == ["fig4", "fig5", "fig6", "fig6_hardware"]  # after a complete run, a rerun computes everything again
 
 
 @pytest.mark.parametrize("points", [2, 3])

@@ -323,6 +323,31 @@ def _cmd_rig(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_identify(args: argparse.Namespace) -> int:
+    from inerter.hardware.files import load_hardware
+    from inerter.identify import PARAMETERS, RigModel, RigRun, identify
+    from inerter.io.tables import write_table
+
+    runs = [RigRun.read(path) for path in args.runs]
+    guess = RigModel.from_hardware(load_hardware(args.hardware))
+    result = identify(runs, guess, fixed=tuple(args.fix))
+    print(result.format())
+    if args.output is not None:
+        names = [p[0] for p in PARAMETERS]
+        intervals = [result.interval(n) if result.identified(n) else (math.nan, math.nan) for n in names]
+        write_table(args.output, {"parameter": names, "unit": [p[2] for p in PARAMETERS],
+                                  "estimate": list(result.estimate.vector()),
+                                  "standard_error": list(result.standard_errors),
+                                  "low_95": [i[0] for i in intervals], "high_95": [i[1] for i in intervals],
+                                  "identified": ["yes" if result.identified(n) else "no" for n in names],
+                                  "guess": list(guess.vector())},
+                    {"parameter": "-", "unit": "-", "estimate": "(unit)", "standard_error": "(unit)",
+                     "low_95": "(unit)", "high_95": "(unit)", "identified": "-", "guess": "(unit)"},
+                    comments=[f"inerter identify of {', '.join(str(p) for p in args.runs)} from {args.hardware}"])
+        print(f"wrote {args.output}")
+    return 0
+
+
 def _cmd_tolerance(args: argparse.Namespace) -> int:
     from inerter.paper.tolerance import AMPLITUDES, format_limits, plot_map, tolerance_study, write_tables
 
@@ -618,7 +643,7 @@ def _handler(command: str):
     return globals()["_cmd_" + command.replace("-", "_")]
 
 
-_INPUTS = ("hardware", "motion", "motion_pair", "records", "record", "study")
+_INPUTS = ("hardware", "motion", "motion_pair", "records", "record", "study", "runs")
 _FOLDER_OUTPUTS = ("output", "recordings")  # of the _FOLDER_OUTPUT_COMMANDS
 _FILE_OUTPUTS = ("output", "csv", "plot", "rerun")
 _FOLDER_OUTPUT_COMMANDS = ("paper", "meshes", "sweep", "tolerance")

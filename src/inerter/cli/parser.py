@@ -184,6 +184,17 @@ def build_parser() -> argparse.ArgumentParser:
                    help="mujoco: rigid or compliant meshes (a mesh with backlash is compliant either way)")
     p.add_argument("-o", "--output", type=pathlib.Path, help="CSV of t, x, x', F")
 
+    p = sub.add_parser("identify", help="inertance, mesh stiffness and damping, backlash and friction fitted to "
+                                        "rig runs (stroke and force), with 95 %% intervals")
+    p.add_argument("runs", type=pathlib.Path, nargs="+", help="CSV files of t [s], x [m], force [N] "
+                                                              "(as `inerter rig -o` writes), from rest")
+    p.add_argument("--hardware", type=pathlib.Path, required=True,
+                   help="the nominal design: where the fit starts (one chain without a clutch)")
+    p.add_argument("--fix", action="append", default=[], choices=["inertance", "stiffness", "damping", "backlash",
+                                                                  "friction"],
+                   help="hold a parameter at the nominal design's value (repeatable)")
+    p.add_argument("-o", "--output", type=pathlib.Path, help="CSV of the estimates, standard errors and intervals")
+
     p = sub.add_parser("tolerance", help="how much backlash and tooth friction a design tolerates (Fig. 6 findings)")
     p.add_argument("--sigma", type=_number, default=1.0, help="sigma of Fig. 6's single chain (default 1)")
     p.add_argument("--backlash-max", type=_number, default=2.0,

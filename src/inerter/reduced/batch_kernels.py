@@ -184,6 +184,35 @@ def _linear_pair(n, i, j, phi, g0, g1, C, D, seg_off, seg_len, seg_skip, seg_ste
     _raise_peaks(peaks, j, r0, r1, r2)
 
 
+@numba.njit(cache=True)
+def _linear_block(b, phi, g0, g1, C, D, seg_off, seg_len, seg_stride, seg_skip, seg_step, seg_first, seg_sub,
+                  case_seg, ag_all, peaks):  # pragma: no cover (compiled)
+    """Cases 2 b and 2 b + 1 of `_linear_cases` (an odd last case runs as its own pair: its
+    peaks are the same), together where they share their samples (`_pairable`). A function
+    of its own, not the parallel loop's body: numba's parallel pass then compiles a call,
+    not the four inlined kernels (33 s to compile on a cold cache, 3 s as this)."""
+    N = C.shape[0]
+    n = phi.shape[1]
+    i = 2 * b
+    j = min(i + 1, N - 1)
+    if C.shape[1] <= 3 and _pairable(i, j, seg_len, seg_off, seg_stride, seg_skip, seg_step, seg_first, seg_sub,
+                                     case_seg):
+        if n == 2:
+            _linear_pair(2, i, j, phi, g0, g1, C, D, seg_off, seg_len, seg_skip, seg_step, seg_first, case_seg,
+                         ag_all, peaks)
+        else:
+            _linear_pair(4, i, j, phi, g0, g1, C, D, seg_off, seg_len, seg_skip, seg_step, seg_first, case_seg,
+                         ag_all, peaks)
+        return
+    for c in range(i, j + 1):
+        if n == 2:
+            _linear_case(2, c, phi, g0, g1, C, D, seg_off, seg_len, seg_stride, seg_skip, seg_step, seg_first,
+                         seg_sub, case_seg, ag_all, peaks)
+        else:
+            _linear_case(4, c, phi, g0, g1, C, D, seg_off, seg_len, seg_stride, seg_skip, seg_step, seg_first,
+                         seg_sub, case_seg, ag_all, peaks)
+
+
 @numba.njit(cache=True, parallel=True)
 def _linear_cases(phi, g0, g1, C, D, seg_off, seg_len, seg_stride, seg_skip, seg_step, seg_first, seg_sub, case_seg,
                   ag_all, peaks):  # pragma: no cover (compiled)
@@ -193,29 +222,11 @@ def _linear_cases(phi, g0, g1, C, D, seg_off, seg_len, seg_stride, seg_skip, seg
     `StateSpace.padded`). The state stays at rest
     up to sample seg_first[s]; just after sample seg_step[s], ag steps to zero. With
     seg_sub[s] > 1 the maps are for a sub-step h / seg_sub[s] and peaks are taken at every
-    sub-step (continuous peaks), else at every stride-th sample. Cases go in pairs, run
-    together where they share their samples (`_pairable`)."""
-    N = C.shape[0]
-    n = phi.shape[1]
-    for b in numba.prange((N + 1) // 2):
-        i = 2 * b
-        j = min(i + 1, N - 1)  # an odd last case runs as its own pair: its peaks are the same
-        if C.shape[1] <= 3 and _pairable(i, j, seg_len, seg_off, seg_stride, seg_skip, seg_step, seg_first, seg_sub,
-                                         case_seg):
-            if n == 2:
-                _linear_pair(2, i, j, phi, g0, g1, C, D, seg_off, seg_len, seg_skip, seg_step, seg_first, case_seg,
-                             ag_all, peaks)
-            else:
-                _linear_pair(4, i, j, phi, g0, g1, C, D, seg_off, seg_len, seg_skip, seg_step, seg_first, case_seg,
-                             ag_all, peaks)
-            continue
-        for c in range(i, j + 1):
-            if n == 2:
-                _linear_case(2, c, phi, g0, g1, C, D, seg_off, seg_len, seg_stride, seg_skip, seg_step, seg_first,
-                             seg_sub, case_seg, ag_all, peaks)
-            else:
-                _linear_case(4, c, phi, g0, g1, C, D, seg_off, seg_len, seg_stride, seg_skip, seg_step, seg_first,
-                             seg_sub, case_seg, ag_all, peaks)
+    sub-step (continuous peaks), else at every stride-th sample. Cases go in pairs
+    (`_linear_block`)."""
+    for b in numba.prange((C.shape[0] + 1) // 2):
+        _linear_block(np.int64(b), phi, g0, g1, C, D, seg_off, seg_len, seg_stride, seg_skip, seg_step, seg_first, seg_sub,
+                      case_seg, ag_all, peaks)
 
 
 @numba.njit(cache=True, parallel=True)

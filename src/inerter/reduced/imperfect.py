@@ -129,8 +129,9 @@ class ImperfectInerter:
 
     @property
     def rigid(self) -> bool:
-        """No play: the chain moves with the storey (two states)."""
-        return self.gap == 0.0
+        """No play and no contact law: the chain moves with the storey (two states). A
+        contact stiffness without play (`inerter.identify`'s model at g = 0) keeps four."""
+        return self.gap == 0.0 and self.k_c == 0.0
 
     @property
     def M(self) -> float:  # noqa: N802 (the paper's M_R)

@@ -152,6 +152,13 @@ def _linear_kernel(phi, g0, g1, C, D, X, ag, k_step, ag_step, stride, skip_first
             X[i, r] = x[r]
 
 
+def _writable(ag) -> np.ndarray:
+    """`ag` as a C-contiguous, writable float array (a copy only where it is not one): a
+    read-only array is another type to numba, and would compile a kernel a second time
+    (3 to 16 s on a cold cache)."""
+    return np.require(ag, dtype=float, requirements=["C", "W"])
+
+
 def propagate_linear(maps: tuple[np.ndarray, np.ndarray, np.ndarray], systems: list[StateSpace], X: np.ndarray,
                      ag: np.ndarray, *,
                      stride: int = 1, skip_first: bool = False, step_at: int = -1, step_to: float = 0.0,
@@ -182,8 +189,8 @@ def propagate_linear(maps: tuple[np.ndarray, np.ndarray, np.ndarray], systems: l
         peaks = np.zeros((N, p))
     n_out = len(range(0, len(ag), stride)) - (1 if skip_first else 0)
     hist = np.zeros((N, n_out, p)) if history else np.zeros((0, 1, p))
-    _linear_kernel(phi, g0, g1, C, D, X, np.ascontiguousarray(ag, dtype=float), int(step_at), float(step_to),
-                   int(stride), bool(skip_first), peaks, hist)
+    _linear_kernel(phi, g0, g1, C, D, X, _writable(ag), int(step_at), float(step_to), int(stride), bool(skip_first),
+                   peaks, hist)
     return peaks, (hist if history else None)
 
 
@@ -575,8 +582,8 @@ def propagate_switched(system: Switched, run: SwitchedRun, ag: np.ndarray, h: fl
         stack(lambda i: modes[i].wb), stack(lambda i: system.modes[i].A), stack(lambda i: system.modes[i].b),
         stack(lambda i: system.modes[i].C), stack(lambda i: system.modes[i].d),
         np.ascontiguousarray(system.energy, dtype=float), np.ascontiguousarray(system.restart, dtype=float))
-    samples = SampledInput(np.ascontiguousarray(ag, dtype=float), float(h), float(t_start), int(first), int(step_at),
-                           float(step_to), int(stride), bool(skip_first))
+    samples = SampledInput(_writable(ag), float(h), float(t_start), int(first), int(step_at), float(step_to),
+                           int(stride), bool(skip_first))
     advance_switched(modes_arrays, samples, SwitchedCarry(run.X, run.state, run.peaks),
                      SwitchedHistory(hist, engaged, harvest, events, counters), 1, 2, bool(system.restart_on_release),
                      int(n_sub), float(t_close), int(event_limit), False)
