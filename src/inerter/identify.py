@@ -361,16 +361,24 @@ class Identified:
                 lines.append(f"{label:<34} {'not identified':>13} {error:>11.3g} {'':>29} {start:>13.6g}")
             else:
                 low, high = self.interval(name)
-                lines.append(f"{label:<34} {value:>13.6g} {error:>11.3g} {f'{low:.6g} to {high:.6g}':>29} "
+                d = _digits(value, error)
+                lines.append(f"{label:<34} {value:>13.{d}g} {error:>11.3g} {f'{low:.{d}g} to {high:.{d}g}':>29} "
                              f"{start:>13.6g}")
         e = self.estimate
         lines.append(f"series resonance sqrt(k/b)/2pi = {e.series_frequency:.4g} Hz, contact damping ratio "
                      f"{e.damping_ratio:.3g}")
         for label, noise, rms in zip(self.labels, self.noise, self.rms_force):
-            lines.append(f"{label}: residual RMS {noise:.4g} N ({noise / rms:.2%} of its RMS force)")
+            lines.append(f"{label}: residual RMS {noise:.4g} N ({100.0 * noise / rms:.3g} % of its RMS force)")
         lines.append(f"{self.samples} samples, {self.evaluations} model runs; intervals first order, for white "
                      "Gaussian noise on the force")
         return "\n".join(lines)
+
+
+def _digits(value: float, error: float) -> int:
+    """Significant digits that show `value` to a tenth of its standard error `error`."""
+    if error <= 0.0 or value == 0.0:
+        return 6
+    return int(min(12, max(6, math.ceil(math.log10(abs(value) / error)) + 1)))
 
 
 def identify(runs, guess: RigModel, *, fixed: tuple[str, ...] = (), windows: tuple[float, ...] = WINDOWS,
