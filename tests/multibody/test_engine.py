@@ -640,6 +640,24 @@ def test_a_closing_gap_in_the_multibody_model_peaks_at_dv_sqrt_of_the_mesh_stiff
     assert np.max(np.abs(r["chain_mesh1_force"])) == pytest.approx(dv * math.sqrt(k * m * M / (m + M)), rel=1e-3)
 
 
+def test_the_bearings_drag_power_channels_sum_to_the_reflected_drag_times_the_storeys_speed():
+    hardware = _real(dict(bearing_drag=600.0), dict(bearing_drag=100.0))
+    r = simulate_mujoco(hardware, PULSE, duration=3.0)
+    powers = [c for c in r.extra if c.name.endswith(("drag_power1", "drag_power2"))]
+    assert len(powers) == 2 and all(c.unit == "W" for c in powers)
+    total = sum(c.values for c in powers)
+    # each shaft turns at n_j u' (the meshes' soft equalities hold it to ~1e-6), so the sum is F_c |u'|
+    expected = hardware.chains[0].reflected_drag * np.abs(r.v)
+    assert np.max(np.abs(total - expected)) < 1e-4 * np.max(expected)
+
+
+def test_a_backlash_meshs_damping_power_is_zero_in_the_gap_and_c_delta_rate_squared_in_contact():
+    hardware = _real(dict(backlash=1e-3), dict())
+    r = simulate_mujoco(hardware, PULSE, duration=1.5)
+    power, contact = r["chain_mesh1_damping_power"], r["chain_mesh1_contact"]
+    assert np.all(power[contact == 0] == 0.0) and np.all(power >= 0.0) and np.max(power[contact != 0]) > 0.0
+
+
 def test_bearings_and_backlash_keep_the_multibody_energy_balance_to_a_part_in_ten_thousand():
     for hardware in (_real(dict(bearing_drag=600.0, bearing_damping=40.0), dict(bearing_drag=100.0)),
                      _real(dict(backlash=1e-3), dict())):

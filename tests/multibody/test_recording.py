@@ -123,3 +123,19 @@ def test_the_recordings_rest_poses_are_mujocos_kinematics(recorded):
                  rest.geom_xpos[model.geom(f"{chain.name}_pinion{j}").id])
             checked += 3
     assert checked == 3 * sum(len(c.stages) for c in hardware.chains) > 0
+
+
+def test_a_real_gear_trains_recording_plots_each_meshs_gap_contact_and_friction_power(tmp_path):
+    from conftest import with_stages
+    from inerter.hardware.files import load_hardware
+
+    hardware = with_stages(load_hardware("models/fig4-single/fig4-single.toml"),
+                           dict(backlash=1e-3, bearing_drag=600.0), dict(bearing_drag=100.0))
+    response = simulate_mujoco(hardware, SinePulse(0.5 * G, 0.5), duration=1.0)
+    path = tmp_path / "real.rrd"
+    record(response, path, fps=30.0)
+    data = _read(path)
+    for name in ("/plots/mesh_gap/chain_mesh1_gap", "/plots/mesh_contact/chain_mesh1_contact",
+                 "/plots/friction_power/chain_mesh1_damping_power", "/plots/friction_power/chain_drag_power1",
+                 "/plots/friction_power/chain_drag_power2"):
+        assert name in data, name

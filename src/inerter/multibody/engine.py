@@ -533,6 +533,10 @@ def _outputs(body: Multibody, motion: GroundMotion, states: np.ndarray, stride: 
         add(name, "rad", f"angle of shaft {name}", qpos[:, body.qpos(name)])
         add(name.replace("theta", "omega"), "rad/s", f"angular speed of shaft {name}", qvel[:, body.dof(name)])
         add(name.replace("theta", "alpha"), "rad/s^2", f"angular acceleration of shaft {name}", acc[:, body.dof(name)])
+        drag = float(model.dof_frictionloss[body.dof(name)])
+        if drag > 0.0:  # its bearings' drag (hinge frictionloss, from stage.bearing_drag)
+            add(name.replace("theta", "drag_power"), "W", f"power the bearings' drag of shaft {name} takes, "
+                f"{drag:.6g} N m x |omega|", drag * np.abs(qvel[:, body.dof(name)]))
     for name, force in teeth.items():
         add(name, "N", "tangential tooth force at the pitch point of mesh " + name.removesuffix("_force")
             + ", positive when the driver pushes the driven pinion the way it turns for u' > 0", force)
@@ -543,6 +547,9 @@ def _outputs(body: Multibody, motion: GroundMotion, states: np.ndarray, stride: 
             f"while |delta| <= b/2 = {contact.half_gap:.4g} m", delta)
         add(f"{mesh}_contact", "-", f"which flank of mesh {mesh} carries load: +1, -1, or 0 in the gap",
             np.sign(delta) * touching[:, i])
+        add(f"{mesh}_damping_power", "W", f"power the teeth's damping of mesh {mesh} takes while they touch "
+            f"(c delta'^2, c = {contact.damping:.6g} N s/m from mesh_damping_ratio)",
+            contact.damping * ten_velocity[:, contact.tendon] ** 2 * touching[:, i])
     locked_chains = [chain.name for chain in locked_clutches(hardware, body.settings.clutch)]
     for chain in body.clutches:
         sense = chain.sense.sign

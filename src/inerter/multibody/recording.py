@@ -136,6 +136,8 @@ def record(response: Response, path: str | pathlib.Path, *, fps: float = DEFAULT
             series[f"plots/mesh_gap/{key}"] = values
         elif "_mesh" in key and key.endswith("_contact"):
             series[f"plots/mesh_contact/{key}"] = values
+        elif key.endswith("_damping_power") or "_drag_power" in key:
+            series[f"plots/friction_power/{key}"] = values
     for entity, values in series.items():
         rec.send_columns(entity, indexes=[times], columns=rr.Scalars.columns(scalars=np.asarray(values)[frames]))
     rec.flush()
