@@ -67,6 +67,9 @@ __all__ = [
     "TABLES",
     "DocTable",
     "TableResult",
+    "backlash_agreement",
+    "backlash_cases",
+    "backlash_crosscheck_table",
     "blocks",
     "braking_table",
     "clutch_trial_table",
@@ -244,6 +247,70 @@ def _crosscheck() -> tuple[tuple[str, bool, dict[str, float]], ...]:
         c = compare(hardware, motion, idealisation=Idealisation.PAPER, duration=CROSSCHECK_DURATION)
         out.append((label, hardware.frame.kind is FrameKind.FLEXIBLE, c.difference))
     return tuple(out)
+
+
+def _with_rack_play(hardware: Hardware, *changes: dict) -> Hardware:
+    """`hardware` with its first chain's stages changed field by field, from the first."""
+    chain = hardware.chains[0]
+    stages = tuple(dataclasses.replace(s, **c) for s, c in zip(chain.stages, changes)) + chain.stages[len(changes):]
+    return dataclasses.replace(hardware, chains=(dataclasses.replace(chain, stages=stages),) + hardware.chains[1:])
+
+
+def backlash_cases() -> list[tuple[str, Hardware, object]]:
+    """(label, hardware, motion) of the engines' check with backlash: Fig. 4's single chain
+    (rigid frame) with play in its rack mesh only."""
+    single = load_hardware(pathlib.Path(__file__).resolve().parents[1] / "models/fig4-single/fig4-single.toml")
+    elcentro = _record("RSN6_IMPVALL.I_I-ELC180-hor1.AT2")
+    strong = dataclasses.replace(elcentro, samples=elcentro.samples[:601], name="El Centro 1940, its first 6 s")
+    sine = SinePulse(0.5 * G, 0.5)
+    return [
+        ("0.1 mm, one-sine 0.5 g, Tp = 0.5 s", _with_rack_play(single, dict(backlash=1e-4)), sine),
+        ("1 mm, the same pulse", _with_rack_play(single, dict(backlash=1e-3)), sine),
+        ("1 mm and bearing drag 600 + 100 N m, the same pulse",
+         _with_rack_play(single, dict(backlash=1e-3, bearing_drag=600.0), dict(bearing_drag=100.0)), sine),
+        ("1 mm, teeth damped at 0.5, Ricker 0.3 g, Tp = 0.5 s",
+         _with_rack_play(single, dict(backlash=1e-3, mesh_damping_ratio=0.5)), RickerPulse(0.3 * G, 0.5, 1.0)),
+        ("0.5 mm, El Centro 1940 (first 6 s)", _with_rack_play(single, dict(backlash=5e-4)), strong),
+    ]
+
+
+@functools.cache
+def backlash_agreement() -> tuple[tuple[str, int, dict[str, float]], ...]:
+    """Per `backlash_cases` set-up: (label, impacts, figures): max |multibody - reduced| /
+    peak of u and F1 while the motion lasts ('u', 'F1') and over it and one T0 after
+    ('u_run', 'F1_run'), and the peaks' relative differences ('u_peak', 'F1_peak'); MuJoCo at
+    its default step, the event-exact lumped model at its samples."""
+    from inerter.reduced.imperfect import simulate_imperfect
+
+    out = []
+    for label, hardware, motion in backlash_cases():
+        end = motion.end_time
+        settings = choose_settings(hardware, max_step=motion.max_step)
+        multibody = simulate_mujoco(hardware, motion, duration=end + hardware.T0, settings=settings)
+        reduced = simulate_imperfect(hardware, motion, duration=float(multibody.t[-1]),
+                                     dt=float(multibody.t[1] - multibody.t[0]))
+        n = min(len(multibody.t), len(reduced.t))
+        during = multibody.t[:n] <= end
+        figures_ = {}
+        for key, channel in (("u", "u"), ("F1", "frame_force")):
+            a, b = multibody[channel][:n], reduced[channel][:n]
+            peak = float(np.max(np.abs(b)))
+            figures_[key] = float(np.max(np.abs(a - b)[during])) / peak
+            figures_[f"{key}_run"] = float(np.max(np.abs(a - b))) / peak
+            figures_[f"{key}_peak"] = (float(np.max(np.abs(a))) - peak) / peak
+        touching = reduced["contact"][:n] != 0
+        out.append((label, int(np.count_nonzero(touching[1:] & ~touching[:-1])), figures_))
+    return tuple(out)
+
+
+def backlash_crosscheck_table(root: pathlib.Path) -> str:
+    """MuJoCo against the event-exact lumped model with play in the rack mesh
+    (real-gear-train.md): max |difference| / peak of u and F1 during the motion and to one
+    T0 after it, and the peaks, per set-up."""
+    rows = [(label, str(impacts), _e(f["u"]), _e(f["F1"]), _e(f["u_run"]), _e(f["F1_run"]), f"{f['u_peak']:+.1e}",
+             f"{f['F1_peak']:+.1e}") for label, impacts, f in backlash_agreement()]
+    return _table(("set-up (Fig. 4's single chain, play in the rack mesh)", "impacts", "u, motion", "F1, motion",
+                   "u, + T0", "F1, + T0", "peak u", "peak F1"), rows)
 
 
 def crosscheck_table(root: pathlib.Path) -> str:
@@ -910,6 +977,8 @@ TABLES: dict[str, DocTable] = {t.name: t for t in (
     DocTable("verification", "docs/verification.md", verification_table, False, "the validation figures in full"),
     DocTable("crosscheck", "docs/full-mechanics.md", crosscheck_table, False, "MuJoCo against the reduced models"),
     DocTable("departure", "docs/full-mechanics.md", departure_table, False, "what the real masses change (Fig. 8)"),
+    DocTable("backlash-crosscheck", "docs/real-gear-train.md", backlash_crosscheck_table, False,
+             "MuJoCo against the lumped model, with rack backlash"),
     DocTable("tolerance", "docs/real-gear-train.md", tolerance_table, False,
              "the backlash and tooth friction each Fig. 6 finding tolerates", minutes=True),
     DocTable("engine-speed", "docs/full-mechanics.md", engine_speed_table, True, "engine against raw mujoco.rollout"),

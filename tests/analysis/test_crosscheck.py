@@ -132,3 +132,17 @@ def test_with_rack_backlash_verify_says_how_long_the_engines_agree_and_that_the_
     assert abs(row.peak_difference["u"]) < 1e-4 and abs(row.peak_difference["frame_force"]) < 1e-3
     sentences = _explain([row])
     assert any("past the first impact" in s and s.startswith("frame_force") for s in sentences)
+
+
+@pytest.mark.slow
+def test_three_set_ups_with_rack_backlash_agree_to_1e_3_of_the_peak_in_u_and_f1_while_the_motion_lasts():
+    # the rows of the documentation's backlash table, which this test checks against its page
+    from conftest import ROOT
+    from tools import doc_tables
+
+    rows = doc_tables.backlash_agreement()
+    agreeing = [label for label, _, f in rows if f["u"] < 1e-3 and f["F1"] < 1e-3]
+    assert len(agreeing) >= 3, agreeing
+    assert all(abs(f["u_peak"]) < 1e-3 for _, _, f in rows)  # the peaks agree in every set-up, the record's too
+    page = doc_tables.blocks((ROOT / "docs/real-gear-train.md").read_text(encoding="utf-8"))["backlash-crosscheck"]
+    assert doc_tables.backlash_crosscheck_table(ROOT).rstrip("\n") + "\n" == page, "run `inerter tables backlash-crosscheck`"

@@ -89,8 +89,9 @@ def _regenerates_as_on_its_page(name: str) -> None:
 # about 1-2 s on a quiet 2-core machine; the rest take 4-90 s and are marked slow (crosscheck
 # among them: its runs are the validation table's, which it shares in one process)
 FAST = ["ratchet"]
-# the findings are the README's paper command's: tests/test_readme.py checks them from its run
-CHECKED_ELSEWHERE = ["findings"]
+# the findings are the README's paper command's: tests/test_readme.py checks them from its run;
+# the backlash cross-check's, tests/analysis/test_crosscheck.py from its own
+CHECKED_ELSEWHERE = ["findings", "backlash-crosscheck"]
 SLOW = [name for name, table in TABLES.items()
         if not table.timing and not table.minutes and name not in FAST + CHECKED_ELSEWHERE]
 
