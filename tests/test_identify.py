@@ -126,7 +126,7 @@ def test_on_multibody_rig_runs_with_1_percent_noise_the_95_percent_intervals_hol
     for seed in range(100):
         noisy = [dataclasses.replace(r, force=r.force + rng.normal(0.0, 0.01 * np.sqrt(np.mean(r.force**2)),
                                                                   r.force.shape)) for r in runs]
-        result = identify(noisy, clean.estimate, windows=())
+        result = identify(noisy, clean.estimate, windows=(), jobs=1)  # one thread: the suite runs beside it
         for i, name in enumerate(NAMES):
             low, high = result.interval(name)
             inside[i] += low <= truth.vector()[i] <= high

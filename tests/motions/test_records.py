@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 import shutil
 
 import numpy as np
@@ -147,10 +148,16 @@ def test_load_at2_chino_hills_with_other_header_style_has_npts_16396_dt_0_005():
     "text, match",
     [
         (AT2_HEADER, r"line 4: expected 'NPTS=<int>, DT=<seconds>'|only 3 lines"),
-        ("A\nB\n", r"expected a 4-line PEER NGA header, the file has only 2 lines"),
-        (AT2_HEADER + "NPTS 3 DT .01\n .1 .2 .3\n", r"line 4: expected 'NPTS=<int>, DT=<seconds>', got 'NPTS 3 DT .01'"),
+        ("A\nB\n", r"expected a 4-line PEER header, the file has only 2 lines"),
+        (AT2_HEADER + "NPTS 3 DT .01\n .1 .2 .3\n",
+         r"line 4: expected 'NPTS=<int>, DT=<seconds>' \(NGA\) or '<int> <seconds> NPTS, DT' \(the older layout\), "
+         r"got 'NPTS 3 DT .01'"),
         (AT2_HEADER + "DT= .0100 SEC,\n .1 .2 .3\n", r"line 4: expected 'NPTS=<int>, DT=<seconds>'"),
-        (AT2_HEADER.replace("UNITS OF G", "UNITS OF CM/SEC/SEC") + "NPTS= 3, DT= .01 SEC,\n .1 .2 .3\n", r"line 3: expected acceleration 'IN UNITS OF G'"),
+        (AT2_HEADER.replace("UNITS OF G", "UNITS OF CM/SEC/SEC") + "NPTS= 3, DT= .01 SEC,\n .1 .2 .3\n",
+         r"line 3: acceleration in units of CM/SEC/SEC: allowed G \(PEER's\)"),
+        (AT2_HEADER.replace("ACCELERATION TIME SERIES", "STRAIN SERIES") + "NPTS= 3, DT= .01 SEC,\n .1 .2 .3\n",
+         r"line 3: expected 'ACCELERATION \(or VELOCITY, DISPLACEMENT\) ... IN UNITS OF <unit>'"),
+        (AT2_HEADER + "NPTS= 3, DT= 1e300 SEC,\n .1 .2 .3\n", r"line 4: DT = 1e300 s: allowed up to 1 s"),
         (AT2_HEADER + "NPTS= 4, DT= .01 SEC,\n .1 .2 .3\n", r"NPTS = 4 but the file has 3 values"),
         (AT2_HEADER + "NPTS= 2, DT= .01 SEC,\n .1 .2 .3\n", r"NPTS = 2 but the file has 3 values"),
         (AT2_HEADER + "NPTS= 3, DT= .01 SEC,\n .1 .2\n abc\n", r"line 6: value 'abc' is not a number"),
@@ -284,3 +291,40 @@ def test_load_records_refuses_a_path_that_is_no_folder_or_holds_no_record(tmp_pa
         with pytest.raises(InputError) as error:
             load_records(path)
         assert (str(error.value), error.value.option) == (message, "folder")
+
+
+# PEER's older layout (the strong motion database before NGA), as its files were written
+OLD_HEADER = ("PEER STRONG MOTION DATABASE RECORD. PROCESSING BY PACIFIC ENGINEERING.\n"
+              "IMPERIAL VALLEY 10/15/79 2316, EL CENTRO ARRAY #6, 230\n")
+
+
+def test_the_older_at2_layout_with_numbers_first_on_line_4_reads_as_the_nga_one(tmp_path):
+    old = write(tmp_path, "old.AT2", OLD_HEADER + "ACCELERATION TIME HISTORY IN UNITS OF G.  FILTER POINTS:  HP=0.1 Hz "
+                "LP=40.0 Hz\n    5    0.01000    NPTS, DT\n  .1000E-01 -.2000E-01  .3000E-01\n  .0000E+00  .5000E-02\n")
+    nga = write(tmp_path, "nga.AT2", AT2_HEADER + "NPTS=    5, DT=   .0100 SEC,\n .01 -.02 .03\n .0 .005\n")
+    a, b = load_at2(old), load_at2(nga)
+    assert (a.time_step, a.npts) == (b.time_step, b.npts) == (0.01, 5)
+    np.testing.assert_array_equal(a.samples, b.samples)
+    assert a.samples[1] == -0.02 * G and "EL CENTRO ARRAY #6" in a.source
+
+
+@pytest.mark.parametrize("name, header, factor", [
+    ("v.VT2", AT2_HEADER.replace("ACCELERATION TIME SERIES IN UNITS OF G", "VELOCITY TIME SERIES IN UNITS OF CM/S")
+     + "NPTS=    3, DT=   .0050 SEC,\n", 0.01),
+    ("v-old.VT2", OLD_HEADER + "VELOCITY TIME HISTORY IN UNITS OF CM/SEC\n    3    0.00500    NPTS, DT\n", 0.01),
+    ("d.DT2", AT2_HEADER.replace("ACCELERATION TIME SERIES IN UNITS OF G", "DISPLACEMENT TIME SERIES IN UNITS OF CM")
+     + "NPTS=    3, DT=   .0050 SEC,\n", 0.01),
+    ("d-old.DT2", OLD_HEADER + "DISPLACEMENT TIME HISTORY IN UNITS OF CM\n    3    0.00500    NPTS, DT\n", 0.01),
+])
+def test_velocity_and_displacement_files_read_in_si_and_are_refused_as_ground_accelerations(tmp_path, name, header,
+                                                                                         factor):
+    from inerter.motions.records import load_peer
+
+    path = write(tmp_path, name, header + "  12.5  -40.0  250.0\n")  # cm/s or cm: beyond any acceleration bound in g
+    series = load_peer(path)
+    assert series.kind == ("velocity" if name.startswith("v") else "displacement")
+    assert series.time_step == 0.005 and series.unit == ("m/s" if series.kind == "velocity" else "m")
+    np.testing.assert_array_equal(series.values, np.array([12.5, -40.0, 250.0]) * factor)
+    with raises_one_line(rf"record {re.escape(name)}: line 3: a {series.kind} record \(\.[VD]T2\); a ground motion is "
+                         "its acceleration"):
+        load_at2(path)

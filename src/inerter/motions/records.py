@@ -18,7 +18,8 @@ from inerter.constants import G
 from inerter.errors import InputError, check_positive
 from inerter.motions.base import GroundMotion, MAX_ACCELERATION_G, NUMBER, as_float, short_text
 
-__all__ = ['MAX_RECORD_FILE_SIZE', 'RECORD_SUFFIXES', 'Record', 'bundled_record', 'bundled_record_names', 'load_at2', 'load_csv', 'load_records']
+__all__ = ['MAX_RECORD_FILE_SIZE', 'MAX_RECORD_STEP', 'PEER_SUFFIXES', 'PEER_UNITS', 'PeerSeries', 'RECORD_SUFFIXES', 'Record',
+           'bundled_record', 'bundled_record_names', 'load_at2', 'load_csv', 'load_peer', 'load_records']
 
 
 @dataclass(frozen=True, eq=False)
@@ -149,6 +150,95 @@ class Record(GroundMotion):
 _AT2_LINE4 = re.compile(
     rf"^\s*NPTS\s*=\s*(\d+)\s*,\s*DT\s*=\s*({NUMBER})\s*(?:SEC)?\s*,?\s*$", re.IGNORECASE
 )
+# The older PEER layout of line 4 (the strong motion database before NGA): the numbers first.
+_AT2_LINE4_OLD = re.compile(rf"^\s*(\d+)\s+({NUMBER})\s+NPTS\s*,\s*DT\b.*$", re.IGNORECASE)
+_LINE4_EXPECTED = "'NPTS=<int>, DT=<seconds>' (NGA) or '<int> <seconds> NPTS, DT' (the older layout)"
+# Line 3 of a PEER file: what it holds and in which unit.
+_PEER_KIND = re.compile(r"\b(ACCELERATION|VELOCITY|DISPLACEMENT)\b.*\bIN UNITS OF\s+([A-Z/0-9^*]+)", re.IGNORECASE)
+# The units PEER writes per kind, to SI.
+PEER_UNITS = {
+    "acceleration": {"G": G},
+    "velocity": {"CM/S": 0.01, "CM/SEC": 0.01},
+    "displacement": {"CM": 0.01},
+}
+PEER_SUFFIXES = {"acceleration": ".AT2", "velocity": ".VT2", "displacement": ".DT2"}
+# The coarsest sample step a record may have [s]: strong-motion records are sampled at
+# 0.001-0.05 s; a larger DT is a broken header (DT = 1e300 would ask for 1e300 s).
+MAX_RECORD_STEP = 1.0
+
+
+@dataclass(frozen=True, eq=False)
+class PeerSeries:
+    """A PEER time series (AT2, VT2 or DT2), in SI.
+
+    Attributes:
+        name: the file name.
+        kind: 'acceleration' [m/s^2], 'velocity' [m/s] or 'displacement' [m].
+        time_step: DT [s].
+        values: (NPTS,) the samples in SI.
+        source: the path and header line 2 (event, station, component).
+    """
+
+    name: str
+    kind: str
+    time_step: float
+    values: np.ndarray = field(repr=False)
+    source: str = ""
+
+    @property
+    def unit(self) -> str:
+        return {"acceleration": "m/s^2", "velocity": "m/s", "displacement": "m"}[self.kind]
+
+
+def load_peer(path: str | os.PathLike[str]) -> PeerSeries:
+    """Reads a PEER time series: acceleration (.AT2, in g), velocity (.VT2, cm/s) or
+    displacement (.DT2, cm), with either header layout:
+
+        line 1  PEER NGA STRONG MOTION DATABASE RECORD      (or PEER STRONG MOTION DATABASE RECORD. ...)
+        line 2  event, date, station, component
+        line 3  ACCELERATION TIME SERIES IN UNITS OF G      (VELOCITY ... CM/S, DISPLACEMENT ... CM;
+                                                             older files: TIME HISTORY, CM/SEC)
+        line 4  NPTS=   5372, DT=   .0100 SEC               (older files: '  5372    0.0100    NPTS, DT')
+
+    then NPTS values, whitespace separated. Returns the samples in SI (`PeerSeries`).
+
+    Raises:
+        InputError: one line, ``record <filename>: line <n>: ...``, naming what was expected.
+    """
+    name = Path(path).name
+    prefix = f"record {name}: "
+    lines = _read_text(path, prefix).splitlines()
+    if len(lines) < 4:
+        raise InputError(f"{prefix}expected a 4-line PEER header, the file has only {len(lines)} lines")
+    kind_match = _PEER_KIND.search(lines[2])
+    if kind_match is None:
+        raise InputError(f"{prefix}line 3: expected 'ACCELERATION (or VELOCITY, DISPLACEMENT) ... IN UNITS OF "
+                         f"<unit>', got '{short_text(lines[2])}'")
+    kind, unit = kind_match.group(1).lower(), kind_match.group(2).upper().rstrip(".,")
+    units = PEER_UNITS[kind]
+    if unit not in units:
+        raise InputError(f"{prefix}line 3: {kind} in units of {unit}: allowed {' or '.join(units)} (PEER's)")
+    match = _AT2_LINE4.match(lines[3]) or _AT2_LINE4_OLD.match(lines[3])
+    if match is None:
+        raise InputError(f"{prefix}line 4: expected {_LINE4_EXPECTED}, got '{short_text(lines[3])}'")
+    npts = int(match.group(1))
+    dt = float(match.group(2))
+    if not dt > 0.0:
+        raise InputError(f"{prefix}line 4: DT = {match.group(2)}: must be > 0 s")
+    if dt > MAX_RECORD_STEP:
+        raise InputError(f"{prefix}line 4: DT = {match.group(2)} s: allowed up to {MAX_RECORD_STEP:g} s "
+                         "(strong-motion records are sampled at 0.001-0.05 s)")
+    if npts < 2:
+        raise InputError(f"{prefix}line 4: NPTS = {npts}: need at least 2 samples")
+    values: list[float] = []
+    for lineno, line in enumerate(lines[4:], start=5):
+        for token in line.split():
+            value = _parse_value(token, prefix, lineno)
+            values.append(_check_acceleration(value, 1.0, token, prefix, lineno) if kind == "acceleration" else value)
+    if len(values) != npts:
+        raise InputError(f"{prefix}line 4 says NPTS = {npts} but the file has {len(values)} values")
+    source = f"{os.fspath(path)}: {lines[1].strip()}"
+    return PeerSeries(name, kind, dt, np.array(values) * units[unit], source)
 
 
 # The largest record file read [bytes]. Ten million CSV rows (a 1 kHz record of almost three
@@ -215,9 +305,10 @@ def bundled_record_names() -> tuple[str, ...]:
 def load_at2(path: str | os.PathLike[str]) -> Record:
     """Reads a PEER NGA ``.AT2`` acceleration record.
 
-    Format: line 1 ``PEER NGA STRONG MOTION DATABASE RECORD``, line 2 event and station, line
-    3 ``ACCELERATION TIME SERIES IN UNITS OF G``, line 4 ``NPTS=   5372, DT=   .0100 SEC,``
-    (or ``NPTS=  16396, DT=   0.005 SEC``), then NPTS values in g, whitespace separated.
+    Format (`load_peer`): line 1 ``PEER NGA STRONG MOTION DATABASE RECORD``, line 2 event and
+    station, line 3 ``ACCELERATION TIME SERIES IN UNITS OF G``, line 4 ``NPTS=   5372, DT=
+    .0100 SEC,`` (or ``NPTS=  16396, DT=   0.005 SEC``, or the older ``5372  0.0100  NPTS,
+    DT``), then NPTS values in g, whitespace separated.
 
     Parameters
     ----------
@@ -237,39 +328,11 @@ def load_at2(path: str | os.PathLike[str]) -> Record:
         malformed (no NPTS/DT, unit not g, DT <= 0), a value is not a finite number, or the
         number of values differs from NPTS.
     """
-    name = Path(path).name
-    prefix = f"record {name}: "
-    lines = _read_text(path, prefix).splitlines()
-    if len(lines) < 4:
-        raise InputError(
-            f"{prefix}expected a 4-line PEER NGA header, the file has only {len(lines)} lines"
-        )
-    if "UNITS OF G" not in lines[2].upper():
-        raise InputError(
-            f"{prefix}line 3: expected acceleration 'IN UNITS OF G' (only g is supported), "
-            f"got '{short_text(lines[2])}'"
-        )
-    match = _AT2_LINE4.match(lines[3])
-    if match is None:
-        raise InputError(
-            f"{prefix}line 4: expected 'NPTS=<int>, DT=<seconds>', got '{short_text(lines[3])}'"
-        )
-    npts = int(match.group(1))
-    dt = float(match.group(2))
-    if not dt > 0.0:
-        raise InputError(f"{prefix}line 4: DT = {match.group(2)}: must be > 0 s")
-    if npts < 2:
-        raise InputError(f"{prefix}line 4: NPTS = {npts}: need at least 2 samples")
-    values: list[float] = []
-    for lineno, line in enumerate(lines[4:], start=5):
-        for token in line.split():
-            values.append(_check_acceleration(_parse_value(token, prefix, lineno), 1.0, token, prefix, lineno))
-    if len(values) != npts:
-        raise InputError(
-            f"{prefix}line 4 says NPTS = {npts} but the file has {len(values)} values"
-        )
-    source = f"{os.fspath(path)}: {lines[1].strip()}"
-    return Record(name, dt, np.array(values) * G, source)
+    series = load_peer(path)
+    if series.kind != "acceleration":
+        raise InputError(f"record {series.name}: line 3: a {series.kind} record ({PEER_SUFFIXES[series.kind]}); "
+                         "a ground motion is its acceleration: give the .AT2 file")
+    return Record(series.name, series.time_step, series.values, series.source)
 
 
 _ACCELERATION_UNITS = {"g": G, "m/s^2": 1.0, "m/s2": 1.0}
