@@ -64,3 +64,29 @@ def test_a_read_only_folder_is_refused_even_for_root(tmp_path, monkeypatch):
         f"csv {tmp_path / 'ro' / 'x.csv'}: folder {tmp_path / 'ro'} is not writable")
     assert _refused(check_output_folder, "output", tmp_path / "ro" / "out").endswith(
         f"folder {tmp_path / 'ro'} is not writable")
+
+
+def test_a_folder_the_file_system_refuses_is_refused_though_its_permissions_allow_it(tmp_path, monkeypatch, capsys):
+    # /sys as root: os.access says writable, the kernel says no (the Rerun SDK then failed with
+    # an internal error after the whole run)
+    import tempfile
+
+    from inerter.cli.main import main
+    from inerter.io.paths import check_output_file
+
+    (tmp_path / "sysfs").mkdir()
+    real = tempfile.TemporaryFile
+
+    def refusing(*args, dir=None, **kwargs):
+        if dir is not None and os.path.basename(dir) == "sysfs":
+            raise PermissionError(13, "Permission denied")
+        return real(*args, dir=dir, **kwargs)
+
+    monkeypatch.setattr(tempfile, "TemporaryFile", refusing)
+    assert _refused(check_output_file, "rerun", tmp_path / "sysfs" / "x.rrd") == (
+        f"rerun {tmp_path / 'sysfs' / 'x.rrd'}: folder {tmp_path / 'sysfs'} takes no files (Permission denied); "
+        "choose another path")
+    status = main(["simulate", "models/fig4-single/fig4-single.toml", "--motion", "sine:ap=0.5g,Tp=0.5",
+                   "--engine", "mujoco", "--rerun", str(tmp_path / "sysfs" / "x.rrd")])
+    captured = capsys.readouterr()
+    assert status == 2 and captured.out == "" and captured.err.count("\n") == 1 and "takes no files" in captured.err

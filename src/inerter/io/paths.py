@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import os
 import pathlib
+import tempfile
 from collections.abc import Iterable
 
 from inerter.errors import InputError
@@ -30,6 +31,12 @@ def _writable_folder(name: str, path: pathlib.Path, start: pathlib.Path) -> None
         raise InputError(f"{name} {path}: {existing} is not a folder", option=name)
     if not os.access(existing, os.W_OK | os.X_OK):
         raise InputError(f"{name} {path}: folder {existing} is not writable", option=name)
+    try:  # permissions can say yes where the file system says no (/sys, /proc, a read-only mount, as root)
+        with tempfile.TemporaryFile(dir=existing):
+            pass
+    except OSError as error:
+        raise InputError(f"{name} {path}: folder {existing} takes no files ({error.strerror or error}); choose "
+                         "another path", option=name) from None
 
 
 def check_output_folder(name: str, path: str | os.PathLike[str], *,
