@@ -763,3 +763,27 @@ def test_rig_prints_the_work_per_cycle_and_writes_the_force_history(tmp_path, ca
     assert (tmp_path / "rig.csv").read_text().count("\n") > 100
     status, _, err = run(capsys, "rig", "models/fig4-pair/fig4-pair.toml", "--stroke", "sine:X=20mm,f=1")
     assert status == 2 and "the test rig takes chains without one-way clutches" in err
+
+
+def test_meshes_that_fail_midway_leave_the_folder_as_it_was(designed, tmp_path, capsys, monkeypatch):
+    import tempfile
+
+    folder = tmp_path / "meshes"
+    assert run(capsys, "meshes", designed, "-o", folder)[0] == 0
+    before = sorted(p.name for p in folder.iterdir())
+    real = tempfile.mkstemp
+    calls = []
+
+    def failing(*args, **kwargs):  # the third file cannot be written, as on a full disk
+        calls.append(1)
+        if len(calls) == 3:
+            raise OSError(28, "No space left on device")
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(tempfile, "mkstemp", failing)
+    status, _, err = run(capsys, "meshes", designed, "-o", folder, "--format", "glb")
+    assert status == 2 and "No space left on device" in err and len(calls) == 3
+    assert sorted(p.name for p in folder.iterdir()) == before  # no .glb of this run, no temporary file
+    calls.clear()
+    status, _, _ = run(capsys, "meshes", designed, "-o", tmp_path / "new", "--format", "glb")
+    assert status == 2 and not (tmp_path / "new").exists()  # a folder it made goes again

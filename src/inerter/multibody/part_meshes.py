@@ -13,7 +13,9 @@ tooth outlines of every mesh stay in contact without overlapping.
 from __future__ import annotations
 
 import math
+import os
 import pathlib
+import tempfile
 
 import mujoco
 import numpy as np
@@ -228,13 +230,30 @@ def export_meshes(hardware: Hardware, folder: pathlib.Path, *, file_type: str = 
     if file_type not in MESH_FILE_TYPES:
         raise InputError(f"file_type = {file_type!r}: allowed " + ", ".join(repr(t) for t in MESH_FILE_TYPES),
                          option="file_type")
+    # every mesh first, in memory, then each to a temporary file, renamed into place only once
+    # all are written: a failure before the end leaves the folder as it was
+    data = {f"{name}.{file_type}": mesh.export(file_type=file_type) for name, mesh in hardware_meshes(hardware).items()}
+    folder = pathlib.Path(folder)
+    made = not folder.exists()
     folder.mkdir(parents=True, exist_ok=True)
-    paths = []
-    for name, mesh in hardware_meshes(hardware).items():
-        path = folder / f"{name}.{file_type}"
-        mesh.export(path)
-        paths.append(path)
-    return paths
+    temporary: dict[pathlib.Path, str] = {}
+    try:
+        for name, content in data.items():
+            fd, tmp = tempfile.mkstemp(dir=folder, prefix=f".{name}.", suffix=".tmp")
+            temporary[folder / name] = tmp
+            with os.fdopen(fd, "wb") as handle:
+                handle.write(content if isinstance(content, bytes) else content.encode())
+        for path, tmp in temporary.items():
+            os.chmod(tmp, 0o644)
+            os.replace(tmp, path)
+    except BaseException:
+        for tmp in temporary.values():
+            if os.path.exists(tmp):
+                os.unlink(tmp)
+        if made and not any(folder.iterdir()):
+            folder.rmdir()
+        raise
+    return list(temporary)
 
 
 # ----------------------------------------------------------------------------- MuJoCo
