@@ -1025,3 +1025,23 @@ def test_ctrl_c_in_a_command_with_worker_processes_is_one_line(folder):
     err = process.communicate(timeout=60)[1].decode()
     assert process.returncode == 130, err
     assert err == "inerter: interrupted\n"
+
+
+@pytest.mark.parametrize("delay", [0.15, 0.4])
+def test_ctrl_c_while_the_command_line_still_imports_is_one_line(folder, delay):
+    """A Ctrl-C within the first second of `inerter` (numpy, scipy and the parser's modules
+    loading) through the console entry, `inerter.cli.main` not yet imported."""
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    code = ("import signal, sys; signal.signal(signal.SIGINT, signal.default_int_handler); "
+            "from inerter.cli import main; "
+            "sys.exit(main(['spectrum', '--motion', 'sine:ap=0.5g,Tp=0.5', '--periods', '0.5:2:50', '--design', 'bare']))")
+    process = subprocess.Popen([sys.executable, "-c", code], cwd=folder, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    time.sleep(delay)
+    process.send_signal(signal.SIGINT)
+    out, err = process.communicate(timeout=60)
+    assert process.returncode == 130, err.decode()
+    assert err.decode() == "inerter: interrupted\n" and out == b""

@@ -15,35 +15,37 @@ both derived from one hardware description; response spectra of records::
     s.psa                                                      # (records, designs, periods) [m/s^2]
 """
 
-from inerter.constants import G as G
-from inerter.hardware.design import at_period as at_period
-from inerter.hardware.design import design as design
-from inerter.errors import InputError as InputError
-from inerter.errors import NumericalError as NumericalError
-from inerter.hardware.description import Hardware as Hardware
-from inerter.hardware.files import load_hardware as load_hardware
-from inerter.motions.pulses import AntisymmetricRickerPulse as AntisymmetricRickerPulse
-from inerter.motions.records import Record as Record
-from inerter.motions.pulses import RickerPulse as RickerPulse
-from inerter.motions.pulses import SinePulse as SinePulse
-from inerter.motions.records import bundled_record as bundled_record
-from inerter.motions.records import load_at2 as load_at2
-from inerter.motions.specs import parse_motion as parse_motion
-from inerter.reduced.simulate import Method as Method
-from inerter.reduced.equations import ReducedModel as ReducedModel
-from inerter.reduced.frequency import frequency_response as frequency_response
-from inerter.reduced.batch import peak_responses as peak_responses
-from inerter.reduced.frequency import simulate_frequency_domain as simulate_frequency_domain
-from inerter.reduced.simulate import simulate_reduced as simulate_reduced
-from inerter.response import Channel as Channel
-from inerter.response import Engine as Engine
-from inerter.response import Response as Response
-from inerter.response import read_response as read_response
 
 __version__ = __import__("importlib.metadata").metadata.version("inerter")  # pyproject.toml's, the one source
 
-# Imported on first use: they bring in MuJoCo, Rerun and scipy.optimize.
+# Every name is imported on first use, so that `import inerter` (and the command line's
+# start) costs nothing until a name is asked for: numpy and scipy come with the reduced
+# models, MuJoCo, Rerun and scipy.optimize with the others.
 _LAZY = {
+    "G": "inerter.constants",
+    "at_period": "inerter.hardware.design",
+    "design": "inerter.hardware.design",
+    "InputError": "inerter.errors",
+    "NumericalError": "inerter.errors",
+    "Hardware": "inerter.hardware.description",
+    "load_hardware": "inerter.hardware.files",
+    "AntisymmetricRickerPulse": "inerter.motions.pulses",
+    "Record": "inerter.motions.records",
+    "RickerPulse": "inerter.motions.pulses",
+    "SinePulse": "inerter.motions.pulses",
+    "bundled_record": "inerter.motions.records",
+    "load_at2": "inerter.motions.records",
+    "parse_motion": "inerter.motions.specs",
+    "Method": "inerter.reduced.simulate",
+    "ReducedModel": "inerter.reduced.equations",
+    "frequency_response": "inerter.reduced.frequency",
+    "peak_responses": "inerter.reduced.batch",
+    "simulate_frequency_domain": "inerter.reduced.frequency",
+    "simulate_reduced": "inerter.reduced.simulate",
+    "Channel": "inerter.response",
+    "Engine": "inerter.response",
+    "Response": "inerter.response",
+    "read_response": "inerter.response",
     "simulate": "inerter.engines",
     "Domain": "inerter.engines",
     "simulate_mujoco": "inerter.multibody.engine",
