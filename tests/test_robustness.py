@@ -1045,3 +1045,29 @@ def test_ctrl_c_while_the_command_line_still_imports_is_one_line(folder, delay):
     out, err = process.communicate(timeout=60)
     assert process.returncode == 130, err.decode()
     assert err.decode() == "inerter: interrupted\n" and out == b""
+
+
+@pytest.mark.slow
+def test_ctrl_c_in_a_sweep_is_one_line_and_status_130_without_dasks_tracebacks(tmp_path):
+    """A real Ctrl-C (SIGINT to the process group) in `inerter sweep` on its local cluster,
+    once the workers are computing: the workers spawned with SIGINT ignored, dask's loggers
+    quiet (it printed about 40 lines of tracebacks and warnings)."""
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    records = ", ".join(f'"ricker:ap=0.5g,Tp=0.5,t0={t0}"' for t0 in (1.0, 1.5, 2.0, 2.5, 3.0))
+    (tmp_path / "big.toml").write_text(f'name = "big"\nrecords = [{records}]\nperiods = "0.5:1:3"\n'
+                                       'designs = ["bare", "pair:sigma=1"]\nengines = ["mujoco"]\n')
+    process = subprocess.Popen([sys.executable, "-c", "from inerter.cli import main; import sys; "
+                                "sys.exit(main(['sweep', 'big.toml', '-o', 'out', '--quiet', '--workers', '2']))"],
+                               cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True)
+    deadline = time.monotonic() + 90.0
+    while not list((tmp_path / "out").glob("part-*.parquet")) and time.monotonic() < deadline:
+        time.sleep(0.2)  # until the first case is written: the cluster is up and computing
+    assert process.poll() is None, process.stderr.read().decode()
+    os.killpg(process.pid, signal.SIGINT)
+    out, err = process.communicate(timeout=120)
+    assert process.returncode == 130, err.decode()
+    assert err.decode() == "inerter: interrupted\n"

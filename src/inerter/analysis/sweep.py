@@ -53,6 +53,8 @@ import itertools
 import importlib.metadata
 import json
 import os
+import signal
+import threading
 import re
 import sys
 import time
@@ -508,11 +510,19 @@ def local_cluster(*, workers: int | None = None, processes: bool = True):
     # kernel ("Cannot set NUMBA_NUM_THREADS to a different value once the threads have been
     # launched"), so they are put back once the workers run
     before = {key: os.environ.get(key) for key in environ}
+    # The workers are spawned with SIGINT ignored (a disposition they keep): a Ctrl-C reaches
+    # the whole process group, and this process alone answers it, closing the cluster; the
+    # workers' own KeyboardInterrupts printed some 40 lines of tracebacks and warnings.
+    handler = signal.getsignal(signal.SIGINT) if threading.current_thread() is threading.main_thread() else None
+    if handler is not None:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
     try:
         with dask.config.set({"distributed.nanny.pre-spawn-environ": environ}):
             return LocalCluster(n_workers=n, threads_per_worker=1, processes=processes,
                                 dashboard_address="127.0.0.1:0")  # a free port: 8787 may be taken
     finally:
+        if handler is not None:
+            signal.signal(signal.SIGINT, handler)
         for key, value in before.items():
             if value is None:
                 os.environ.pop(key, None)
@@ -713,6 +723,36 @@ def _stream(client, study, output, cases, failed_before, limit, counts, bar, as_
                 gc.collect()  # the client's comms leave cyclic garbage (~4 kB a case) that would pile up
 
 
+@contextlib.contextmanager
+def _quiet_dask():
+    """The command line's sweep without dask's chatter: its loggers (here and, through the
+    environment they are spawned with, in the workers) at ERROR, and multiprocessing's
+    resource tracker's warning of a semaphore the nanny leaves at exit ignored. The sweep's
+    own line says what happened; dask's warnings after a result or a Ctrl-C said nothing a
+    user could act on."""
+    import logging
+
+    import dask
+    import distributed  # noqa: F401 (its import sets its loggers' levels: first, so that ours stay)
+
+    logger = logging.getLogger("distributed")
+    level = logger.level
+    warnings_before = os.environ.get("PYTHONWARNINGS")
+    quiet = "ignore::UserWarning:multiprocessing.resource_tracker"
+    os.environ["PYTHONWARNINGS"] = quiet if not warnings_before else f"{warnings_before},{quiet}"
+    environ = {**dask.config.get("distributed.nanny.pre-spawn-environ", {}), "DASK_LOGGING__DISTRIBUTED": "error"}
+    logger.setLevel(logging.ERROR)
+    try:
+        with dask.config.set({"distributed.nanny.pre-spawn-environ": environ}):
+            yield
+        logger.setLevel(level)  # (after an interrupt it stays: the cluster's shutdown logs on, as the command ends)
+    finally:
+        if warnings_before is None:
+            os.environ.pop("PYTHONWARNINGS", None)
+        else:
+            os.environ["PYTHONWARNINGS"] = warnings_before
+
+
 def run_from_cli(study_path, output, *, scheduler: str | None = None, workers: int | None = None,
                  quiet: bool = False, keep_errors: bool = False) -> int:
     """`inerter sweep STUDY -o OUTPUT [--scheduler ADDRESS] [--workers N] [--quiet] [--keep-errors]`.
@@ -723,8 +763,9 @@ def run_from_cli(study_path, output, *, scheduler: str | None = None, workers: i
     """
     study = load_study(study_path)
     try:
-        summary = run_sweep(study, Path(output), scheduler=scheduler, workers=workers, progress=not quiet,
-                            keep_errors=keep_errors)
+        with _quiet_dask():
+            summary = run_sweep(study, Path(output), scheduler=scheduler, workers=workers, progress=not quiet,
+                                keep_errors=keep_errors)
     except SweepAborted as exc:
         print(f"inerter: error: {exc}", file=sys.stderr)
         return 1
