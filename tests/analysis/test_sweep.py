@@ -79,6 +79,25 @@ def test_sweep_rows_equal_response_spectrum_called_directly(scheduler, tmp_path)
     assert [r["period"] for r in rows] == [0.2, 0.5, 1.0, 2.0]
 
 
+def test_a_small_sweep_runs_here_without_a_cluster_and_writes_the_clusters_rows_to_the_bit(scheduler, tmp_path,
+                                                                                          monkeypatch):
+    import inerter.analysis.sweep as sweep
+
+    study = load_study(STUDIES / "small.toml")
+    assert study.n_cases <= sweep.SMALL_SWEEP
+    run_sweep(study, tmp_path / "cluster", scheduler=scheduler, progress=False)
+
+    def no_cluster(*args, **kwargs):
+        raise AssertionError("a small sweep started a cluster")
+
+    monkeypatch.setattr(sweep, "_connect", no_cluster)
+    summary = run_sweep(study, tmp_path / "here", progress=False)
+    assert (summary.computed, summary.failed) == (study.n_cases, 0)
+    assert read_sweep(tmp_path / "here", study=study).equals(read_sweep(tmp_path / "cluster", study=study),
+                                                             check_metadata=True)
+    assert run_sweep(study, tmp_path / "here", progress=False).skipped == study.n_cases  # and it resumes
+
+
 def test_mujoco_engine_rows_equal_the_multibody_spectrum_and_agree_with_the_reduced_one(scheduler, tmp_path):
     path = write_study(tmp_path / "s.toml", ["ricker:ap=0.3g,Tp=0.3,t0=0.5"], ["inerter:sigma=1"],
                        periods="[0.3, 0.6]", extra='engines = ["reduced", "mujoco"]\n')

@@ -578,7 +578,8 @@ def run_sweep(
         study: from `load_study`.
         output: the Parquet dataset directory (made if missing).
         scheduler: a dask scheduler address (e.g. 'tcp://host:8786'); None for a
-            LocalCluster of `workers` processes (default: the cores), one thread each.
+            LocalCluster of `workers` processes (default: the cores), one thread each, or,
+            for at most SMALL_SWEEP pending cases and no `workers`, none: they run here.
         workers: local workers; not with `scheduler`.
         progress: a progress bar on stderr (only when it is a terminal).
         keep_errors: do not retry cases that failed in an earlier run.
@@ -615,7 +616,12 @@ def run_sweep(
     stale = len(done) + len(failed_before) - matched
     pending = study.n_cases - skipped
     counts = {"computed": 0, "failed": 0}
-    if pending:
+    if pending and scheduler is None and workers is None and pending <= SMALL_SWEEP:
+        # a small sweep: starting a cluster (5-40 s) would cost more than its cases
+        _run_here(study, output, (c for c in study.cases() if c.key not in skip), failed_before, counts,
+                  tqdm(total=pending, desc=study.name, unit="case", file=sys.stderr, leave=False,
+                       disable=None if progress else True))
+    elif pending:
         try:
             client, cluster = _connect(scheduler, workers)
         except BaseException:  # no scheduler to reach: leave no empty dataset folder behind
@@ -641,6 +647,42 @@ def run_sweep(
                     cluster.close()
     return SweepSummary(study.name, output, study.n_cases, counts["computed"], skipped, counts["failed"],
                         retried_total, stale, time.perf_counter() - start)
+
+
+def _finish(study, output, case: SweepCase, result: dict, failed_before, counts, bar) -> None:
+    """Writes a finished case's part (or its error part), counts it and moves the bar."""
+    table = _case_table(study, case, result)
+    if result["status"] == "ok":
+        _write_part(output, "part", case.key, table)
+        if case.key in failed_before:
+            with contextlib.suppress(FileNotFoundError):
+                os.unlink(output / f"error-{case.key}.parquet")
+        counts["computed"] += 1
+    else:
+        _write_part(output, "error", case.key, table)
+        counts["failed"] += 1
+        bar.set_postfix(failed=counts["failed"], refresh=False)
+    bar.update()
+
+
+def _run_here(study, output, cases, failed_before, counts, bar) -> None:
+    """The cases one after the other in this process, without a cluster (a small sweep),
+    written as `_stream` writes them."""
+    motions: dict[int, object] = {}
+    with bar:
+        for case in cases:
+            if case.record not in motions:
+                motions.clear()  # the cases go record by record
+                try:
+                    motions[case.record] = study.records[case.record].load()
+                except InputError as exc:
+                    motions[case.record] = exc
+            motion = motions[case.record]
+            if isinstance(motion, Exception):
+                result = {"status": "error", "error": _one_line(motion)}
+            else:
+                result = _compute_case(motion, case.design, study.zeta, study.periods, study.mass, case.engine)
+            _finish(study, output, case, result, failed_before, counts, bar)
 
 
 def _stream(client, study, output, cases, failed_before, limit, counts, bar, as_completed) -> None:
@@ -678,18 +720,7 @@ def _stream(client, study, output, cases, failed_before, limit, counts, bar, as_
         return True
 
     def finish(case: SweepCase, result: dict) -> None:
-        table = _case_table(study, case, result)
-        if result["status"] == "ok":
-            _write_part(output, "part", case.key, table)
-            if case.key in failed_before:
-                with contextlib.suppress(FileNotFoundError):
-                    os.unlink(output / f"error-{case.key}.parquet")
-            counts["computed"] += 1
-        else:
-            _write_part(output, "error", case.key, table)
-            counts["failed"] += 1
-            bar.set_postfix(failed=counts["failed"], refresh=False)
-        bar.update()
+        _finish(study, output, case, result, failed_before, counts, bar)
 
     def fill() -> None:
         while len(in_flight) < limit:
@@ -721,6 +752,11 @@ def _stream(client, study, output, cases, failed_before, limit, counts, bar, as_
             finished += 1
             if finished % _COLLECT_EVERY == 0:
                 gc.collect()  # the client's comms leave cyclic garbage (~4 kB a case) that would pile up
+
+
+# Sweeps of at most this many pending cases run in this process, without a cluster, unless a
+# scheduler or a number of workers is given.
+SMALL_SWEEP = 20
 
 
 @contextlib.contextmanager
