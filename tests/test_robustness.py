@@ -1027,19 +1027,22 @@ def test_ctrl_c_in_a_command_with_worker_processes_is_one_line(folder):
     assert err == "inerter: interrupted\n"
 
 
-@pytest.mark.parametrize("delay", [0.15, 0.4])
+@pytest.mark.parametrize("delay", [0.0, 0.05, 0.2])
 def test_ctrl_c_while_the_command_line_still_imports_is_one_line(folder, delay):
     """A Ctrl-C within the first second of `inerter` (numpy, scipy and the parser's modules
-    loading) through the console entry, `inerter.cli.main` not yet imported."""
+    loading) through the console entry, `inerter.cli.main` not yet imported. The signal goes
+    once the entry is imported (it prints 'ready'): earlier, Python itself is still starting,
+    and a Ctrl-C there is the interpreter's own fatal error, before any of inerter runs."""
     import signal
     import subprocess
     import sys
     import time
 
     code = ("import signal, sys; signal.signal(signal.SIGINT, signal.default_int_handler); "
-            "from inerter.cli import main; "
+            "from inerter.cli import main; print('ready', flush=True); "
             "sys.exit(main(['spectrum', '--motion', 'sine:ap=0.5g,Tp=0.5', '--periods', '0.5:2:50', '--design', 'bare']))")
     process = subprocess.Popen([sys.executable, "-c", code], cwd=folder, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    assert process.stdout.readline() == b"ready\n"
     time.sleep(delay)
     process.send_signal(signal.SIGINT)
     out, err = process.communicate(timeout=60)
