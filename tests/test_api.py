@@ -98,7 +98,7 @@ DATA_FLOW = [
     "analysis.tooth_contact", "analysis.sweep",  # the analyses of their results
     "paper", "paper.figures", "paper.findings", "paper.experiments", "paper.reproduce",  # the paper
     "paper.tolerance",  # its findings on a real gear train
-    "cli.parser", "cli.main", "cli", "cli.__main__",  # the command line (the package's main is its console entry)
+    "cli", "cli.parser", "cli.main", "cli.console", "cli.__main__",  # the command line, its console entry
 ]
 
 

@@ -1039,7 +1039,7 @@ def test_ctrl_c_while_the_command_line_still_imports_is_one_line(folder, delay):
     import time
 
     code = ("import signal, sys; signal.signal(signal.SIGINT, signal.default_int_handler); "
-            "from inerter.cli import main; print('ready', flush=True); "
+            "from inerter.cli.console import main; print('ready', flush=True); "
             "sys.exit(main(['spectrum', '--motion', 'sine:ap=0.5g,Tp=0.5', '--periods', '0.5:2:50', '--design', 'bare']))")
     process = subprocess.Popen([sys.executable, "-c", code], cwd=folder, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     assert process.stdout.readline() == b"ready\n"
@@ -1063,7 +1063,7 @@ def test_ctrl_c_in_a_sweep_is_one_line_and_status_130_without_dasks_tracebacks(t
     records = ", ".join(f'"ricker:ap=0.5g,Tp=0.5,t0={t0}"' for t0 in (1.0, 1.5, 2.0, 2.5, 3.0))
     (tmp_path / "big.toml").write_text(f'name = "big"\nrecords = [{records}]\nperiods = "0.5:1:3"\n'
                                        'designs = ["bare", "pair:sigma=1"]\nengines = ["mujoco"]\n')
-    process = subprocess.Popen([sys.executable, "-c", "from inerter.cli import main; import sys; "
+    process = subprocess.Popen([sys.executable, "-c", "from inerter.cli.console import main; import sys; "
                                 "sys.exit(main(['sweep', 'big.toml', '-o', 'out', '--quiet', '--workers', '2']))"],
                                cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True)
     deadline = time.monotonic() + 90.0
