@@ -762,10 +762,11 @@ SMALL_SWEEP = 20
 @contextlib.contextmanager
 def _quiet_dask():
     """The command line's sweep without dask's chatter: its loggers (here and, through the
-    environment they are spawned with, in the workers) at ERROR, and multiprocessing's
+    environment they are spawned with, in the workers) at CRITICAL, and multiprocessing's
     resource tracker's warning of a semaphore the nanny leaves at exit ignored. The sweep's
     own line says what happened; dask's warnings after a result or a Ctrl-C said nothing a
-    user could act on."""
+    user could act on (at ERROR, a worker cut off by a Ctrl-C still logged a traceback of its
+    lost connection, measured on a loaded machine; a case that fails is a row with its error)."""
     import logging
 
     import dask
@@ -776,8 +777,8 @@ def _quiet_dask():
     warnings_before = os.environ.get("PYTHONWARNINGS")
     quiet = "ignore::UserWarning:multiprocessing.resource_tracker"
     os.environ["PYTHONWARNINGS"] = quiet if not warnings_before else f"{warnings_before},{quiet}"
-    environ = {**dask.config.get("distributed.nanny.pre-spawn-environ", {}), "DASK_LOGGING__DISTRIBUTED": "error"}
-    logger.setLevel(logging.ERROR)
+    environ = {**dask.config.get("distributed.nanny.pre-spawn-environ", {}), "DASK_LOGGING__DISTRIBUTED": "critical"}
+    logger.setLevel(logging.CRITICAL)
     try:
         with dask.config.set({"distributed.nanny.pre-spawn-environ": environ}):
             yield
