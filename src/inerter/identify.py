@@ -237,18 +237,11 @@ def _lumped(model: RigModel) -> ImperfectInerter:
                             model.backlash, model.stiffness, model.damping)
 
 
-def _run(model: RigModel, run_input: _Input, rate: float | None = None,
-         tables: dict | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """(F [N], the contact state (-1, 0, +1)) at the samples, each (n,), with the substeps
-    of the fastest mode's `rate` [1/s] (default the model's own); `tables`, if given, keeps
-    the model's mode tables by substep for the other runs."""
-    lumped = _lumped(model)
-    counts, hs = run_input.grid(fastest_rate(lumped) if rate is None else rate)
-    if tables is None:
-        tables = {}
-    if hs not in tables:
-        tables[hs] = mode_tables(lumped, hs)
-    tables = tables[hs]
+def _run(model: RigModel, run_input: _Input, grid: tuple[np.ndarray, float], tables) -> tuple[np.ndarray, np.ndarray]:
+    """(F [N], the contact state (-1, 0, +1)) at the samples, each (n,), through `grid`
+    (`_Input.grid`: the substeps per sample and the substep [s]) with `model`'s mode tables
+    over that substep (`mode_tables`)."""
+    counts, hs = grid
     out = np.zeros((run_input.n, 8))
     counters = np.zeros(2, dtype=np.int64)
     run_one(*tables, run_input.ag, counts, run_input.out_at, hs, np.zeros(5), out, counters)
@@ -271,7 +264,9 @@ def _smooth_samples(contact: np.ndarray) -> np.ndarray:
 
 def rig_model_force(model: RigModel, run: RigRun) -> np.ndarray:
     """F [N], (n,): the force `model` gives at the samples of `run` driven by its stroke."""
-    return _run(model, _Input(run))[0]
+    run_input = _Input(run)
+    grid = run_input.grid(fastest_rate(_lumped(model)))
+    return _run(model, run_input, grid, mode_tables(_lumped(model), grid[1]))[0]
 
 
 def _jacobian(residuals, theta: np.ndarray, steps: np.ndarray) -> np.ndarray:
@@ -437,17 +432,20 @@ def identify(runs, guess: RigModel, *, fixed: tuple[str, ...] = (), windows: tup
     # that the parameters' steps do not move the substeps
     rate = GRID_MARGIN * fastest_rate(_lumped(model_of(np.clip(start[free] / scale[free], 1e-6, np.inf))))
 
+    grids = [i.grid(rate) for i in inputs]
+
     def outputs(theta):
         model = model_of(theta)
         evaluations[0] += 1
-        shared: dict = {}
-        for i in inputs:  # the mode tables of each substep, once (in this thread)
-            step = i.grid(rate)[1]
-            if step not in shared:
-                shared[step] = mode_tables(_lumped(model), step)
+        lumped = _lumped(model)
+        tables = {}
+        for _, step in grids:  # each substep's mode tables once per model (runs sampled alike share them)
+            if step not in tables:
+                tables[step] = mode_tables(lumped, step)
+        jobs_ = [(model, i, grid, tables[grid[1]]) for i, grid in zip(inputs, grids)]
         if pool is None:
-            return [_run(model, i, rate, shared) for i in inputs]
-        return list(pool.map(lambda i: _run(model, i, rate, shared), inputs))
+            return [_run(*job) for job in jobs_]
+        return list(pool.map(lambda job: _run(*job), jobs_))
 
     masks = [np.ones(i.n, dtype=bool) for i in inputs]  # every sample, until the model's contact changes are known
 
@@ -462,19 +460,19 @@ def identify(runs, guess: RigModel, *, fixed: tuple[str, ...] = (), windows: tup
         # resonance, pins b and g down, from which the rest is a short way (from the whole sweep
         # at once, a guess 20 % off found another minimum, measured)
         everything = masks
+        def fit_from(theta):
+            return least_squares(residuals, theta, bounds=(lower, np.inf), method="trf", x_scale="jac",
+                                 diff_step=DIFF_STEP, xtol=TOLERANCE, ftol=TOLERANCE, gtol=TOLERANCE,
+                                 max_nfev=max_evaluations)
+
         for fraction in windows:
             masks = [keep & (np.arange(len(keep)) < fraction * len(keep)) for keep in everything]
-            fit = least_squares(residuals, theta, bounds=(lower, np.inf), method="trf", x_scale="jac",
-                                diff_step=DIFF_STEP, xtol=TOLERANCE, ftol=TOLERANCE, gtol=TOLERANCE,
-                                max_nfev=max_evaluations)
-            theta = fit.x
+            theta = fit_from(theta).x
         masks = everything
         # twice on all of them: the second with each run weighted by the noise the first left in
         # it, and with the samples next to the contact changes of the first's model left out
         for _ in range(2):
-            fit = least_squares(residuals, theta, bounds=(lower, np.inf), method="trf", x_scale="jac",
-                                diff_step=DIFF_STEP, xtol=TOLERANCE, ftol=TOLERANCE, gtol=TOLERANCE,
-                                max_nfev=max_evaluations)
+            fit = fit_from(theta)
             if fit.status <= 0:
                 raise NumericalError(f"the fit did not converge in {max_evaluations} model runs ({fit.message}); "
                                      "start from a closer guess (the nominal design's file) or give more evaluations")
