@@ -95,7 +95,7 @@ DATA_FLOW = [
     "engines", "rig", "identify",  # one entry point to both; the test rig in both; the rig model fitted to its runs
     "analysis", "analysis.events", "analysis.crosscheck", "analysis.loads", "analysis.spectra", "analysis.plots",
     "analysis.pulsefit",
-    "analysis.tooth_contact", "analysis.sweep",  # the analyses of their results
+    "analysis.tooth_contact", "analysis.cluster", "analysis.sweep",  # the analyses of their results
     "paper", "paper.figures", "paper.findings", "paper.experiments", "paper.reproduce",  # the paper
     "paper.tolerance",  # its findings on a real gear train
     "cli", "cli.parser", "cli.main", "cli.console", "cli.__main__",  # the command line, its console entry

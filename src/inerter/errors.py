@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import math
 
-__all__ = ["InputError", "NumericalError", "check_bounded", "check_finite", "check_nonnegative", "check_positive",
-           "one_line"]
+__all__ = ["InputError", "NumericalError", "check_bounded", "check_finite", "exception_line", "check_nonnegative", "check_positive",
+           "exception_line", "one_line"]
 
 
 class InputError(ValueError):
@@ -32,6 +32,12 @@ class NumericalError(RuntimeError):
 def one_line(text: object) -> str:
     """`text` (a message, an exception) on one line: its non-blank lines, stripped, joined by spaces."""
     return " ".join(line.strip() for line in str(text).splitlines() if line.strip())
+
+
+def exception_line(exc: BaseException) -> str:
+    """`exc` as 'TypeName: its message' on one line (the type alone without a message)."""
+    text = " ".join(str(exc).split())
+    return f"{type(exc).__name__}: {text}" if text else type(exc).__name__
 
 
 def check_finite(field: str, value: object, *, option: str | None = None) -> float:

@@ -25,7 +25,8 @@ from conftest import DATA, ROOT
 from inerter.errors import InputError
 from inerter.motions.specs import parse_motion
 from inerter.analysis.spectra import parse_design, response_spectrum
-from inerter.analysis.sweep import SCHEMA, load_study, local_cluster, read_sweep, run_from_cli, run_sweep
+from inerter.analysis.cluster import local_cluster
+from inerter.analysis.sweep import SCHEMA, load_study, read_sweep, run_from_cli, run_sweep
 
 STUDIES = DATA / "studies"
 SRC = ROOT / "src"
@@ -90,7 +91,7 @@ def test_a_small_sweep_runs_here_without_a_cluster_and_writes_the_clusters_rows_
     def no_cluster(*args, **kwargs):
         raise AssertionError("a small sweep started a cluster")
 
-    monkeypatch.setattr(sweep, "_connect", no_cluster)
+    monkeypatch.setattr(sweep, "connect", no_cluster)
     summary = run_sweep(study, tmp_path / "here", progress=False)
     assert (summary.computed, summary.failed) == (study.n_cases, 0)
     assert read_sweep(tmp_path / "here", study=study).equals(read_sweep(tmp_path / "cluster", study=study),
@@ -379,7 +380,7 @@ def test_a_local_cluster_leaves_this_processs_environment_as_it_was_and_its_kern
         assert {key: os.environ.get(key) for key in keys} == before, keys
     finally:
         cluster.close()
-    code = ("import os; from inerter.analysis.sweep import local_cluster; "
+    code = ("import os; from inerter.analysis.cluster import local_cluster; "
             "c = local_cluster(workers=2); c.close(); "
             "import numpy as np, inerter; "
             "r = inerter.bundled_record('RSN6_IMPVALL.I_I-ELC180-hor1.AT2'); "

@@ -43,7 +43,6 @@ The rows (tidy, one per case x period) are those of `SCHEMA`; units are in its m
 
 from __future__ import annotations
 
-import asyncio
 import contextlib
 import dataclasses
 import difflib
@@ -53,8 +52,6 @@ import itertools
 import importlib.metadata
 import json
 import os
-import signal
-import threading
 import re
 import sys
 import time
@@ -67,7 +64,8 @@ import pyarrow.compute as pc
 import pyarrow.dataset as pads
 import pyarrow.parquet as pq
 
-from inerter.errors import InputError, NumericalError, check_nonnegative, check_positive
+from inerter.analysis.cluster import connect, local_cluster, quiet_dask
+from inerter.errors import InputError, NumericalError, check_nonnegative, check_positive, exception_line
 from inerter.hardware.description import MAX_DAMPING_RATIO, MAX_MASS, MAX_PERIOD, MIN_PERIOD
 from inerter.hardware.design import DEFAULT_MASS
 from inerter.motions.specs import parse_motion
@@ -76,11 +74,8 @@ from inerter.io.tables import write_atomically
 from inerter.response import Engine
 from inerter.analysis.spectra import DEFAULT_ZETA, MAX_PERIODS, parse_design, parse_periods, response_spectrum
 
-__all__ = ["CONNECT_TIMEOUT", "SCHEMA", "Study", "StudyRecord", "SweepAborted", "SweepCase", "SweepSummary",
-           "load_study", "local_cluster", "read_sweep", "run_from_cli", "run_sweep"]
-
-CONNECT_TIMEOUT = 5.0
-"""How long to try to reach a scheduler given by address [s]."""
+__all__ = ["SCHEMA", "SMALL_SWEEP", "Study", "StudyRecord", "SweepAborted", "SweepCase", "SweepSummary",
+           "load_study", "read_sweep", "run_from_cli", "run_sweep"]
 
 STUDY_KEYS = ("name", "records", "periods", "zeta", "designs", "engines", "mass")
 ENGINES = ("reduced", "mujoco")
@@ -353,12 +348,7 @@ def _compute_case(motion: GroundMotion, design: str, zeta: float, periods: np.nd
             out[name] = value
         return out
     except Exception as exc:  # noqa: BLE001 -- any failure is recorded with the case
-        return {"status": "error", "error": _one_line(exc)}
-
-
-def _one_line(exc: BaseException) -> str:
-    text = " ".join(str(exc).split())
-    return f"{type(exc).__name__}: {text}" if text else type(exc).__name__
+        return {"status": "error", "error": exception_line(exc)}
 
 
 # ------------------------------------------------------------------------ output
@@ -485,84 +475,6 @@ class SweepSummary:
         return text
 
 
-def local_cluster(*, workers: int | None = None, processes: bool = True):
-    """A LocalCluster of `workers` (default: the usable cores) with one thread each.
-
-    Processes are started by spawn (dask's default, kept): the compiled kernels' OpenMP
-    threads do not survive a fork. Each worker's numba gets cores / workers threads, and
-    glibc's own malloc trimming (not dask's aggressive MALLOC_TRIM_THRESHOLD_).
-    """
-    import dask
-    from distributed import LocalCluster
-
-    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
-    n = cores if workers is None else workers
-    if dask.config.get("distributed.worker.multiprocessing-method") == "fork":
-        raise InputError("dask config distributed.worker.multiprocessing-method = 'fork': sweeps need 'spawn' "
-                         "(or 'forkserver'); the compiled kernels do not survive a fork")
-    environ = dict(dask.config.get("distributed.nanny.pre-spawn-environ", {}))
-    environ.setdefault("NUMBA_NUM_THREADS", str(max(1, cores // n)))
-    # dask's MALLOC_TRIM_THRESHOLD_=65536 hands freed memory back to the OS at once: it slows
-    # the kernels' many small numpy temporaries by half, and the workers hold little anyway
-    environ.pop("MALLOC_TRIM_THRESHOLD_", None)
-    # the nanny writes these into this process's own environment before it spawns, and
-    # leaves them there: NUMBA_NUM_THREADS = 1 would then stop this process's next compiled
-    # kernel ("Cannot set NUMBA_NUM_THREADS to a different value once the threads have been
-    # launched"), so they are put back once the workers run
-    before = {key: os.environ.get(key) for key in environ}
-    # The workers are spawned with SIGINT ignored (a disposition they keep): a Ctrl-C reaches
-    # the whole process group, and this process alone answers it, closing the cluster; the
-    # workers' own KeyboardInterrupts printed some 40 lines of tracebacks and warnings.
-    handler = signal.getsignal(signal.SIGINT) if threading.current_thread() is threading.main_thread() else None
-    if handler is not None:
-        signal.signal(signal.SIGINT, signal.SIG_IGN)
-    try:
-        with dask.config.set({"distributed.nanny.pre-spawn-environ": environ}):
-            return LocalCluster(n_workers=n, threads_per_worker=1, processes=processes,
-                                dashboard_address="127.0.0.1:0")  # a free port: 8787 may be taken
-    finally:
-        if handler is not None:
-            signal.signal(signal.SIGINT, handler)
-        for key, value in before.items():
-            if value is None:
-                os.environ.pop(key, None)
-            else:
-                os.environ[key] = value
-
-
-def _connect(scheduler: str | None, workers: int | None):
-    from distributed import Client
-
-    if scheduler is None:
-        cluster = local_cluster(workers=workers)
-        return Client(cluster, set_as_default=False), cluster
-    try:
-        # A bare connection first: a Client that fails to connect hangs for 10 s when it is
-        # garbage-collected (its __del__ closes it with a timeout).
-        if _plain_tcp(scheduler):
-            asyncio.run(_probe(scheduler))
-        return Client(scheduler, timeout=CONNECT_TIMEOUT, set_as_default=False), None
-    except (OSError, TimeoutError, ValueError, TypeError) as exc:
-        raise InputError(f"scheduler {scheduler!r}: cannot reach the scheduler: {_one_line(exc)}",
-                         option="scheduler") from None
-
-
-def _plain_tcp(address: str) -> bool:
-    """A tcp address, and no event loop running here (asyncio.run would refuse)."""
-    try:
-        asyncio.get_running_loop()
-    except RuntimeError:
-        return address.partition("://")[0] == "tcp" if "://" in address else True
-    return False
-
-
-async def _probe(address: str) -> None:
-    from distributed.comm import connect
-
-    comm = await connect(address, timeout=CONNECT_TIMEOUT)
-    await comm.close()
-
-
 def run_sweep(
     study: Study,
     output: str | os.PathLike[str],
@@ -623,7 +535,7 @@ def run_sweep(
                        disable=None if progress else True))
     elif pending:
         try:
-            client, cluster = _connect(scheduler, workers)
+            client, cluster = connect(scheduler, workers)
         except BaseException:  # no scheduler to reach: leave no empty dataset folder behind
             if created:
                 with contextlib.suppress(OSError):
@@ -637,7 +549,7 @@ def run_sweep(
                     as_completed)
         except OSError as exc:  # the scheduler went away, the disk is full, ...
             raise SweepAborted(f"sweep {study.name} stopped after {counts['computed'] + counts['failed']} of "
-                               f"{pending} cases: {_one_line(exc)}; the finished cases are in {output}: run "
+                               f"{pending} cases: {exception_line(exc)}; the finished cases are in {output}: run "
                                "again to resume") from exc
         finally:
             with contextlib.suppress(Exception):
@@ -679,7 +591,7 @@ def _run_here(study, output, cases, failed_before, counts, bar) -> None:
                     motions[case.record] = exc
             motion = motions[case.record]
             if isinstance(motion, Exception):
-                result = {"status": "error", "error": _one_line(motion)}
+                result = {"status": "error", "error": exception_line(motion)}
             else:
                 result = _compute_case(motion, case.design, study.zeta, study.periods, study.mass, case.engine)
             _finish(study, output, case, result, failed_before, counts, bar)
@@ -710,7 +622,7 @@ def _stream(client, study, output, cases, failed_before, limit, counts, bar, as_
     def submit(case: SweepCase) -> bool:
         entry = record_future(case.record)
         if isinstance(entry[0], Exception):  # the record file changed under us: an error case
-            finish(case, {"status": "error", "error": _one_line(entry[0])})
+            finish(case, {"status": "error", "error": exception_line(entry[0])})
             return False
         future = client.submit(_compute_case, entry[0], case.design, study.zeta, study.periods, study.mass,
                                case.engine, key=f"inerter-sweep-{case.key}", pure=False)
@@ -737,9 +649,9 @@ def _stream(client, study, output, cases, failed_before, limit, counts, bar, as_
             try:
                 result = future.result()
             except CancelledError as exc:  # the scheduler went away or restarted: stop, not an error case
-                raise ConnectionError(_one_line(exc)) from exc
+                raise ConnectionError(exception_line(exc)) from exc
             except Exception as exc:  # noqa: BLE001 -- a lost worker, a task that could not run
-                result = {"status": "error", "error": _one_line(exc)}
+                result = {"status": "error", "error": exception_line(exc)}
             future.release()
             del future
             entry = motions.get(case.record)
@@ -759,37 +671,6 @@ def _stream(client, study, output, cases, failed_before, limit, counts, bar, as_
 SMALL_SWEEP = 20
 
 
-@contextlib.contextmanager
-def _quiet_dask():
-    """The command line's sweep without dask's chatter: its loggers (here and, through the
-    environment they are spawned with, in the workers) at CRITICAL, and multiprocessing's
-    resource tracker's warning of a semaphore the nanny leaves at exit ignored. The sweep's
-    own line says what happened; dask's warnings after a result or a Ctrl-C said nothing a
-    user could act on (at ERROR, a worker cut off by a Ctrl-C still logged a traceback of its
-    lost connection, measured on a loaded machine; a case that fails is a row with its error)."""
-    import logging
-
-    import dask
-    import distributed  # noqa: F401 (its import sets its loggers' levels: first, so that ours stay)
-
-    logger = logging.getLogger("distributed")
-    level = logger.level
-    warnings_before = os.environ.get("PYTHONWARNINGS")
-    quiet = "ignore::UserWarning:multiprocessing.resource_tracker"
-    os.environ["PYTHONWARNINGS"] = quiet if not warnings_before else f"{warnings_before},{quiet}"
-    environ = {**dask.config.get("distributed.nanny.pre-spawn-environ", {}), "DASK_LOGGING__DISTRIBUTED": "critical"}
-    logger.setLevel(logging.CRITICAL)
-    try:
-        with dask.config.set({"distributed.nanny.pre-spawn-environ": environ}):
-            yield
-        logger.setLevel(level)  # (after an interrupt it stays: the cluster's shutdown logs on, as the command ends)
-    finally:
-        if warnings_before is None:
-            os.environ.pop("PYTHONWARNINGS", None)
-        else:
-            os.environ["PYTHONWARNINGS"] = warnings_before
-
-
 def run_from_cli(study_path, output, *, scheduler: str | None = None, workers: int | None = None,
                  quiet: bool = False, keep_errors: bool = False) -> int:
     """`inerter sweep STUDY -o OUTPUT [--scheduler ADDRESS] [--workers N] [--quiet] [--keep-errors]`.
@@ -800,7 +681,7 @@ def run_from_cli(study_path, output, *, scheduler: str | None = None, workers: i
     """
     study = load_study(study_path)
     try:
-        with _quiet_dask():
+        with quiet_dask():
             summary = run_sweep(study, Path(output), scheduler=scheduler, workers=workers, progress=not quiet,
                                 keep_errors=keep_errors)
     except SweepAborted as exc:
